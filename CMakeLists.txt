@@ -1,0 +1,91 @@
+cmake_minimum_required(VERSION 3.20)
+project(asnde-audit VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------
+# Options
+# ---------------------------------------------------------------------------
+option(ASNDE_PORTABLE "Build for a generic x86-64 instead of the host's instruction set" OFF)
+option(ASNDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ASNDE_BUILD_TESTS "Build the tests" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# ---------------------------------------------------------------------------
+# Dependencies (all from Debian's packages; scripts/setup-debian.sh installs them)
+# ---------------------------------------------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+
+# ---------------------------------------------------------------------------
+# Compiler flags shared by every target of the project.
+# Floating point stays strict: no -ffast-math anywhere, and no contraction of
+# a*b+c into an FMA by the compiler, so that results do not depend on what the
+# optimizer fuses and the rounding arguments of the bound code hold as written.
+# ---------------------------------------------------------------------------
+add_library(asnde_flags INTERFACE)
+target_compile_options(asnde_flags INTERFACE -Wall -Wextra -ffp-contract=off -fno-fast-math)
+if(NOT ASNDE_PORTABLE)
+  target_compile_options(asnde_flags INTERFACE -march=native)
+  # GCC 12 warns about its own AVX-512 intrinsics header (GCC bug 105593:
+  # _mm512_undefined_* reported as "may be used uninitialized") wherever Eigen's
+  # matrix-product kernels are inlined. Only that false positive is silenced.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(asnde_flags INTERFACE -Wno-maybe-uninitialized)
+  endif()
+endif()
+if(ASNDE_SANITIZE)
+  target_compile_options(asnde_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                               -fno-sanitize-recover=undefined)
+  target_link_options(asnde_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------------------
+# The toolkit library. Arrows point one way: cli -> reports -> verify -> sampling -> models.
+# ---------------------------------------------------------------------------
+add_library(asnde
+  models/activation.cpp
+  models/checkpoint.cpp
+  models/json_source.cpp
+  models/metric.cpp
+  models/network.cpp
+  models/residual.cpp
+  models/sha256.cpp
+  sampling/csv.cpp
+  sampling/point_set.cpp
+  sampling/sample_audit.cpp
+  sampling/sampler.cpp
+  sampling/sobol.cpp
+  sampling/statistics.cpp
+  reports/audit_json.cpp
+  reports/point_output.cpp
+  reports/atomic_file.cpp
+)
+target_include_directories(asnde PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(asnde PUBLIC ASNDE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(asnde
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX asnde_flags
+  PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT)
+
+add_executable(asnde-audit
+  cli/main.cpp
+  cli/cmd_eval.cpp
+  cli/cmd_sample.cpp
+)
+target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
+
+if(ASNDE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,27 @@
+#pragma once
+// Subcommands of the asnde-audit program. cli/ only parses arguments and calls
+// the library; each add_* registers its flags and its action on `app`.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+namespace asnde::cli {
+
+void add_eval_command(CLI::App& app);
+void add_sample_command(CLI::App& app);
+
+/// A progress line on stderr, only when stderr is a terminal.
+class Progress {
+ public:
+  Progress();
+  ~Progress();
+  void update(const std::string& label, std::size_t done, std::size_t total);
+  void finish();
+
+ private:
+  bool tty_;
+  bool dirty_ = false;
+};
+
+}  // namespace asnde::cli

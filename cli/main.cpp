@@ -1,0 +1,64 @@
+// asnde-audit: certify and audit learned continuous-time models.
+// Exit statuses: 0 done, 1 a check failed, 2 bad input (file, flag or value), 3 internal error.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.hpp"
+#include "models/error.hpp"
+
+namespace asnde::cli {
+
+Progress::Progress() : tty_(::isatty(STDERR_FILENO) == 1) {}
+Progress::~Progress() { finish(); }
+
+void Progress::update(const std::string& label, std::size_t done, std::size_t total) {
+  if (!tty_) return;
+  std::fprintf(stderr, "\r%s: %zu / %zu points (%.0f%%)   ", label.c_str(), done, total,
+               total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0);
+  std::fflush(stderr);
+  dirty_ = true;
+}
+
+void Progress::finish() {
+  if (tty_ && dirty_) std::fprintf(stderr, "\r\033[K");
+  dirty_ = false;
+}
+
+}  // namespace asnde::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"asnde-audit " ASNDE_VERSION
+               ": audit and certify the contraction of learned models x' = f(x, u) with a metric M(x, u).\n"
+               "Exit status: 0 done, 1 a check failed, 2 bad input, 3 internal error."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "asnde-audit " ASNDE_VERSION);
+  asnde::cli::add_eval_command(app);
+  asnde::cli::add_sample_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return asnde::kExitBadInput;
+  } catch (const asnde::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return asnde::kExitBadInput;
+  } catch (const asnde::InternalError& e) {
+    std::cerr << "internal error (please report): " << e.what() << "\n";
+    return asnde::kExitInternal;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory; ask for fewer points or a smaller grid\n";
+    return asnde::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error (please report): " << e.what() << "\n";
+    return asnde::kExitInternal;
+  }
+  return asnde::kExitOk;
+}

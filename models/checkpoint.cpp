@@ -1,0 +1,294 @@
+#include "models/checkpoint.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "models/json_source.hpp"
+#include "models/sha256.hpp"
+
+namespace asnde {
+
+Box Domain::joint() const {
+  const Eigen::Index d = x.size() + u.size() + udot.size();
+  Box b{Eigen::VectorXd(d), Eigen::VectorXd(d)};
+  b.lo << x.lo, u.lo, udot.lo;
+  b.hi << x.hi, u.hi, udot.hi;
+  return b;
+}
+
+namespace {
+
+constexpr int kMaxDim = 64;  // far above any model this toolkit can verify; guards typos
+
+std::string plural(long k, const char* one, const char* many) {
+  return std::to_string(k) + " " + (k == 1 ? one : many);
+}
+
+// Reads the fields a Network shares between the vector field and the metric.
+Network parse_network(const JsonNode& node, int n, int m, Eigen::Index out_width, const std::string& out_what,
+                      bool allow_empty) {
+  Network net;
+  const JsonNode layers = node.at("layers");
+  const std::size_t count = layers.expect_array(-1, "the network's layers");
+  if (count == 0 && !allow_empty)
+    layers.fail("expected at least one layer, found an empty array",
+                "a metric network needs layers; use \"kind\": \"identity\" or \"constant\" for a fixed metric");
+
+  if (auto in = node.find("inputs")) {
+    const std::string s = in->string();
+    if (s == "x")
+      net.inputs = NetworkInputs::kX;
+    else if (s == "xu")
+      net.inputs = NetworkInputs::kXU;
+    else
+      in->fail("expected \"x\" or \"xu\", found " + describe_json(in->value()),
+               "\"x\": the network reads the state only; \"xu\": it reads [x; u]");
+  } else if (count > 0) {
+    node.fail("missing required key \"inputs\"", "add \"inputs\": \"x\" (state only) or \"xu\" (state and input)");
+  }
+  const Eigen::Index k = net.inputs == NetworkInputs::kX ? n : n + m;
+  const std::string k_what = net.inputs == NetworkInputs::kX
+                                 ? "inputs \"x\": n = " + std::to_string(n)
+                                 : "inputs \"xu\": n + m = " + std::to_string(n + m);
+
+  net.input_mean = Eigen::VectorXd::Zero(k);
+  net.input_std = Eigen::VectorXd::Ones(k);
+  if (auto mean = node.find("input_mean")) net.input_mean = mean->vector(k, k_what);
+  if (auto sd = node.find("input_std")) {
+    net.input_std = sd->vector(k, k_what);
+    for (Eigen::Index i = 0; i < k; ++i)
+      if (!(net.input_std[i] > 0))
+        sd->at(static_cast<std::size_t>(i))
+            .fail("expected a standard deviation > 0, found " + std::to_string(net.input_std[i]),
+                  "a constant training channel has std 0; store 1 for it (the network then reads v - mean)");
+  }
+
+  Eigen::Index width = k;
+  for (std::size_t l = 0; l < count; ++l) {
+    const JsonNode ln = layers.at(l);
+    ln.expect_object();
+    ln.warn_unknown_keys({"weight", "bias", "activation"});
+    Layer layer;
+    const JsonNode w = ln.at("weight");
+    layer.weight = w.matrix(-1, -1, "weight, out x in");
+    if (layer.weight.rows() == 0) w.fail("expected a weight with at least one row, found an empty array");
+    if (layer.weight.cols() != width) {
+      const std::string src = l == 0 ? "the network's input width (" + k_what + ")"
+                                     : "the output width of layer " + std::to_string(l - 1) + " (" +
+                                           std::to_string(width) + ")";
+      w.fail("expected " + plural(width, "column", "columns") + " per row, " + src + "; found " +
+                 plural(layer.weight.cols(), "column", "columns"),
+             "weight is out x in, row-major, as nn.Linear.weight.tolist(); check \"inputs\" and the layer order");
+    }
+    if (auto b = ln.find("bias"))
+      layer.bias = b->vector(layer.weight.rows(), "one per output of the layer");
+    else
+      layer.bias = Eigen::VectorXd::Zero(layer.weight.rows());
+    const JsonNode act = ln.at("activation");
+    const auto a = parse_activation(act.string());
+    if (!a)
+      act.fail("unknown activation " + describe_json(act.value()) + "; expected identity, tanh, sigmoid or softplus",
+               "export ReLU-free networks: the residual needs a smooth activation (PyTorch nn.Tanh -> \"tanh\")");
+    layer.activation = *a;
+    width = layer.weight.rows();
+    net.layers.push_back(std::move(layer));
+  }
+  if (count > 0 && width != out_width)
+    layers.at(count - 1)
+        .at("weight")
+        .fail("the last layer has " + plural(width, "output", "outputs") + "; expected " +
+                  std::to_string(out_width) + " (" + out_what + ")",
+              "the network's output width is fixed by the model's dimensions");
+
+  const Eigen::Index ow = count > 0 ? out_width : 0;
+  net.output_scale = Eigen::VectorXd::Ones(ow);
+  net.output_offset = Eigen::VectorXd::Zero(ow);
+  if (auto s = node.find("output_scale")) net.output_scale = s->vector(ow, "one per network output");
+  if (auto o = node.find("output_offset")) net.output_offset = o->vector(ow, "one per network output");
+  return net;
+}
+
+VectorField parse_vector_field(const JsonNode& node, int n, int m) {
+  node.expect_object();
+  node.warn_unknown_keys({"inputs", "input_mean", "input_std", "layers", "output_scale", "output_offset", "prior"});
+  VectorField f;
+  f.A0 = Eigen::MatrixXd::Zero(n, n);
+  f.B0 = Eigen::MatrixXd::Zero(n, m);
+  f.c = Eigen::VectorXd::Zero(n);
+  if (auto prior = node.find("prior")) {
+    prior->expect_object();
+    prior->warn_unknown_keys({"A", "B", "c"});
+    if (auto a = prior->find("A")) f.A0 = a->matrix(n, n, "n x n");
+    if (auto b = prior->find("B")) {
+      // For m = 0, [] and n empty rows both mean the n x 0 matrix.
+      if (m == 0 && b->value().is_array() && b->value().empty()) {
+      } else {
+        f.B0 = b->matrix(n, m, "n x m");
+      }
+    }
+    if (auto c = prior->find("c")) f.c = c->vector(n, "n");
+  }
+  f.net = parse_network(node, n, m, n, "the vector field has n = " + std::to_string(n) + " outputs", true);
+  return f;
+}
+
+Metric parse_metric(const JsonNode& node, int n, int m) {
+  node.expect_object();
+  Metric metric;
+  metric.n = n;
+  const JsonNode kind = node.at("kind");
+  const std::string k = kind.string();
+  if (k == "identity") {
+    node.warn_unknown_keys({"kind"});
+    metric.kind = MetricKind::kIdentity;
+  } else if (k == "constant") {
+    node.warn_unknown_keys({"kind", "M"});
+    metric.kind = MetricKind::kConstant;
+    const JsonNode mn = node.at("M");
+    Eigen::MatrixXd M = mn.matrix(n, n, "n x n");
+    const double scale = M.cwiseAbs().maxCoeff();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < i; ++j)
+        if (std::fabs(M(i, j) - M(j, i)) > 1e-12 * scale) {
+          std::ostringstream s;
+          s.precision(17);
+          s << "expected a symmetric matrix, found M[" << i << "][" << j << "] = " << M(i, j) << " but M[" << j
+            << "][" << i << "] = " << M(j, i);
+          mn.fail(s.str(), "store (M + M^T) / 2; entries may differ by at most 1e-12 relative");
+        }
+    M = (M + M.transpose()) / 2;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(M, Eigen::EigenvaluesOnly);
+    if (!(es.eigenvalues().minCoeff() > 0)) {
+      std::ostringstream s;
+      s.precision(6);
+      s << "expected a positive definite matrix, found smallest eigenvalue " << es.eigenvalues().minCoeff();
+      mn.fail(s.str(), "a metric must be positive definite; store L L^T + eps I");
+    }
+    metric.constant = M;
+  } else if (k == "network" || k == "network_full") {
+    node.warn_unknown_keys({"kind", "eps", "inputs", "input_mean", "input_std", "layers", "output_scale",
+                            "output_offset"});
+    metric.kind = k == "network" ? MetricKind::kNetwork : MetricKind::kNetworkFull;
+    const JsonNode eps = node.at("eps");
+    metric.eps = eps.number();
+    if (!(metric.eps > 0))
+      eps.fail("expected eps > 0, found " + eps.value().dump(), "the paper's epsilon_M, e.g. 0.001");
+    const Eigen::Index out = k == "network" ? n * (n + 1) / 2 : n * n;
+    const std::string what = k == "network" ? "n(n+1)/2 entries of the lower triangle of L, n = " + std::to_string(n)
+                                            : "n^2 entries of F, n = " + std::to_string(n);
+    metric.net = parse_network(node, n, m, out, what, false);
+  } else {
+    kind.fail("unknown metric kind " + describe_json(kind.value()) +
+                  "; expected identity, constant, network or network_full",
+              "see the Metric table of the asnde-checkpoint/1 contract");
+  }
+  return metric;
+}
+
+Box parse_box(const JsonNode& node, long dims, const std::string& what) {
+  const std::size_t count = node.expect_array(dims, std::to_string(dims) + " [lo, hi] pairs, one per " + what);
+  Box b{Eigen::VectorXd(dims), Eigen::VectorXd(dims)};
+  for (std::size_t i = 0; i < count; ++i) {
+    const JsonNode pair = node.at(i);
+    const Eigen::VectorXd v = pair.vector(2, "[lo, hi]");
+    if (!(v[0] <= v[1])) {
+      std::ostringstream s;
+      s.precision(17);
+      s << "expected lo <= hi, found lo = " << v[0] << " > hi = " << v[1];
+      pair.fail(s.str(), "write each interval as [lo, hi]");
+    }
+    b.lo[static_cast<Eigen::Index>(i)] = v[0];
+    b.hi[static_cast<Eigen::Index>(i)] = v[1];
+  }
+  return b;
+}
+
+int parse_dim(const JsonNode& node, int min) {
+  const long v = node.integer();
+  if (v < min || v > kMaxDim)
+    node.fail("expected an integer in [" + std::to_string(min) + ", " + std::to_string(kMaxDim) + "], found " +
+              node.value().dump());
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+Model parse_checkpoint(const nlohmann::json& doc, const std::string& file) {
+  const JsonNode root(doc, "", file);
+  root.expect_object();
+  const JsonNode format = root.at("format");
+  if (!format.value().is_string() || format.value().get<std::string>() != "asnde-checkpoint/1")
+    format.fail("expected \"asnde-checkpoint/1\", found " + describe_json(format.value()),
+                "this toolkit reads the asnde-checkpoint/1 contract; export with examples/python/asnde_export.py");
+  root.warn_unknown_keys({"format", "name", "state_dim", "input_dim", "vector_field", "metric", "certificate",
+                          "domain", "metric_bounds"});
+
+  Model model;
+  model.file = file;
+  model.name = std::filesystem::path(file).stem().string();
+  if (auto name = root.find("name")) model.name = name->string();
+  model.n = parse_dim(root.at("state_dim"), 1);
+  model.m = parse_dim(root.at("input_dim"), 0);
+  const int n = model.n, m = model.m;
+
+  model.f = parse_vector_field(root.at("vector_field"), n, m);
+  model.metric = parse_metric(root.at("metric"), n, m);
+
+  const JsonNode cert = root.at("certificate");
+  cert.expect_object();
+  cert.warn_unknown_keys({"lambda", "E"});
+  const JsonNode lambda = cert.at("lambda");
+  model.lambda = lambda.number();
+  if (!(model.lambda > 0))
+    lambda.fail("expected lambda > 0, found " + lambda.value().dump(),
+                "lambda is the contraction rate the model claims (the paper suggests 0.05 to 0.5)");
+  model.E = Eigen::MatrixXd::Identity(n, n);
+  if (auto e = cert.find("E")) {
+    model.E = e->matrix(n, -1, "n x r, one row per state");
+    if (model.E.cols() == 0) e->fail("expected at least one column in E, found none", "omit E for the identity");
+  }
+
+  const JsonNode domain = root.at("domain");
+  domain.expect_object();
+  domain.warn_unknown_keys({"x", "u", "udot"});
+  model.domain.x = parse_box(domain.at("x"), n, "state");
+  auto empty_ok = [&](const char* key) -> Box {
+    auto node = domain.find(key);
+    if (m == 0 && (!node || (node->value().is_array() && node->value().empty())))
+      return Box{Eigen::VectorXd(0), Eigen::VectorXd(0)};
+    if (!node) node = domain.at(key);  // throws: missing required key
+    return parse_box(*node, m, "input");
+  };
+  model.domain.u = empty_ok("u");
+  model.domain.udot = empty_ok("udot");
+
+  if (auto mb = root.find("metric_bounds")) {
+    mb->expect_object();
+    mb->warn_unknown_keys({"m_lo", "m_hi"});
+    for (const char* key : {"m_lo", "m_hi"}) {
+      if (auto v = mb->find(key)) {
+        const double d = v->number();
+        if (!(d > 0)) v->fail(std::string("expected ") + key + " > 0, found " + v->value().dump());
+        (std::string(key) == "m_lo" ? model.m_lo : model.m_hi) = d;
+      }
+    }
+    if (model.m_lo && model.m_hi && *model.m_lo > *model.m_hi)
+      mb->fail("expected m_lo <= m_hi, found m_lo = " + std::to_string(*model.m_lo) +
+               " > m_hi = " + std::to_string(*model.m_hi));
+  }
+  return model;
+}
+
+Model load_checkpoint(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "", "cannot open the checkpoint for reading", "check the path and the permissions");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  Model model = parse_checkpoint(parse_json_text(text, file), file);
+  model.sha256 = sha256_hex(text);
+  return model;
+}
+
+}  // namespace asnde

@@ -1,0 +1,70 @@
+#pragma once
+// The model being audited, loaded from an `asnde-checkpoint/1` file
+// (../shared/checkpoint-format.md; the choices where the contract is silent are
+// in docs/checkpoint-notes.md):
+//
+//   x' = f(x, u) = A0 x + B0 u + c + network(x or [x; u])
+//   M(x, u)        see metric.hpp
+//   S = Mdot + A^T M + M A + 2 lambda M,   A = df/dx
+//
+// Every value is validated on load; any problem throws InputError naming the file
+// and the JSON path.
+#include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+
+#include "models/metric.hpp"
+#include "models/network.hpp"
+
+namespace asnde {
+
+/// An axis-aligned box: lo(i) <= hi(i).
+struct Box {
+  Eigen::VectorXd lo, hi;
+  Eigen::Index size() const { return lo.size(); }
+  Eigen::VectorXd center() const { return (lo + hi) / 2; }
+  Eigen::VectorXd width() const { return hi - lo; }
+  bool contains(const Eigen::VectorXd& z) const {
+    return ((z.array() >= lo.array()) && (z.array() <= hi.array())).all();
+  }
+};
+
+struct VectorField {
+  Eigen::MatrixXd A0;  ///< n x n prior state matrix (zero if absent)
+  Eigen::MatrixXd B0;  ///< n x m prior input matrix
+  Eigen::VectorXd c;   ///< n prior offset
+  Network net;         ///< may be empty: the prior alone
+};
+
+struct Domain {
+  Box x, u, udot;
+  /// The box over z = (x, u, udot), of dimension n + 2m.
+  Box joint() const;
+};
+
+struct Model {
+  std::string file;    ///< where it was loaded from
+  std::string name;    ///< `name`, or the file stem
+  std::string sha256;  ///< of the file's bytes
+  int n = 0;           ///< state dimension
+  int m = 0;           ///< input dimension
+  VectorField f;
+  Metric metric;
+  double lambda = 0.0;  ///< the certified contraction rate
+  Eigen::MatrixXd E;    ///< n x r disturbance injection
+  Domain domain;
+  std::optional<double> m_lo, m_hi;  ///< `metric_bounds`: training targets only
+
+  /// Dimension of a point z = (x, u, udot).
+  int point_dim() const { return n + 2 * m; }
+};
+
+/// Loads and validates a checkpoint file.
+Model load_checkpoint(const std::string& file);
+
+/// Validates a parsed document; `file` names it in errors.
+Model parse_checkpoint(const nlohmann::json& doc, const std::string& file);
+
+}  // namespace asnde

@@ -1,0 +1,52 @@
+#pragma once
+// The Riemannian metric M(x, u) of the checkpoint contract and its derivatives.
+//
+//   identity      M = I
+//   constant      M = M0 (symmetric positive definite)
+//   network       L lower triangular from the network's n(n+1)/2 outputs l in
+//                 torch.tril_indices(n, n) order (0,0), (1,0), (1,1), (2,0), ...;
+//                 L_ii = softplus(l_k) + eps, L_ij = l_k (i > j);  M = L L^T + eps I
+//   network_full  F = the row-major n x n reshape of the n^2 outputs; M = F F^T + eps I
+//
+// Derivatives follow from the network's forward-mode tangents: along a direction
+// with dl, dL_ii = sigmoid(l_k) dl_k, dL_ij = dl_k, and dM = dL L^T + L dL^T.
+#include <Eigen/Dense>
+
+#include <vector>
+
+#include "models/network.hpp"
+
+namespace asnde {
+
+enum class MetricKind { kIdentity, kConstant, kNetwork, kNetworkFull };
+
+const char* metric_kind_name(MetricKind k);
+
+struct Metric {
+  MetricKind kind = MetricKind::kIdentity;
+  int n = 0;                  ///< state dimension
+  Eigen::MatrixXd constant;   ///< kConstant: M0
+  Network net;                ///< kNetwork, kNetworkFull
+  double eps = 0.0;           ///< kNetwork, kNetworkFull: the paper's epsilon_M
+
+  bool is_network() const { return kind == MetricKind::kNetwork || kind == MetricKind::kNetworkFull; }
+  /// True when M depends on u (a network metric reading [x; u]).
+  bool reads_u() const { return is_network() && net.reads_u(); }
+  /// True when M is the same at every point.
+  bool is_constant() const { return !is_network(); }
+
+  /// M at (x, u).
+  template <class T>
+  Mat<T> value(const Vec<T>& x, const Vec<T>& u) const;
+
+  /// M at (x, u) and its directional derivatives: dM[q] = dM/dv * dv.col(q), where v =
+  /// [x; u] and dv is (n + m) x p. dM has p entries; all zero for a constant metric.
+  template <class T>
+  void forward(const Vec<T>& x, const Vec<T>& u, const Mat<T>& dv, Mat<T>& M, std::vector<Mat<T>>& dM) const;
+
+  /// The factor L (or F) from the network output and its tangents (output x p).
+  template <class T>
+  void factor(const Vec<T>& l, const Mat<T>& dl, Mat<T>& L, std::vector<Mat<T>>& dL) const;
+};
+
+}  // namespace asnde

@@ -1,0 +1,63 @@
+#pragma once
+// A multilayer perceptron of the checkpoint contract and its forward-mode
+// derivative.
+//
+//   z_0 = (v - mean) / std                          (input standardization)
+//   z_l = act_l(W_l z_{l-1} + b_l),  l = 1..L
+//   y   = offset + scale * z_L                      (output scale and offset)
+//
+// Forward mode carries tangents as matrix columns: with dZ_0 = diag(1/std) dV,
+//   dZ_l = diag(act_l'(W_l z_{l-1} + b_l)) W_l dZ_{l-1},  dY = diag(scale) dZ_L,
+// so each layer costs one matrix-matrix product per block of directions. With
+// dV = I the result is the full Jacobian dy/dv (out x in).
+#include <Eigen/Dense>
+
+#include <vector>
+
+#include "models/activation.hpp"
+
+namespace asnde {
+
+template <class T>
+using Vec = Eigen::Matrix<T, Eigen::Dynamic, 1>;
+template <class T>
+using Mat = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+
+/// What a network reads: x alone, or the concatenation [x; u].
+enum class NetworkInputs { kX, kXU };
+
+struct Layer {
+  Eigen::MatrixXd weight;  ///< out x in, as PyTorch's nn.Linear.weight
+  Eigen::VectorXd bias;    ///< out
+  Activation activation = Activation::kIdentity;
+};
+
+struct Network {
+  NetworkInputs inputs = NetworkInputs::kXU;
+  Eigen::VectorXd input_mean, input_std;       ///< width of the inputs
+  std::vector<Layer> layers;                   ///< empty: the network is absent (contributes zero)
+  Eigen::VectorXd output_scale, output_offset; ///< width of the output
+
+  bool empty() const { return layers.empty(); }
+  Eigen::Index input_width() const { return input_mean.size(); }
+  Eigen::Index output_width() const { return layers.empty() ? 0 : layers.back().weight.rows(); }
+  bool reads_u() const { return inputs == NetworkInputs::kXU; }
+
+  /// y(v) and dY = dy/dv * dV for the tangent columns dV (in x p).
+  template <class T>
+  void forward(const Vec<T>& v, const Mat<T>& dv, Vec<T>& y, Mat<T>& dy) const;
+
+  /// y(v) alone.
+  template <class T>
+  Vec<T> value(const Vec<T>& v) const;
+
+  /// y(v) and the full Jacobian dy/dv (out x in).
+  template <class T>
+  void value_and_jacobian(const Vec<T>& v, Vec<T>& y, Mat<T>& jac) const;
+};
+
+/// The input vector a network reads at (x, u): x, or [x; u].
+template <class T>
+Vec<T> network_input(const Network& net, const Vec<T>& x, const Vec<T>& u);
+
+}  // namespace asnde

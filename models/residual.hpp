@@ -1,0 +1,80 @@
+#pragma once
+// The contraction residual of a model at one point z = (x, u, udot), in physical
+// units, with exact forward-mode derivatives:
+//
+//   A = df/dx, B = df/du
+//   Mdot = sum_i dM/dx_i f_i + sum_j dM/du_j udot_j
+//   S = Mdot + A^T M + M A + 2 lambda M,        r = lambda_max(S)
+//   b_u = ||M^{1/2} B||_2 = sqrt(lambda_max(B^T M B)),  b_w = ||M^{1/2} E||_2
+//   rate = -lambda_max(M^{-1/2} (Mdot + A^T M + M A) M^{-1/2}) / 2
+//        = the largest lambda with S <= 0 at z (a generalized eigenproblem in (T, M)).
+//
+// With `drop_dMdu_udot` the sum over j is left out of Mdot: the paper's ablation (iv),
+// showing what a regularizer that omits the input-derivative term gets wrong.
+#include <Eigen/Dense>
+
+#include <vector>
+
+#include "models/checkpoint.hpp"
+
+namespace asnde {
+
+struct EvalOptions {
+  /// Drop sum_j dM/du_j udot_j from Mdot (ablation iv). Default: false.
+  bool drop_dMdu_udot = false;
+};
+
+/// Everything known about one point.
+struct PointDetail {
+  Eigen::VectorXd x, u, udot;
+  Eigen::VectorXd f;                     ///< n
+  Eigen::MatrixXd A, B;                  ///< n x n, n x m
+  Eigen::MatrixXd M;                     ///< n x n
+  std::vector<Eigen::MatrixXd> dM_dx;    ///< n matrices n x n
+  std::vector<Eigen::MatrixXd> dM_du;    ///< m matrices n x n
+  Eigen::MatrixXd Mdot;                  ///< n x n
+  Eigen::MatrixXd T;                     ///< Mdot + A^T M + M A (S without its rate term)
+  Eigen::MatrixXd S;                     ///< T + 2 lambda M
+};
+
+/// The scalar figures of one point (what the sampler aggregates).
+struct PointSummary {
+  double r = 0;               ///< lambda_max(S)
+  double metric_eig_min = 0;  ///< lambda_min(M)
+  double metric_eig_max = 0;  ///< lambda_max(M)
+  double metric_cond = 0;     ///< lambda_max(M) / lambda_min(M)
+  double b_u = 0;             ///< ||M^{1/2} B||_2 (0 when m = 0)
+  double b_w = 0;             ///< ||M^{1/2} E||_2
+  double rate = 0;            ///< the largest lambda the point supports
+};
+
+/// Evaluates the residual at points. Thread-safe (const); keeps a reference to the model.
+class ResidualEvaluator {
+ public:
+  explicit ResidualEvaluator(const Model& model, EvalOptions options = {});
+
+  const Model& model() const { return model_; }
+  const EvalOptions& options() const { return options_; }
+
+  /// Full detail at z = (x, u, udot).
+  PointDetail detail(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& udot) const;
+  /// Detail at a packed point z (n + 2m values).
+  PointDetail detail(const double* z) const;
+
+  /// The scalar figures of a detailed point.
+  PointSummary summarize(const PointDetail& d) const;
+
+  /// Summaries of `count` packed points, row-major (count x (n + 2m)). This is the
+  /// block interface the sampler calls; a batched implementation may replace its
+  /// body without touching callers.
+  void summarize_block(const double* z, std::size_t count, PointSummary* out) const;
+
+ private:
+  const Model& model_;
+  EvalOptions options_;
+};
+
+/// lambda_max of a symmetric matrix (0 x 0: 0).
+double lambda_max_sym(const Eigen::MatrixXd& S);
+
+}  // namespace asnde

@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(asnde_tests
+  test_checkpoint.cpp
+  test_residual.cpp
+  test_sampling.cpp
+)
+target_include_directories(asnde_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main)
+gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60)
+
+# The program, as a user runs it.
+add_test(NAME cli_malformed_checkpoints_exit_2
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:asnde-audit> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+add_test(NAME example_sample_demo
+         COMMAND $<TARGET_FILE:asnde-audit> sample ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json
+                 --sobol 4096 --shell 0.05 --hull ${PROJECT_SOURCE_DIR}/examples/duffing-demo-data.csv
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-audit.json)
+set_tests_properties(example_sample_demo PROPERTIES PASS_REGULAR_EXPRESSION "interior +4096")
+
+# The independent PyTorch autograd computation (Debian's python3-torch).
+find_program(DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME torch_crosscheck
+         COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/torch_crosscheck.py $<TARGET_FILE:asnde-audit>)
+set_tests_properties(torch_crosscheck PROPERTIES TIMEOUT 600)
