@@ -27,6 +27,7 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 
 # ---------------------------------------------------------------------------
 # Compiler flags shared by every target of the project.
@@ -58,12 +59,15 @@ add_library(asnde
   models/activation.cpp
   models/checkpoint.cpp
   models/json_source.cpp
+  models/batched_residual.cpp
   models/metric.cpp
   models/network.cpp
   models/residual.cpp
   models/sha256.cpp
+  models/vector_math.cpp
   sampling/csv.cpp
   sampling/point_set.cpp
+  sampling/quantile_sketch.cpp
   sampling/sample_audit.cpp
   sampling/sampler.cpp
   sampling/sobol.cpp
@@ -73,10 +77,12 @@ add_library(asnde
   reports/atomic_file.cpp
 )
 target_include_directories(asnde PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(asnde PUBLIC ASNDE_VERSION="${PROJECT_VERSION}")
+# EIGEN_DONT_PARALLELIZE: Eigen's products never start threads of their own; the
+# toolkit parallelizes over points itself, deterministically.
+target_compile_definitions(asnde PUBLIC ASNDE_VERSION="${PROJECT_VERSION}" EIGEN_DONT_PARALLELIZE)
 target_link_libraries(asnde
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX asnde_flags
-  PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT)
+  PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT PkgConfig::SLEEF)
 
 add_executable(asnde-audit
   cli/main.cpp
@@ -84,6 +90,10 @@ add_executable(asnde-audit
   cli/cmd_sample.cpp
 )
 target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
+
+# Benchmarks: programs that print figures (not tests).
+add_executable(bench_residual bench/bench_residual.cpp)
+target_link_libraries(bench_residual PRIVATE asnde)
 
 if(ASNDE_BUILD_TESTS)
   enable_testing()

@@ -16,31 +16,15 @@ const char* metric_kind_name(MetricKind k) {
 
 template <class T>
 void Metric::factor(const Vec<T>& l, const Mat<T>& dl, Mat<T>& L, std::vector<Mat<T>>& dL) const {
+  if (!is_network()) throw InternalError("Metric::factor on a metric without a network");
   const Eigen::Index p = dl.cols();
   L = Mat<T>::Zero(n, n);
   dL.assign(static_cast<std::size_t>(p), Mat<T>::Zero(n, n));
-  if (kind == MetricKind::kNetwork) {
-    Eigen::Index k = 0;
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j <= i; ++j, ++k) {
-        if (i == j) {
-          L(i, i) = softplus(l[k]) + T(eps);
-          const T s = sigmoid(l[k]);
-          for (Eigen::Index q = 0; q < p; ++q) dL[q](i, i) = s * dl(k, q);
-        } else {
-          L(i, j) = l[k];
-          for (Eigen::Index q = 0; q < p; ++q) dL[q](i, j) = dl(k, q);
-        }
-      }
-    }
-  } else if (kind == MetricKind::kNetworkFull) {
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) {
-        L(i, j) = l[i * n + j];
-        for (Eigen::Index q = 0; q < p; ++q) dL[q](i, j) = dl(i * n + j, q);
-      }
-  } else {
-    throw InternalError("Metric::factor on a metric without a network");
+  for (Eigen::Index k = 0; k < l.size(); ++k) {
+    const FactorEntry e = factor_position(static_cast<int>(k));
+    T slope;
+    factor_entry(e, l[k], L(e.row, e.col), slope);
+    for (Eigen::Index q = 0; q < p; ++q) dL[q](e.row, e.col) = slope * dl(k, q);
   }
 }
 

@@ -47,6 +47,34 @@ struct Metric {
   /// The factor L (or F) from the network output and its tangents (output x p).
   template <class T>
   void factor(const Vec<T>& l, const Mat<T>& dl, Mat<T>& L, std::vector<Mat<T>>& dL) const;
+
+  /// Where network output k goes in the factor, and whether it passes through
+  /// softplus(.) + eps (the diagonal of kind network).
+  struct FactorEntry {
+    int row, col;
+    bool softplus;
+  };
+  /// Where network output k goes: torch.tril_indices(n, n) order (0,0), (1,0),
+  /// (1,1), (2,0), ... for kind network; row-major for network_full.
+  FactorEntry factor_position(int k) const {
+    if (kind == MetricKind::kNetworkFull) return {k / n, k % n, false};
+    int i = 0;
+    while ((i + 1) * (i + 2) / 2 <= k) ++i;
+    const int j = k - i * (i + 1) / 2;
+    return {i, j, i == j};
+  }
+
+  /// The factor entry for output value l, and its slope d(entry)/dl.
+  template <class T>
+  void factor_entry(const FactorEntry& e, const T& l, T& value, T& slope) const {
+    if (e.softplus) {
+      value = softplus(l) + T(eps);
+      slope = sigmoid(l);
+    } else {
+      value = l;
+      slope = T(1);
+    }
+  }
 };
 
 }  // namespace asnde

@@ -1,5 +1,7 @@
 #include "models/residual.hpp"
 
+#include "models/batched_residual.hpp"
+
 #include <cmath>
 
 namespace asnde {
@@ -81,8 +83,7 @@ PointSummary ResidualEvaluator::summarize(const PointDetail& d) const {
 }
 
 void ResidualEvaluator::summarize_block(const double* z, std::size_t count, PointSummary* out) const {
-  const std::size_t dim = static_cast<std::size_t>(model_.point_dim());
-  for (std::size_t i = 0; i < count; ++i) out[i] = summarize(detail(z + i * dim));
+  BatchedResidual(model_, options_).evaluate(z, count, out);
 }
 
 }  // namespace asnde

@@ -64,9 +64,8 @@ class ResidualEvaluator {
   /// The scalar figures of a detailed point.
   PointSummary summarize(const PointDetail& d) const;
 
-  /// Summaries of `count` packed points, row-major (count x (n + 2m)). This is the
-  /// block interface the sampler calls; a batched implementation may replace its
-  /// body without touching callers.
+  /// Summaries of `count` packed points, row-major (count x (n + 2m)), by the
+  /// batched path (batched_residual.hpp): the block interface the sampler calls.
   void summarize_block(const double* z, std::size_t count, PointSummary* out) const;
 
  private:

@@ -20,6 +20,8 @@ nlohmann::json region_json(const Model& model, const RegionStats& st) {
   j["r_argmax"] = point_json(model, st.r_argmax);
   j["r_mean"] = st.r_mean;
   j["r_quantiles"] = {{"p50", st.r_p50}, {"p90", st.r_p90}, {"p95", st.r_p95}, {"p99", st.r_p99}};
+  j["r_quantiles_exact"] = st.quantiles_exact;
+  j["quantile_rank_error_bound"] = st.quantile_rank_error;
   j["violations"] = st.violations;
   j["nonfinite"] = st.nonfinite;
   j["violation_rate"] = st.violation_rate;
@@ -83,7 +85,9 @@ nlohmann::json sample_audit_json(const Model& model, const SampleAudit& audit) {
   s["seed"] = c.seed;
   s["threads"] = audit.regions.empty() ? 0 : audit.regions.front().threads;
   s["drop_dMdu_udot"] = c.drop_dMdu_udot;
-  s["quantiles"] = "exact order statistics, linear interpolation (type 7, numpy default)";
+  s["quantiles"] =
+      "exact order statistics with linear interpolation (type 7, numpy default) up to 2^23 points per region; "
+      "beyond, a deterministic compactor sketch whose worst-case rank error is reported per region";
   s["violation_rate_ci95"] = "Wilson score interval, z = 1.959963984540054";
   doc["settings"] = std::move(s);
   nlohmann::json regions = nlohmann::json::object();

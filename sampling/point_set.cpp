@@ -59,9 +59,9 @@ SobolPoints::SobolPoints(Box box, std::size_t count, bool scramble, std::uint64_
 
 void SobolPoints::fill(std::size_t first, std::size_t count, double* out) const {
   const Eigen::Index d = box_.size();
+  sobol_.points(first, count, out);
   for (std::size_t p = 0; p < count; ++p) {
     double* z = out + p * d;
-    sobol_.point(first + p, z);
     for (Eigen::Index a = 0; a < d; ++a) z[a] = box_.lo[a] + z[a] * (box_.hi[a] - box_.lo[a]);
   }
 }

@@ -9,11 +9,30 @@
 #include <vector>
 
 #include "models/error.hpp"
+#include "sampling/quantile_sketch.hpp"
 #include "sampling/statistics.hpp"
 
 namespace asnde {
 
 int resolve_threads(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+
+namespace {
+
+// The reduction of one block of points, in point order.
+struct Partial {
+  double r_max = -std::numeric_limits<double>::infinity();
+  std::size_t r_arg = 0;
+  double rate_min = std::numeric_limits<double>::infinity();
+  std::size_t rate_arg = 0;
+  std::size_t violations = 0, nonfinite = 0;
+  CompensatedSum r_sum;
+  double eig_min = std::numeric_limits<double>::infinity();
+  double eig_max = -std::numeric_limits<double>::infinity();
+  double cond_max = 0, b_u_max = 0, b_w_max = 0;
+  bool empty = true;
+};
+
+}  // namespace
 
 RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points, const std::string& region,
                           std::uint64_t seed, const SampleOptions& options) {
@@ -34,20 +53,12 @@ RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points,
   st.count = total;
   st.threads = threads;
   st.seed = seed;
-  st.r_max = -std::numeric_limits<double>::infinity();
-  st.rate_min = std::numeric_limits<double>::infinity();
-  st.metric_eig_min = std::numeric_limits<double>::infinity();
-  st.metric_eig_max = -std::numeric_limits<double>::infinity();
-  st.metric_cond_max = 0;
-  st.b_u_max = 0;
-  st.b_w_max = 0;
 
-  std::vector<double> r_all, cond_all;
-  r_all.reserve(total);
-  cond_all.reserve(total);
-  CompensatedSum r_sum;
-  std::vector<double> z(chunk * d);
+  QuantileSketch r_q, cond_q;
+  Partial all;
+  std::vector<double> z(chunk * d), r(chunk), cond(chunk);
   std::vector<PointSummary> s(chunk);
+  std::vector<Partial> partial((chunk + block - 1) / block);
   std::vector<double> argmax_z(d), argmin_z(d);
 
   for (std::size_t first = 0; first < total; first += chunk) {
@@ -59,45 +70,75 @@ RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points,
       const std::size_t k = std::min(block, count - lo);
       points.fill(first + lo, k, &z[lo * d]);
       eval.summarize_block(&z[lo * d], k, &s[lo]);
+      Partial& p = partial[static_cast<std::size_t>(b)];
+      p = Partial{};
+      for (std::size_t i = lo; i < lo + k; ++i) {
+        const PointSummary& q = s[i];
+        double ri = q.r;
+        if (!std::isfinite(ri)) {
+          ++p.nonfinite;
+          ri = std::numeric_limits<double>::infinity();
+        }
+        if (ri > 0) ++p.violations;
+        if (p.empty || ri > p.r_max) p.r_max = ri, p.r_arg = i;
+        if (p.empty || q.rate < p.rate_min) p.rate_min = q.rate, p.rate_arg = i;
+        p.empty = false;
+        p.r_sum.add(ri);
+        r[i] = ri;
+        cond[i] = std::isfinite(q.metric_cond) ? q.metric_cond : std::numeric_limits<double>::infinity();
+        p.eig_min = std::min(p.eig_min, q.metric_eig_min);
+        p.eig_max = std::max(p.eig_max, q.metric_eig_max);
+        p.cond_max = std::max(p.cond_max, q.metric_cond);
+        p.b_u_max = std::max(p.b_u_max, q.b_u);
+        p.b_w_max = std::max(p.b_w_max, q.b_w);
+      }
     }
-    // Serial reduction in point order: identical for any thread count.
+    // Combine the blocks in point order: identical for any thread count.
+    for (long b = 0; b < blocks; ++b) {
+      const Partial& p = partial[static_cast<std::size_t>(b)];
+      if (all.empty || p.r_max > all.r_max) {
+        all.r_max = p.r_max;
+        std::copy(&z[p.r_arg * d], &z[p.r_arg * d] + d, argmax_z.begin());
+      }
+      if (all.empty || p.rate_min < all.rate_min) {
+        all.rate_min = p.rate_min;
+        std::copy(&z[p.rate_arg * d], &z[p.rate_arg * d] + d, argmin_z.begin());
+      }
+      all.empty = false;
+      all.violations += p.violations;
+      all.nonfinite += p.nonfinite;
+      all.r_sum.add(p.r_sum.value());
+      all.eig_min = std::min(all.eig_min, p.eig_min);
+      all.eig_max = std::max(all.eig_max, p.eig_max);
+      all.cond_max = std::max(all.cond_max, p.cond_max);
+      all.b_u_max = std::max(all.b_u_max, p.b_u_max);
+      all.b_w_max = std::max(all.b_w_max, p.b_w_max);
+    }
     for (std::size_t i = 0; i < count; ++i) {
-      const PointSummary& p = s[i];
-      double r = p.r;
-      if (!std::isfinite(r)) {
-        ++st.nonfinite;
-        r = std::numeric_limits<double>::infinity();
-      }
-      if (r > 0) ++st.violations;
-      if (r > st.r_max || (first + i == 0)) {
-        st.r_max = r;
-        std::copy(&z[i * d], &z[i * d] + d, argmax_z.begin());
-      }
-      if (p.rate < st.rate_min || (first + i == 0)) {
-        st.rate_min = p.rate;
-        std::copy(&z[i * d], &z[i * d] + d, argmin_z.begin());
-      }
-      r_sum.add(r);
-      r_all.push_back(r);
-      cond_all.push_back(std::isfinite(p.metric_cond) ? p.metric_cond : std::numeric_limits<double>::infinity());
-      st.metric_eig_min = std::min(st.metric_eig_min, p.metric_eig_min);
-      st.metric_eig_max = std::max(st.metric_eig_max, p.metric_eig_max);
-      st.metric_cond_max = std::max(st.metric_cond_max, p.metric_cond);
-      st.b_u_max = std::max(st.b_u_max, p.b_u);
-      st.b_w_max = std::max(st.b_w_max, p.b_w);
+      r_q.add(r[i]);
+      cond_q.add(cond[i]);
     }
     if (options.progress) options.progress(first + count, total);
   }
+  st.r_max = all.r_max;
+  st.rate_min = all.rate_min;
   st.r_argmax = Eigen::Map<Eigen::VectorXd>(argmax_z.data(), static_cast<Eigen::Index>(d));
   st.rate_argmin = Eigen::Map<Eigen::VectorXd>(argmin_z.data(), static_cast<Eigen::Index>(d));
-  st.r_mean = r_sum.value() / static_cast<double>(total);
-  std::sort(r_all.begin(), r_all.end());
-  st.r_p50 = quantile_sorted(r_all, 0.50);
-  st.r_p90 = quantile_sorted(r_all, 0.90);
-  st.r_p95 = quantile_sorted(r_all, 0.95);
-  st.r_p99 = quantile_sorted(r_all, 0.99);
-  std::sort(cond_all.begin(), cond_all.end());
-  st.metric_cond_p95 = quantile_sorted(cond_all, 0.95);
+  st.violations = all.violations;
+  st.nonfinite = all.nonfinite;
+  st.r_mean = all.r_sum.value() / static_cast<double>(total);
+  st.metric_eig_min = all.eig_min;
+  st.metric_eig_max = all.eig_max;
+  st.metric_cond_max = all.cond_max;
+  st.b_u_max = all.b_u_max;
+  st.b_w_max = all.b_w_max;
+  st.r_p50 = r_q.quantile(0.50);
+  st.r_p90 = r_q.quantile(0.90);
+  st.r_p95 = r_q.quantile(0.95);
+  st.r_p99 = r_q.quantile(0.99);
+  st.metric_cond_p95 = cond_q.quantile(0.95);
+  st.quantiles_exact = r_q.exact();
+  st.quantile_rank_error = std::max(r_q.rank_error_bound(), cond_q.rank_error_bound());
   st.violation_rate = static_cast<double>(st.violations) / static_cast<double>(total);
   std::tie(st.violation_ci95_lo, st.violation_ci95_hi) = wilson_interval(st.violations, total);
   st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

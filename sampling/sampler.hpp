@@ -2,10 +2,14 @@
 // The sampled audit of one region: evaluates the residual at every point of a
 // PointSet and reduces the results to the region's statistics.
 //
-// Points are generated and evaluated in chunks (OpenMP over blocks of a chunk);
-// each chunk is reduced serially in point order, so every figure is identical for
-// any thread count. Memory: one chunk of points and summaries, plus the r and
-// condition-number values kept for the exact quantiles (16 bytes a point).
+// Points are generated, evaluated and reduced in blocks (OpenMP over the blocks
+// of a chunk); the blocks' partial results are combined in point order, so every
+// figure is identical for any thread count. Memory is bounded whatever the
+// number of points: one chunk of points and summaries (about 100 bytes a point,
+// 6.5 MB at the default chunk) plus two quantile sketches (quantile_sketch.hpp):
+// exact quantiles while they hold at most 2^23 values each (64 MB each), and a
+// deterministic compactor sketch of about 6 MB each beyond, with its worst-case
+// rank error reported.
 //
 // This is evidence, never a proof: a region with no sampled violation may still
 // violate between the samples.
@@ -39,6 +43,8 @@ struct RegionStats {
   Eigen::VectorXd r_argmax;  ///< z = (x, u, udot) of the largest r (first one on ties)
   double r_mean = 0;
   double r_p50 = 0, r_p90 = 0, r_p95 = 0, r_p99 = 0;
+  bool quantiles_exact = true;     ///< false past the sketch's exact capacity
+  double quantile_rank_error = 0;  ///< worst-case rank error of the quantiles (0 when exact)
   std::size_t violations = 0;  ///< points with r > 0 (or a non-finite r)
   std::size_t nonfinite = 0;   ///< points whose r is NaN or infinite (counted as violations)
   double violation_rate = 0;

@@ -74,6 +74,26 @@ Sobol::Sobol(int dim, bool scramble, std::uint64_t seed)
   }
 }
 
+void Sobol::points(std::uint64_t first, std::size_t count, double* out) const {
+  if (count == 0) return;
+  std::uint32_t x[kSobolMaxDim];
+  const std::uint64_t gray = first ^ (first >> 1);
+  for (int j = 0; j < dim_; ++j) {
+    const std::uint32_t* v = &v_[static_cast<std::size_t>(j) * kBits];
+    x[j] = shift_[static_cast<std::size_t>(j)];
+    for (int k = 0; k < kBits; ++k)
+      if ((gray >> k) & 1u) x[j] ^= v[k];
+  }
+  for (std::size_t p = 0;; ++p) {
+    for (int j = 0; j < dim_; ++j) out[p * static_cast<std::size_t>(dim_) + static_cast<std::size_t>(j)] =
+        static_cast<double>(x[j]) * 0x1.0p-32;
+    if (p + 1 == count) break;
+    // Gray codes of i - 1 and i differ in bit ctz(i): one xor per coordinate.
+    const int bit = __builtin_ctzll(first + p + 1);
+    for (int j = 0; j < dim_; ++j) x[j] ^= v_[static_cast<std::size_t>(j) * kBits + static_cast<std::size_t>(bit)];
+  }
+}
+
 void Sobol::point(std::uint64_t i, double* out) const {
   const std::uint64_t gray = i ^ (i >> 1);
   for (int j = 0; j < dim_; ++j) {

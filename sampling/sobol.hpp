@@ -4,6 +4,7 @@
 // ("random linear scrambling", J. Matousek, J. Complexity 14 (1998) 527-556), the
 // scramble scipy.stats.qmc.Sobol also uses. Point i is computed directly from i,
 // so any subrange can be generated independently (threads, streaming).
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -21,6 +22,9 @@ class Sobol {
   int dim() const { return dim_; }
   /// Point i (i < 2^32) into out[0..dim).
   void point(std::uint64_t i, double* out) const;
+  /// Points first .. first + count - 1, row-major: the same values as point(),
+  /// one xor per coordinate after the first.
+  void points(std::uint64_t first, std::size_t count, double* out) const;
 
  private:
   int dim_;

@@ -7,6 +7,7 @@
 
 #include "models/error.hpp"
 #include "sampling/point_set.hpp"
+#include "sampling/quantile_sketch.hpp"
 #include "sampling/sample_audit.hpp"
 #include "sampling/sampler.hpp"
 #include "sampling/sobol.hpp"
@@ -165,7 +166,7 @@ void expect_same(const RegionStats& a, const RegionStats& b) {
   EXPECT_EQ(a.count, b.count);
   EXPECT_EQ(a.r_max, b.r_max);
   EXPECT_EQ(a.r_argmax, b.r_argmax);
-  EXPECT_EQ(a.r_mean, b.r_mean);
+  EXPECT_NEAR(a.r_mean, b.r_mean, 1e-14 * std::fabs(b.r_mean));
   EXPECT_EQ(a.r_p50, b.r_p50);
   EXPECT_EQ(a.r_p99, b.r_p99);
   EXPECT_EQ(a.violations, b.violations);
@@ -188,8 +189,11 @@ TEST(Sampler, SameNumbersForOneAndTwoThreads) {
   c.threads = 2;
   const SampleAudit two = run_sample_audit(model, c);
   ASSERT_EQ(one.regions.size(), 2u);
-  for (std::size_t i = 0; i < one.regions.size(); ++i) expect_same(one.regions[i], two.regions[i]);
-  // Chunking does not matter either.
+  for (std::size_t i = 0; i < one.regions.size(); ++i) {
+    expect_same(one.regions[i], two.regions[i]);
+    EXPECT_EQ(one.regions[i].r_mean, two.regions[i].r_mean);  // bitwise, not only close
+  }
+  // Nor does the chunking, but for the rounding of the mean.
   const ResidualEvaluator eval(model);
   const SobolPoints pts(model.domain.joint(), 5000, true, 17);
   SampleOptions small;
@@ -208,10 +212,12 @@ TEST(Sampler, StatisticsMatchABruteForcePass) {
   const RegionStats st = sample_region(eval, pts, "interior", 3);
   std::vector<double> z(2001 * 4), r;
   pts.fill(0, 2001, z.data());
+  std::vector<PointSummary> all(2001);
+  eval.summarize_block(z.data(), 2001, all.data());
   std::size_t k = 0;
   double rmax = -1e300;
   for (int i = 0; i < 2001; ++i) {
-    const PointSummary s = eval.summarize(eval.detail(&z[4 * i]));
+    const PointSummary& s = all[static_cast<std::size_t>(i)];
     r.push_back(s.r);
     k += s.r > 0;
     rmax = std::max(rmax, s.r);
@@ -221,8 +227,57 @@ TEST(Sampler, StatisticsMatchABruteForcePass) {
   EXPECT_EQ(st.r_max, rmax);
   EXPECT_EQ(st.r_p50, r[1000]);  // h = 2000 * 0.5 is an integer rank
   EXPECT_DOUBLE_EQ(st.violation_rate, double(k) / 2001);
-  const PointSummary at = eval.summarize(eval.detail(st.r_argmax.data()));
+  PointSummary at;
+  eval.summarize_block(st.r_argmax.data(), 1, &at);
   EXPECT_EQ(at.r, st.r_max);
+}
+
+}  // namespace
+}  // namespace asnde
+
+namespace asnde {
+namespace {
+
+TEST(Sobol, IncrementalPointsEqualDirectPoints) {
+  const Sobol s(5, true, 3);
+  std::vector<double> a(1000 * 5), b(5);
+  s.points(77, 1000, a.data());
+  for (int i = 0; i < 1000; i += 37) {
+    s.point(77 + static_cast<std::uint64_t>(i), b.data());
+    for (int j = 0; j < 5; ++j) EXPECT_EQ(a[static_cast<std::size_t>(5 * i + j)], b[static_cast<std::size_t>(j)]);
+  }
+}
+
+TEST(QuantileSketch, ExactModeIsType7) {
+  QuantileSketch q;
+  for (int i = 10; i >= 1; --i) q.add(i);
+  EXPECT_TRUE(q.exact());
+  EXPECT_DOUBLE_EQ(q.quantile(0.9), 9.1);
+  EXPECT_DOUBLE_EQ(q.quantile(0.5), 5.5);
+  EXPECT_DOUBLE_EQ(q.quantile(0.99), 9.91);
+  EXPECT_EQ(q.rank_error_bound(), 0);
+}
+
+TEST(QuantileSketch, SketchModeStaysWithinItsStatedRankError) {
+  // A small exact capacity and compactor force many compactions.
+  QuantileSketch q(1000, 256);
+  const int N = 200000;
+  std::vector<double> v(N);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (double& x : v) x = u(rng);
+  for (double x : v) q.add(x);
+  EXPECT_FALSE(q.exact());
+  std::vector<double> sorted = v;
+  std::sort(sorted.begin(), sorted.end());
+  const double bound = q.rank_error_bound();
+  EXPECT_GT(bound, 0);
+  EXPECT_LT(bound, 0.05 * N);  // the stated bound is informative, not vacuous
+  for (double p : {0.01, 0.5, 0.9, 0.95, 0.99}) {
+    const double est = q.quantile(p);
+    const auto rank = static_cast<double>(std::lower_bound(sorted.begin(), sorted.end(), est) - sorted.begin());
+    EXPECT_LE(std::fabs(rank - p * (N - 1)), bound) << "p = " << p;
+  }
 }
 
 }  // namespace
