@@ -72,7 +72,10 @@ add_library(asnde
   sampling/sampler.cpp
   sampling/sobol.cpp
   sampling/statistics.cpp
+  verify/contraction_objective.cpp
+  verify/worst_case.cpp
   reports/audit_json.cpp
+  reports/worst_json.cpp
   reports/point_output.cpp
   reports/atomic_file.cpp
 )
@@ -88,6 +91,7 @@ add_executable(asnde-audit
   cli/main.cpp
   cli/cmd_eval.cpp
   cli/cmd_sample.cpp
+  cli/cmd_search.cpp
 )
 target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
 

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "asnde-audit " ASNDE_VERSION);
   asnde::cli::add_eval_command(app);
   asnde::cli::add_sample_command(app);
+  asnde::cli::add_search_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

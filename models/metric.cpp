@@ -1,5 +1,7 @@
 #include "models/metric.hpp"
 
+#include "models/dual.hpp"
+
 #include "models/error.hpp"
 
 namespace asnde {
@@ -68,5 +70,10 @@ template void Metric::factor<double>(const Vec<double>&, const Mat<double>&, Mat
 template void Metric::forward<double>(const Vec<double>&, const Vec<double>&, const Mat<double>&, Mat<double>&,
                                       std::vector<Mat<double>>&) const;
 template Mat<double> Metric::value<double>(const Vec<double>&, const Vec<double>&) const;
+
+template void Metric::factor<Dual>(const Vec<Dual>&, const Mat<Dual>&, Mat<Dual>&, std::vector<Mat<Dual>>&) const;
+template void Metric::forward<Dual>(const Vec<Dual>&, const Vec<Dual>&, const Mat<Dual>&, Mat<Dual>&,
+                                    std::vector<Mat<Dual>>&) const;
+template Mat<Dual> Metric::value<Dual>(const Vec<Dual>&, const Vec<Dual>&) const;
 
 }  // namespace asnde

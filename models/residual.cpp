@@ -1,6 +1,7 @@
 #include "models/residual.hpp"
 
 #include "models/batched_residual.hpp"
+#include "models/dual.hpp"
 
 #include <cmath>
 
@@ -21,45 +22,56 @@ PointDetail ResidualEvaluator::detail(const double* z) const {
                 Eigen::Map<const Eigen::VectorXd>(z + n + m, m));
 }
 
-PointDetail ResidualEvaluator::detail(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
-                                      const Eigen::VectorXd& udot) const {
-  const int n = model_.n, m = model_.m;
-  const VectorField& vf = model_.f;
-  PointDetail d;
-  d.x = x;
-  d.u = u;
-  d.udot = udot;
+template <class Scalar>
+void assemble_residual(const Model& model, const EvalOptions& options, const Vec<Scalar>& x, const Vec<Scalar>& u,
+                       const Vec<Scalar>& udot, ResidualParts<Scalar>& d) {
+  const int n = model.n, m = model.m;
+  const VectorField& vf = model.f;
 
   // f, A, B: the prior plus the network's Jacobian over the inputs it reads.
-  d.f = vf.A0 * x + vf.B0 * u + vf.c;
-  d.A = vf.A0;
-  d.B = vf.B0;
+  d.f = vf.A0.cast<Scalar>() * x + vf.B0.cast<Scalar>() * u + vf.c.cast<Scalar>();
+  d.A = vf.A0.cast<Scalar>();
+  d.B = vf.B0.cast<Scalar>();
   if (!vf.net.empty()) {
-    Eigen::VectorXd y;
-    Eigen::MatrixXd J;
-    vf.net.value_and_jacobian<double>(network_input<double>(vf.net, x, u), y, J);
+    Vec<Scalar> y;
+    Mat<Scalar> J;
+    vf.net.value_and_jacobian<Scalar>(network_input<Scalar>(vf.net, x, u), y, J);
     d.f += y;
     d.A += J.leftCols(n);
     if (vf.net.reads_u()) d.B += J.rightCols(m);
   }
 
   // M and its partial derivatives along each coordinate of (x, u).
-  std::vector<Eigen::MatrixXd> dM;
-  model_.metric.forward<double>(x, u, Eigen::MatrixXd::Identity(n + m, n + m), d.M, dM);
+  std::vector<Mat<Scalar>> dM;
+  model.metric.forward<Scalar>(x, u, Mat<Scalar>::Identity(n + m, n + m), d.M, dM);
   d.dM_dx.assign(dM.begin(), dM.begin() + n);
   d.dM_du.assign(dM.begin() + n, dM.end());
 
-  d.Mdot = Eigen::MatrixXd::Zero(n, n);
-  if (model_.metric.is_network()) {
+  d.Mdot = Mat<Scalar>::Zero(n, n);
+  if (model.metric.is_network()) {
     for (int i = 0; i < n; ++i) d.Mdot += d.dM_dx[i] * d.f[i];
-    if (!options_.drop_dMdu_udot)
+    if (!options.drop_dMdu_udot)
       for (int j = 0; j < m; ++j) d.Mdot += d.dM_du[j] * udot[j];
   }
-  const Eigen::MatrixXd MA = d.M * d.A;
+  const Mat<Scalar> MA = d.M * d.A;
   d.T = d.Mdot + MA.transpose() + MA;
   // Exact arithmetic gives a symmetric T; average away rounding asymmetry.
-  d.T = (0.5 * (d.T + d.T.transpose())).eval();
-  d.S = d.T + 2.0 * model_.lambda * d.M;
+  d.T = (Scalar(0.5) * (d.T + d.T.transpose())).eval();
+  d.S = d.T + Scalar(2.0 * model.lambda) * d.M;
+}
+
+template void assemble_residual<double>(const Model&, const EvalOptions&, const Vec<double>&, const Vec<double>&,
+                                        const Vec<double>&, ResidualParts<double>&);
+template void assemble_residual<Dual>(const Model&, const EvalOptions&, const Vec<Dual>&, const Vec<Dual>&,
+                                      const Vec<Dual>&, ResidualParts<Dual>&);
+
+PointDetail ResidualEvaluator::detail(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                                      const Eigen::VectorXd& udot) const {
+  PointDetail d;
+  d.x = x;
+  d.u = u;
+  d.udot = udot;
+  assemble_residual<double>(model_, options_, x, u, udot, d);
   return d;
 }
 

@@ -24,17 +24,28 @@ struct EvalOptions {
   bool drop_dMdu_udot = false;
 };
 
+/// The matrices of the residual at one point, for any scalar type.
+template <class Scalar>
+struct ResidualParts {
+  Vec<Scalar> f;                       ///< n
+  Mat<Scalar> A, B;                    ///< n x n, n x m
+  Mat<Scalar> M;                       ///< n x n
+  std::vector<Mat<Scalar>> dM_dx;      ///< n matrices n x n
+  std::vector<Mat<Scalar>> dM_du;      ///< m matrices n x n
+  Mat<Scalar> Mdot;                    ///< n x n
+  Mat<Scalar> T;                       ///< Mdot + A^T M + M A (S without its rate term)
+  Mat<Scalar> S;                       ///< T + 2 lambda M
+};
+
+/// f, A, B, M, dM, Mdot, T and S at (x, u, udot): the one body of the residual,
+/// for double (the scalar path) and Dual (second derivatives for the search).
+template <class Scalar>
+void assemble_residual(const Model& model, const EvalOptions& options, const Vec<Scalar>& x, const Vec<Scalar>& u,
+                       const Vec<Scalar>& udot, ResidualParts<Scalar>& out);
+
 /// Everything known about one point.
-struct PointDetail {
+struct PointDetail : ResidualParts<double> {
   Eigen::VectorXd x, u, udot;
-  Eigen::VectorXd f;                     ///< n
-  Eigen::MatrixXd A, B;                  ///< n x n, n x m
-  Eigen::MatrixXd M;                     ///< n x n
-  std::vector<Eigen::MatrixXd> dM_dx;    ///< n matrices n x n
-  std::vector<Eigen::MatrixXd> dM_du;    ///< m matrices n x n
-  Eigen::MatrixXd Mdot;                  ///< n x n
-  Eigen::MatrixXd T;                     ///< Mdot + A^T M + M A (S without its rate term)
-  Eigen::MatrixXd S;                     ///< T + 2 lambda M
 };
 
 /// The scalar figures of one point (what the sampler aggregates).

@@ -6,6 +6,7 @@ add_executable(asnde_tests
   test_checkpoint.cpp
   test_residual.cpp
   test_sampling.cpp
+  test_search.cpp
 )
 target_include_directories(asnde_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -1,0 +1,90 @@
+#include "reports/worst_json.hpp"
+
+#include <sstream>
+
+#include "reports/audit_json.hpp"
+#include "reports/point_output.hpp"
+
+namespace asnde {
+
+nlohmann::json worst_case_json(const Model& model, const SearchResult& res) {
+  const SearchConfig& c = res.config;
+  nlohmann::json doc;
+  doc["format"] = "asnde-worst/1";
+  doc["tool"] = {{"name", "asnde-audit"}, {"version", ASNDE_VERSION}};
+  doc["evidence"] = "search";
+  doc["note"] =
+      "A local search's maximum is a lower bound on the true max of r: a larger value may exist elsewhere. "
+      "Every r here is re-evaluated at its z with the plain point evaluation.";
+  doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
+  doc["model"] = {{"state_dim", model.n}, {"input_dim", model.m}, {"lambda", model.lambda}};
+  nlohmann::json box = nlohmann::json::array();
+  for (Eigen::Index k = 0; k < res.box.size(); ++k) box.push_back({res.box.lo[k], res.box.hi[k]});
+  doc["box"] = box;
+  doc["settings"] = {{"method", SearchConfig::method_name(c.method)},
+                     {"seed_points", c.seed_points},
+                     {"top_starts", c.top_starts},
+                     {"random_starts", c.random_starts},
+                     {"given_starts", c.given_starts.size()},
+                     {"tolerance", c.tolerance},
+                     {"max_iterations", c.max_iterations},
+                     {"time_limit_s", c.time_limit},
+                     {"seed", c.seed},
+                     {"workers", res.workers},
+                     {"shell_delta", c.shell_delta},
+                     {"nlopt_max_evals", c.nlopt_max_evals},
+                     {"drop_dMdu_udot", c.drop_dMdu_udot},
+                     {"hessian", "limited-memory (L-BFGS)"},
+                     {"udot", "bounded variables, then exact polish over the 2^m vertices of the udot box"}};
+  doc["r_max"] = res.r_max;
+  doc["argmax"] = point_json(model, res.argmax);
+  doc["eigenvector"] = vector_json(res.eigvec);
+  doc["on_boundary"] = res.on_boundary;
+  doc["active_bounds"] = res.active_bounds;
+  doc["seed_sample_r_max"] = res.seed_r_max;
+  nlohmann::json maxima = nlohmann::json::array();
+  for (const LocalMaximum& mx : res.maxima) {
+    nlohmann::json j = point_json(model, mx.z);
+    j["r"] = mx.r;
+    j["start"] = mx.start < 0 ? nlohmann::json("seed-sample") : nlohmann::json(mx.start);
+    maxima.push_back(j);
+  }
+  doc["local_maxima"] = maxima;
+  nlohmann::json starts = nlohmann::json::array();
+  for (const StartResult& s : res.starts) {
+    starts.push_back({{"index", s.index},
+                      {"origin", s.origin},
+                      {"start", point_json(model, s.z0)},
+                      {"r_start", s.r0},
+                      {"end", point_json(model, s.z)},
+                      {"r", s.r},
+                      {"status", s.status},
+                      {"iterations", s.iterations},
+                      {"f_evals", s.f_evals},
+                      {"grad_evals", s.g_evals},
+                      {"wall_time_s", s.wall_s}});
+  }
+  doc["starts"] = starts;
+  doc["wall_time_s"] = res.wall_s;
+  return doc;
+}
+
+std::string worst_case_summary(const Model& model, const SearchResult& res) {
+  std::ostringstream o;
+  o << model.name << ": worst-case search (" << SearchConfig::method_name(res.config.method) << ", "
+    << res.starts.size() << " starts, " << res.workers << " workers)\n";
+  o << "  r_max = " << format_double(res.r_max) << " at x = " << res.argmax.head(model.n).transpose();
+  if (model.m) o << ", u = " << res.argmax.segment(model.n, model.m).transpose()
+                 << ", udot = " << res.argmax.tail(model.m).transpose();
+  o << "\n  seed sample best r = " << format_double(res.seed_r_max) << "; " << res.maxima.size()
+    << " distinct local maxima";
+  if (res.on_boundary) {
+    o << "; on the box boundary (";
+    for (std::size_t i = 0; i < res.active_bounds.size(); ++i) o << (i ? ", " : "") << res.active_bounds[i];
+    o << "): the domain, not the model, sets this worst case";
+  }
+  o << "\n  a search result is a lower bound on max r, not a proof; " << res.wall_s << " s\n";
+  return o.str();
+}
+
+}  // namespace asnde
