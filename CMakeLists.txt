@@ -98,6 +98,8 @@ target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
 # Benchmarks: programs that print figures (not tests).
 add_executable(bench_residual bench/bench_residual.cpp)
 target_link_libraries(bench_residual PRIVATE asnde)
+add_executable(bench_search bench/bench_search.cpp)
+target_link_libraries(bench_search PRIVATE asnde)
 
 if(ASNDE_BUILD_TESTS)
   enable_testing()

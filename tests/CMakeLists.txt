@@ -27,3 +27,7 @@ find_program(DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME torch_crosscheck
          COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/torch_crosscheck.py $<TARGET_FILE:asnde-audit>)
 set_tests_properties(torch_crosscheck PROPERTIES TIMEOUT 600)
+add_test(NAME example_search_demo
+         COMMAND $<TARGET_FILE:asnde-audit> search ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json
+                 --seed-points 2048 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-worst.json)
+set_tests_properties(example_search_demo PROPERTIES PASS_REGULAR_EXPRESSION "r_max = 1\\.2201639")

@@ -12,11 +12,13 @@ count=0
 while IFS=$'\t' read -r file path phrase; do
   [[ -z "$file" || "$file" == \#* ]] && continue
   count=$((count + 1))
-  for cmd in eval sample; do
+  for cmd in eval sample search; do
     if [[ $cmd == eval ]]; then
       "$bin" eval "$data/malformed/$file" --points "$tmp/p.csv" --out "$tmp/out" 2> "$tmp/err"
-    else
+    elif [[ $cmd == sample ]]; then
       "$bin" sample "$data/malformed/$file" --sobol 16 --out "$tmp/out" 2> "$tmp/err"
+    else
+      "$bin" search "$data/malformed/$file" --seed-points 16 --out "$tmp/out" 2> "$tmp/err"
     fi
     status=$?
     if [[ $status -ne 2 ]]; then echo "FAIL $cmd $file: exit status $status, expected 2"; fail=$((fail + 1)); fi
@@ -36,5 +38,12 @@ printf 'x1,x2,u1\n0,nan,0\n' > "$tmp/bad.csv"
 [[ $s -eq 2 ]] && grep -q 'line 2, column 2 (x2)' "$tmp/err" || { echo "FAIL csv nan: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
 "$bin" sample "$data/valid_small.json" --sobol 16 --out /nonexistent-dir/out.json 2> "$tmp/err"; s=$?
 [[ $s -eq 2 ]] || { echo "FAIL unwritable output: $s"; fail=$((fail + 1)); }
+"$bin" search "$data/valid_small.json" --start 1,2 --out "$tmp/out" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 ]] && grep -q 'expected a point of 4 values' "$tmp/err" || { echo "FAIL search --start length: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+"$bin" search "$data/valid_small.json" --start 9,0,0,0 --out "$tmp/out" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 ]] && grep -q 'outside the searched box' "$tmp/err" || { echo "FAIL search --start outside: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+"$bin" search "$data/valid_small.json" --method newton --out "$tmp/out" 2> /dev/null; s=$?
+[[ $s -eq 2 ]] || { echo "FAIL search --method: $s"; fail=$((fail + 1)); }
+[[ -e "$tmp/out" ]] && { echo "FAIL search wrote output on bad input"; fail=$((fail + 1)); }
 echo "$count malformed checkpoints checked"
 if [[ $fail -ne 0 ]]; then echo "$fail failures"; exit 1; fi
