@@ -31,3 +31,5 @@ add_test(NAME example_search_demo
          COMMAND $<TARGET_FILE:asnde-audit> search ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json
                  --seed-points 2048 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-worst.json)
 set_tests_properties(example_search_demo PROPERTIES PASS_REGULAR_EXPRESSION "r_max = 1\\.2201639")
+add_test(NAME exporter_round_trip
+         COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_exporter.py $<TARGET_FILE:asnde-audit>)
