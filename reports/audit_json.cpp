@@ -50,20 +50,26 @@ nlohmann::json box_json(const Box& b) {
 
 }  // namespace
 
-nlohmann::json sample_audit_json(const Model& model, const SampleAudit& audit) {
-  const SampleAuditConfig& c = audit.config;
+nlohmann::json document_header(const Model& model, const char* format, const char* evidence, const char* note) {
   nlohmann::json doc;
-  doc["format"] = "asnde-audit/1";
+  doc["format"] = format;
   doc["tool"] = {{"name", "asnde-audit"}, {"version", ASNDE_VERSION}};
-  doc["evidence"] = "sampled";
-  doc["note"] =
-      "Sampled statistics are evidence, not proof: no violation among the samples does not certify "
-      "S <= 0 between them.";
+  if (evidence) doc["evidence"] = evidence;
+  if (note) doc["note"] = note;
   doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
   doc["model"] = {{"state_dim", model.n},
                   {"input_dim", model.m},
                   {"metric_kind", metric_kind_name(model.metric.kind)},
                   {"lambda", model.lambda}};
+  return doc;
+}
+
+nlohmann::json sample_audit_json(const Model& model, const SampleAudit& audit) {
+  const SampleAuditConfig& c = audit.config;
+  nlohmann::json doc = document_header(
+      model, "asnde-audit/1", "sampled",
+      "Sampled statistics are evidence, not proof: no violation among the samples does not certify "
+      "S <= 0 between them.");
   doc["domain"] = {{"x", box_json(model.domain.x)},
                    {"u", box_json(model.domain.u)},
                    {"udot", box_json(model.domain.udot)}};

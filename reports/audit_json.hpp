@@ -10,6 +10,10 @@
 
 namespace asnde {
 
+/// format, tool, evidence (if given), note (if given), checkpoint and model: the
+/// head every asnde-audit document shares.
+nlohmann::json document_header(const Model& model, const char* format, const char* evidence, const char* note);
+
 /// z = (x, u, udot) split into its parts.
 nlohmann::json point_json(const Model& model, const Eigen::VectorXd& z);
 

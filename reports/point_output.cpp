@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "reports/audit_json.hpp"
 #include "sampling/csv.hpp"
 
 namespace asnde {
@@ -47,10 +48,7 @@ std::string points_csv(const Model& model, const std::vector<PointDetail>& detai
 
 nlohmann::json points_json(const Model& model, const EvalOptions& options, const std::vector<PointDetail>& details,
                            const std::vector<PointSummary>& summaries) {
-  nlohmann::json doc;
-  doc["format"] = "asnde-eval/1";
-  doc["tool"] = {{"name", "asnde-audit"}, {"version", ASNDE_VERSION}};
-  doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
+  nlohmann::json doc = document_header(model, "asnde-eval/1", nullptr, nullptr);
   doc["lambda"] = model.lambda;
   doc["settings"] = {{"drop_dMdu_udot", options.drop_dMdu_udot}};
   nlohmann::json pts = nlohmann::json::array();

@@ -9,15 +9,10 @@ namespace asnde {
 
 nlohmann::json worst_case_json(const Model& model, const SearchResult& res) {
   const SearchConfig& c = res.config;
-  nlohmann::json doc;
-  doc["format"] = "asnde-worst/1";
-  doc["tool"] = {{"name", "asnde-audit"}, {"version", ASNDE_VERSION}};
-  doc["evidence"] = "search";
-  doc["note"] =
+  nlohmann::json doc = document_header(
+      model, "asnde-worst/1", "search",
       "A local search's maximum is a lower bound on the true max of r: a larger value may exist elsewhere. "
-      "Every r here is re-evaluated at its z with the plain point evaluation.";
-  doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
-  doc["model"] = {{"state_dim", model.n}, {"input_dim", model.m}, {"lambda", model.lambda}};
+      "Every r here is re-evaluated at its z with the plain point evaluation.");
   nlohmann::json box = nlohmann::json::array();
   for (Eigen::Index k = 0; k < res.box.size(); ++k) box.push_back({res.box.lo[k], res.box.hi[k]});
   doc["box"] = box;
