@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(asnde_tests
   test_batched.cpp
   test_checkpoint.cpp
+  test_interval.cpp
   test_residual.cpp
   test_sampling.cpp
   test_search.cpp
