@@ -35,6 +35,8 @@ def main():
     ap.add_argument("--exe", default=os.path.join(HERE, "..", "build", "asnde-audit"))
     ap.add_argument("--points", type=int, default=65536)
     ap.add_argument("--out", default=TRAINED)
+    ap.add_argument("--check", action="store_true",
+                    help="write into --out, then fail unless the tables equal the committed ones")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -77,6 +79,13 @@ def main():
     with open(os.path.join(args.out, "table.md"), "w") as fh:
         fh.write("\n".join(md) + "\n")
     print("\n".join(md))
+    if args.check:
+        for name in ["table.md", "table.tex"]:
+            with open(os.path.join(args.out, name)) as a, open(os.path.join(TRAINED, name)) as b:
+                if a.read() != b.read():
+                    print(f"{name} differs from the committed examples/trained/{name}", file=sys.stderr)
+                    return 1
+        print("the committed tables reproduce")
     return 0
 
 

@@ -10,7 +10,8 @@ add_executable(asnde_tests
   test_search.cpp
 )
 target_include_directories(asnde_tests PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                               ASNDE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main)
 gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60)
 
@@ -34,3 +35,7 @@ add_test(NAME example_search_demo
 set_tests_properties(example_search_demo PROPERTIES PASS_REGULAR_EXPRESSION "r_max = 1\\.2201639")
 add_test(NAME exporter_round_trip
          COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_exporter.py $<TARGET_FILE:asnde-audit>)
+# The paper's table from the committed trained checkpoints reproduces exactly.
+add_test(NAME trained_table_reproduces
+         COMMAND ${DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/examples/make_table.py --exe $<TARGET_FILE:asnde-audit>
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/table --check)

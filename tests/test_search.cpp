@@ -158,6 +158,19 @@ TEST(Search, NeverBeatenByADenseGrid) {
   }
 }
 
+TEST(Search, NeverBeatenByADenseGridOnTrainedCheckpoints) {
+  for (const char* name : {"duffing-asnde-adaptive", "duffing-input-node", "pmsm-asnde-adaptive"}) {
+    const Model model = load_checkpoint(std::string(ASNDE_EXAMPLES_DIR) + "/trained/" + name + ".json");
+    // At least 10^5 grid points: 18^4 for Duffing (d = 4), 5^8 for the PMSM (d = 8).
+    const long per_axis = model.point_dim() == 4 ? 18 : 5;
+    const double grid = dense_grid_max(model, per_axis);
+    SearchConfig c = small_config();
+    c.threads = 2;
+    const SearchResult res = worst_case_search(model, c);
+    EXPECT_GE(res.r_max, grid - 1e-9) << name;
+  }
+}
+
 TEST(Search, SameResultForOneAndTwoWorkers) {
   testing::RandomModelSpec spec;
   const Model model = testing::random_model(spec, 8);
