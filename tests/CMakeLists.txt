@@ -5,6 +5,7 @@ add_executable(asnde_tests
   test_batched.cpp
   test_checkpoint.cpp
   test_interval.cpp
+  test_network_bounds.cpp
   test_residual.cpp
   test_sampling.cpp
   test_search.cpp
