@@ -74,6 +74,7 @@ add_library(asnde
   sampling/statistics.cpp
   verify/contraction_objective.cpp
   verify/network_bounds.cpp
+  verify/residual_bounds.cpp
   verify/worst_case.cpp
   reports/audit_json.cpp
   reports/worst_json.cpp

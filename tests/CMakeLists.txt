@@ -7,6 +7,7 @@ add_executable(asnde_tests
   test_interval.cpp
   test_network_bounds.cpp
   test_residual.cpp
+  test_residual_bounds.cpp
   test_sampling.cpp
   test_search.cpp
 )
