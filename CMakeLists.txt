@@ -72,11 +72,13 @@ add_library(asnde
   sampling/sampler.cpp
   sampling/sobol.cpp
   sampling/statistics.cpp
+  verify/branch_and_bound.cpp
   verify/contraction_objective.cpp
   verify/network_bounds.cpp
   verify/residual_bounds.cpp
   verify/worst_case.cpp
   reports/audit_json.cpp
+  reports/cert_json.cpp
   reports/worst_json.cpp
   reports/point_output.cpp
   reports/atomic_file.cpp
@@ -94,6 +96,7 @@ add_executable(asnde-audit
   cli/cmd_eval.cpp
   cli/cmd_sample.cpp
   cli/cmd_search.cpp
+  cli/cmd_verify.cpp
 )
 target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
 

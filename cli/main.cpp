@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   asnde::cli::add_eval_command(app);
   asnde::cli::add_sample_command(app);
   asnde::cli::add_search_command(app);
+  asnde::cli::add_verify_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

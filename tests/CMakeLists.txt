@@ -10,6 +10,7 @@ add_executable(asnde_tests
   test_residual_bounds.cpp
   test_sampling.cpp
   test_search.cpp
+  test_verify.cpp
 )
 target_include_directories(asnde_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -41,3 +42,7 @@ add_test(NAME exporter_round_trip
 add_test(NAME trained_table_reproduces
          COMMAND ${DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/examples/make_table.py --exe $<TARGET_FILE:asnde-audit>
                  --out ${CMAKE_CURRENT_BINARY_DIR}/table --check)
+add_test(NAME example_verify_demo
+         COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json
+                 --max-boxes 2000 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-cert.json)
+set_tests_properties(example_verify_demo PROPERTIES PASS_REGULAR_EXPRESSION "undecided 100% of the region")
