@@ -72,9 +72,13 @@ add_library(asnde
   sampling/sampler.cpp
   sampling/sobol.cpp
   sampling/statistics.cpp
+  verify/affine_bounds.cpp
+  verify/box_bounds.cpp
   verify/branch_and_bound.cpp
   verify/contraction_objective.cpp
   verify/network_bounds.cpp
+  verify/recheck.cpp
+  verify/region.cpp
   verify/residual_bounds.cpp
   verify/worst_case.cpp
   reports/audit_json.cpp
@@ -103,6 +107,8 @@ target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
 # Benchmarks: programs that print figures (not tests).
 add_executable(bench_residual bench/bench_residual.cpp)
 target_link_libraries(bench_residual PRIVATE asnde)
+add_executable(bench_verify bench/bench_verify.cpp)
+target_link_libraries(bench_verify PRIVATE asnde)
 add_executable(bench_search bench/bench_search.cpp)
 target_link_libraries(bench_search PRIVATE asnde)
 

@@ -1,19 +1,32 @@
-// asnde-audit verify CKPT --out cert.json [--boxes] [--max-boxes N] [--time-limit S]
+// asnde-audit verify CKPT --out cert.json [--region box|tube --data CSV --cells K --dilate D]
+//                       [--bounder best|affine|interval] [--boxes] [--max-boxes N] [--time-limit S]
+//                       [--state-file F --checkpoint-every S] [--resume F]
+// asnde-audit recheck CKPT cert.json
+#include <unistd.h>
+
+#include <cstdio>
 #include <iostream>
 
 #include "cli/commands.hpp"
 #include "models/checkpoint.hpp"
+#include "models/error.hpp"
 #include "reports/atomic_file.hpp"
 #include "reports/cert_json.hpp"
-#include "verify/branch_and_bound.hpp"
+#include "verify/recheck.hpp"
+#include "verify/region.hpp"
 
 namespace asnde::cli {
 
 namespace {
 struct VerifyArgs {
-  std::string checkpoint, out;
+  std::string checkpoint, out, region = "box", data, bounder = "best", resume;
+  int cells = 16, dilate = 1;
   bool boxes = false;
   VerifyConfig config;
+};
+
+struct RecheckArgs {
+  std::string checkpoint, cert, out;
 };
 }  // namespace
 
@@ -22,23 +35,83 @@ void add_verify_command(CLI::App& app) {
   VerifyConfig& c = a->config;
   CLI::App* sub = app.add_subcommand(
       "verify",
-      "Sound branch and bound over the domain box: proves S <= 0 (certified) or lambda_max(S) > 0 (violated)\n"
-      "box by box with outward-rounded interval bounds; the rest is undecided. (Bounder: plain interval\n"
-      "propagation; tighter bounders are in progress.)");
+      "Sound branch and bound: proves S <= 0 (certified) or lambda_max(S) > 0 (violated) box by box over the\n"
+      "domain box or the data's tube, with outward-rounded affine and interval bounds; the rest is undecided.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   sub->add_option("--out", a->out, "the certificate JSON (asnde-cert/1) to write")->required();
-  sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds");
+  sub->add_option("--region", a->region, "box (the domain box, default) or tube (cells the data visits)")
+      ->check(CLI::IsMember({"box", "tube"}));
+  sub->add_option("--data", a->data, "--region tube: CSV of observed points (columns x1..xn, u1..um)");
+  sub->add_option("--cells", a->cells, "--region tube: grid cells per (x, u) axis (default 16)");
+  sub->add_option("--dilate", a->dilate, "--region tube: dilation in cells (default 1)");
+  sub->add_option("--bounder", a->bounder,
+                  "best (affine, then interval where undecided; default), affine, or interval")
+      ->check(CLI::IsMember({"best", "affine", "interval"}));
+  sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
   sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)");
   sub->add_option("--time-limit", c.time_limit, "wall-clock limit in seconds, 0 = none (default 60)");
   sub->add_option("--min-width", c.min_width, "smallest relative box width that is still split (default 1e-6)");
   sub->add_option("--threads", c.threads, "OpenMP threads (default: all); results do not depend on it")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--state-file", c.state_file, "write the frontier here (every --checkpoint-every s and at the end)");
+  sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)");
+  sub->add_option("--resume", a->resume, "continue the run whose --state-file this is (same checkpoint)");
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);
-    const VerifyResult res = verify_region(model, model.domain.joint(), a->config);
+    a->config.bounder = *parse_bounder(a->bounder);
+    if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
+    const bool tty = ::isatty(STDERR_FILENO) == 1;
+    if (tty)
+      a->config.progress = [](const VerifyProgress& p) {
+        std::fprintf(stderr, "\r%zu boxes, %zu queued: certified %.3f%%, violated %.3f%%, undecided %.3f%% (%.0f s)   ",
+                     p.boxes, p.queued, 100 * p.certified, 100 * p.violated, 100 * p.undecided, p.elapsed_s);
+        std::fflush(stderr);
+      };
+    VerifyResult res;
+    if (!a->resume.empty()) {
+      res = resume_verify(model, a->resume, a->config);
+    } else {
+      Region region = box_region(model);
+      if (a->region == "tube") {
+        if (a->data.empty())
+          throw InputError("--data", "", "--region tube needs the observed points", "add --data DATA.csv");
+        TubeStats st;
+        region = tube_region(model, read_points_csv(a->data, model.n, model.m), a->cells, a->dilate, &st);
+        region.data_file = a->data;
+        if (region.cells.empty())
+          throw InputError(a->data, "", "no observed point lies in the domain box (" + std::to_string(st.outside) +
+                                            " outside)", "check the CSV's columns and the checkpoint's domain");
+        std::cerr << "tube: " << st.points << " points (" << st.outside << " outside the domain), " << st.marked_cells
+                  << " cells visited, " << st.cells << " after dilation by " << a->dilate << " = "
+                  << 100 * region.volume_fraction_of_domain << "% of the domain\n";
+      } else if (!a->data.empty()) {
+        throw InputError("--data", "", "--data is only read with --region tube", "add --region tube or drop --data");
+      }
+      res = verify(model, region, a->config);
+    }
+    if (tty) std::fprintf(stderr, "\r\033[K");
     write_file_atomic(a->out, cert_json(model, res, a->boxes).dump(1) + "\n");
     std::cerr << cert_summary(model, res) << "  wrote " << a->out << "\n";
+  });
+}
+
+void add_recheck_command(CLI::App& app) {
+  auto a = std::make_shared<RecheckArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "recheck",
+      "Re-verifies every box of a certificate written with --boxes, independently of the run that made it:\n"
+      "each certified / violated verdict is bounded again, boxes must lie in the domain and not overlap.\n"
+      "Exit status 0 when every verdict is confirmed, 1 when any is not.");
+  sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
+  sub->add_option("certificate", a->cert, "asnde-cert/1 JSON written by verify --boxes")->required();
+  sub->add_option("--out", a->out, "write the recheck's findings as JSON");
+  sub->callback([a] {
+    const Model model = load_checkpoint(a->checkpoint);
+    const RecheckResult r = recheck_certificate(model, a->cert);
+    if (!a->out.empty()) write_file_atomic(a->out, recheck_json(r).dump(1) + "\n");
+    std::cout << recheck_summary(r);
+    if (!r.confirmed) throw CheckFailed("the certificate was not confirmed");
   });
 }
 

@@ -12,6 +12,7 @@ void add_eval_command(CLI::App& app);
 void add_sample_command(CLI::App& app);
 void add_search_command(CLI::App& app);
 void add_verify_command(CLI::App& app);
+void add_recheck_command(CLI::App& app);
 
 /// A progress line on stderr, only when stderr is a terminal.
 class Progress {

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   asnde::cli::add_sample_command(app);
   asnde::cli::add_search_command(app);
   asnde::cli::add_verify_command(app);
+  asnde::cli::add_recheck_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -49,6 +50,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return asnde::kExitBadInput;
+  } catch (const asnde::CheckFailed& e) {
+    std::cerr << "check failed: " << e.what() << "\n";
+    return asnde::kExitCheckFailed;
   } catch (const asnde::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return asnde::kExitBadInput;

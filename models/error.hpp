@@ -27,6 +27,12 @@ class InputError : public std::runtime_error {
   std::string file_, where_, problem_, fix_;
 };
 
+/// A check the user asked for did not pass (exit status 1; the output is complete).
+class CheckFailed : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// A broken invariant inside the toolkit.
 class InternalError : public std::logic_error {
  public:

@@ -1,4 +1,5 @@
 #include "models/residual.hpp"
+#include "models/residual_impl.hpp"
 
 #include "models/batched_residual.hpp"
 #include "models/dual.hpp"
@@ -20,44 +21,6 @@ PointDetail ResidualEvaluator::detail(const double* z) const {
   const int n = model_.n, m = model_.m;
   return detail(Eigen::Map<const Eigen::VectorXd>(z, n), Eigen::Map<const Eigen::VectorXd>(z + n, m),
                 Eigen::Map<const Eigen::VectorXd>(z + n + m, m));
-}
-
-template <class Scalar>
-void assemble_residual(const Model& model, const EvalOptions& options, const Vec<Scalar>& x, const Vec<Scalar>& u,
-                       const Vec<Scalar>& udot, ResidualParts<Scalar>& d) {
-  const int n = model.n, m = model.m;
-  const VectorField& vf = model.f;
-
-  // f, A, B: the prior plus the network's Jacobian over the inputs it reads.
-  d.f = vf.A0.cast<Scalar>() * x + vf.B0.cast<Scalar>() * u + vf.c.cast<Scalar>();
-  d.A = vf.A0.cast<Scalar>();
-  d.B = vf.B0.cast<Scalar>();
-  if (!vf.net.empty()) {
-    Vec<Scalar> y;
-    Mat<Scalar> J;
-    vf.net.value_and_jacobian<Scalar>(network_input<Scalar>(vf.net, x, u), y, J);
-    d.f += y;
-    d.A += J.leftCols(n);
-    if (vf.net.reads_u()) d.B += J.rightCols(m);
-  }
-
-  // M and its partial derivatives along each coordinate of (x, u).
-  std::vector<Mat<Scalar>> dM;
-  model.metric.forward<Scalar>(x, u, Mat<Scalar>::Identity(n + m, n + m), d.M, dM);
-  d.dM_dx.assign(dM.begin(), dM.begin() + n);
-  d.dM_du.assign(dM.begin() + n, dM.end());
-
-  d.Mdot = Mat<Scalar>::Zero(n, n);
-  if (model.metric.is_network()) {
-    for (int i = 0; i < n; ++i) d.Mdot += d.dM_dx[i] * d.f[i];
-    if (!options.drop_dMdu_udot)
-      for (int j = 0; j < m; ++j) d.Mdot += d.dM_du[j] * udot[j];
-  }
-  const Mat<Scalar> MA = d.M * d.A;
-  d.T = d.Mdot + MA.transpose() + MA;
-  // Exact arithmetic gives a symmetric T; average away rounding asymmetry.
-  d.T = (Scalar(0.5) * (d.T + d.T.transpose())).eval();
-  d.S = d.T + Scalar(2.0 * model.lambda) * d.M;
 }
 
 template void assemble_residual<double>(const Model&, const EvalOptions&, const Vec<double>&, const Vec<double>&,

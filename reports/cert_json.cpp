@@ -1,5 +1,6 @@
 #include "reports/cert_json.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "reports/audit_json.hpp"
@@ -7,26 +8,56 @@
 
 namespace asnde {
 
+namespace {
+nlohmann::json bound_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json constants_json(const BoxBounds& b) {
+  return {{"r_upper_bound", bound_or_null(b.r_upper)},
+          {"metric_eig_min_lower", bound_or_null(b.metric_eig_min_lower)},
+          {"metric_eig_max_upper", bound_or_null(b.metric_eig_max_upper)},
+          {"b_u_upper", bound_or_null(b.b_u_upper)},
+          {"b_w_upper", bound_or_null(b.b_w_upper)}};
+}
+}  // namespace
+
 nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_boxes) {
   const VerifyConfig& c = res.config;
   nlohmann::json doc = document_header(
       model, "asnde-cert/1", "proof",
-      "certified boxes are proven (outward-rounded interval bounds): S <= 0 at every real point of each; violated "
-      "boxes are proven to have lambda_max(S) > 0 at every point; undecided boxes are neither.");
-  nlohmann::json region = nlohmann::json::array();
-  for (Eigen::Index k = 0; k < res.region.size(); ++k) region.push_back({res.region.lo[k], res.region.hi[k]});
-  doc["region"] = {{"kind", "box"}, {"box", region}, {"volume_fraction_of_domain", 1.0}};
-  doc["settings"] = {{"bounder", "interval (midpoint-radius IBP)"},
+      "certified boxes are proven (outward-rounded affine and interval bounds, rounding and libm error included): "
+      "S <= 0 at every real point of each; violated boxes are proven to have lambda_max(S) > 0 at every point; "
+      "undecided boxes are neither. Fractions are of the region's volume over (x, u, udot).");
+  const Region& reg = res.region;
+  nlohmann::json domain = nlohmann::json::array();
+  for (Eigen::Index k = 0; k < reg.domain.size(); ++k) domain.push_back({reg.domain.lo[k], reg.domain.hi[k]});
+  nlohmann::json region = {{"kind", reg.kind},
+                           {"domain", domain},
+                           {"cells", reg.cells.size()},
+                           {"volume_fraction_of_domain", reg.volume_fraction_of_domain}};
+  if (reg.kind == "tube") {
+    region["data"] = reg.data_file;
+    region["cells_per_axis"] = reg.cells_per_axis;
+    region["dilate"] = reg.dilate;
+  }
+  doc["region"] = region;
+  doc["settings"] = {{"bounder", bounder_name(c.bounder)},
                      {"max_boxes", c.max_boxes},
                      {"time_limit_s", c.time_limit},
                      {"min_width", c.min_width},
                      {"batch", c.batch},
                      {"threads", res.threads},
-                     {"drop_dMdu_udot", c.drop_dMdu_udot}};
+                     {"drop_dMdu_udot", c.drop_dMdu_udot},
+                     {"resumed", res.resumed}};
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;
-  doc["r_upper_bound"] = res.r_upper_bound;
+  doc["r_upper_bound"] = bound_or_null(res.r_upper_bound);
+  const BoxBounds& rb = res.region_bounds;
+  doc["metric_eig_min_lower"] = bound_or_null(rb.metric_eig_min_lower);
+  doc["metric_eig_max_upper"] = bound_or_null(rb.metric_eig_max_upper);
+  doc["b_u_upper"] = bound_or_null(rb.b_u_upper);
+  doc["b_w_upper"] = bound_or_null(rb.b_w_upper);
+  doc["certified_set"] = res.certified_fraction > 0 ? constants_json(res.certified_bounds) : nlohmann::json(nullptr);
   if (res.have_counterexample) {
     nlohmann::json ce = point_json(model, res.counterexample);
     ce["r_lower_bound"] = res.counterexample_r_lower;
@@ -35,6 +66,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
     doc["counterexample"] = nullptr;
   }
   doc["boxes_bounded"] = res.boxes;
+  doc["boxes_decided_by"] = {{"affine", res.decided_by_affine}, {"interval", res.decided_by_interval}};
   doc["leaves"] = res.leaves.size();
   doc["stop_reason"] = res.stop_reason;
   doc["wall_time_s"] = res.wall_s;
@@ -44,8 +76,8 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
       boxes.push_back({{"lo", vector_json(l.lo)},
                        {"hi", vector_json(l.hi)},
                        {"verdict", verdict_name(l.verdict)},
-                       {"r_lower", l.r_lower},
-                       {"r_upper", l.r_upper}});
+                       {"r_lower", bound_or_null(l.bounds.r_lower)},
+                       {"r_upper", bound_or_null(l.bounds.r_upper)}});
     doc["boxes"] = boxes;
   }
   return doc;
@@ -57,7 +89,8 @@ std::string cert_summary(const Model& model, const VerifyResult& res) {
   o << model.name << ": verified " << res.boxes << " boxes (" << res.stop_reason << ", " << res.wall_s << " s)\n"
     << "  certified " << 100 * res.certified_fraction << "%, violated " << 100 * res.violated_fraction
     << "%, undecided " << 100 * res.undecided_fraction << "% of the region\n"
-    << "  proven: lambda_max(S) <= " << format_double(res.r_upper_bound) << " on the region";
+    << "  proven: lambda_max(S) <= " << format_double(res.r_upper_bound) << " on the region ("
+    << res.region.kind << ", " << 100 * res.region.volume_fraction_of_domain << "% of the domain)";
   if (res.have_counterexample) o << "; a point with r >= " << format_double(res.counterexample_r_lower) << " (proven)";
   o << "\n";
   return o.str();

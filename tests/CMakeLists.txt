@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 add_executable(asnde_tests
+  test_affine_bounds.cpp
   test_batched.cpp
   test_checkpoint.cpp
   test_interval.cpp

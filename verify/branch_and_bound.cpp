@@ -5,10 +5,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <queue>
+#include <sstream>
 
 #include "models/error.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/residual_bounds.hpp"
 
 namespace asnde {
@@ -22,62 +26,255 @@ const char* verdict_name(Verdict v) {
   return "?";
 }
 
+std::optional<QueueOrder> parse_queue_order(const std::string& name) {
+  if (name == "volume") return QueueOrder::kVolume;
+  if (name == "worst") return QueueOrder::kWorst;
+  return std::nullopt;
+}
+
+const char* queue_order_name(QueueOrder o) { return o == QueueOrder::kVolume ? "volume" : "worst"; }
+
+Region box_region(const Model& model) {
+  Region r;
+  r.domain = model.domain.joint();
+  r.cells = {r.domain};
+  return r;
+}
+
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct Node {
   Eigen::VectorXd lo, hi;
   double priority;     // the parent's upper bound: the worst boxes first
   std::uint64_t id;    // creation order, to break ties deterministically
   double volume;
+  BoxBounds parent;    // the parent's bounds (hold on this box too)
 };
 
+// The queue order: `worst` takes the largest proven upper bound first (it drives
+// r_upper_bound down fastest); `volume` the largest box first (it decides the most
+// volume per box bounded). Ties by creation order.
 struct NodeOrder {
+  QueueOrder order = QueueOrder::kVolume;
   bool operator()(const Node& a, const Node& b) const {
+    if (order == QueueOrder::kVolume && a.volume != b.volume) return a.volume < b.volume;
     if (a.priority != b.priority) return a.priority < b.priority;
     return a.id > b.id;
   }
 };
 
 struct Outcome {
-  double r_lower = 0, r_upper = 0;
+  BoxBounds b;
+  int decided_by = 0;
+  Eigen::VectorXd score;
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
 };
 
-// The splitter: the axis of largest width relative to the region's.
-int split_axis(const Node& b, const Box& region) {
+bool decided(const BoxBounds& b) { return b.r_upper <= 0 || b.r_lower > 0; }
+
+// The splitter: the splittable axis of largest score (or, without scores, of
+// largest width relative to the domain's).
+int split_axis(const Node& b, const Box& domain, const Eigen::VectorXd& score, double min_width) {
   int best = -1;
-  double widest = 0;
+  double top = -1;
   for (Eigen::Index k = 0; k < b.lo.size(); ++k) {
-    const double W = region.hi[k] - region.lo[k];
+    const double W = domain.hi[k] - domain.lo[k];
     if (!(W > 0)) continue;
     const double w = (b.hi[k] - b.lo[k]) / W;
-    if (w > widest) widest = w, best = static_cast<int>(k);
+    if (!(w > min_width)) continue;
+    const double s = score.size() == b.lo.size() ? score[k] : w;
+    if (s > top) top = s, best = static_cast<int>(k);
   }
   return best;
 }
 
-}  // namespace
+// Serialization of the state between rounds. Doubles are written with 17
+// significant digits (exact round trip); infinities as strings.
+nlohmann::json num(double v) {
+  if (std::isfinite(v)) return v;
+  return v > 0 ? "inf" : (v < 0 ? "-inf" : "nan");
+}
+double num(const nlohmann::json& j) {
+  if (j.is_number()) return j.get<double>();
+  const std::string s = j.get<std::string>();
+  return s == "inf" ? kInf : s == "-inf" ? -kInf : std::numeric_limits<double>::quiet_NaN();
+}
+nlohmann::json vec(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
+}
+Eigen::VectorXd vec(const nlohmann::json& j) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+  for (std::size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = num(j[i]);
+  return v;
+}
+nlohmann::json bounds_json(const BoxBounds& b) {
+  return nlohmann::json::array({num(b.r_lower), num(b.r_upper), num(b.metric_eig_min_lower),
+                                num(b.metric_eig_max_upper), num(b.b_u_upper), num(b.b_w_upper)});
+}
+BoxBounds bounds_from(const nlohmann::json& j) {
+  BoxBounds b;
+  b.r_lower = num(j[0]);
+  b.r_upper = num(j[1]);
+  b.metric_eig_min_lower = num(j[2]);
+  b.metric_eig_max_upper = num(j[3]);
+  b.b_u_upper = num(j[4]);
+  b.b_w_upper = num(j[5]);
+  return b;
+}
 
-VerifyResult verify_region(const Model& model, const Box& region, const VerifyConfig& cfg) {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-  if (region.size() != model.point_dim()) throw InternalError("verify_region: region of the wrong dimension");
-  if (!(cfg.min_width > 0)) throw InputError("--min-width", "", "expected a width > 0");
-  const EvalOptions opts{cfg.drop_dMdu_udot};
-  VerifyResult res;
-  res.config = cfg;
-  res.region = region;
-  res.threads = cfg.threads > 0 ? cfg.threads : omp_get_max_threads();
-  res.r_upper_bound = -std::numeric_limits<double>::infinity();
-
+// The loop's state.
+struct State {
+  explicit State(QueueOrder order) : queue(NodeOrder{order}) {}
   std::priority_queue<Node, std::vector<Node>, NodeOrder> queue;
   std::uint64_t next_id = 0;
-  queue.push({region.lo, region.hi, std::numeric_limits<double>::infinity(), next_id++, 1.0});
-  res.stop_reason = "complete";
+  VerifyResult res;
+  double certified = 0, violated = 0;  // running volume sums, for progress
+};
 
-  while (!queue.empty()) {
+void write_state(const State& s, const Model& model, const std::string& path) {
+  nlohmann::json j;
+  j["format"] = "asnde-verify-state/1";
+  j["checkpoint_sha256"] = model.sha256;
+  const VerifyConfig& c = s.res.config;
+  j["settings"] = {{"min_width", c.min_width}, {"batch", c.batch}, {"drop_dMdu_udot", c.drop_dMdu_udot},
+                   {"bounder", bounder_name(c.bounder)}, {"order", queue_order_name(c.order)}};
+  const Region& r = s.res.region;
+  nlohmann::json cells = nlohmann::json::array();
+  for (const Box& b : r.cells) cells.push_back({vec(b.lo), vec(b.hi)});
+  j["region"] = {{"kind", r.kind}, {"cells", cells}, {"domain", {vec(r.domain.lo), vec(r.domain.hi)}},
+                 {"volume_fraction_of_domain", r.volume_fraction_of_domain}, {"data_file", r.data_file},
+                 {"cells_per_axis", r.cells_per_axis}, {"dilate", r.dilate}};
+  j["next_id"] = s.next_id;
+  j["boxes"] = s.res.boxes;
+  j["decided_by"] = {s.res.decided_by_affine, s.res.decided_by_interval};
+  j["counterexample"] = s.res.have_counterexample
+                            ? nlohmann::json{{"z", vec(s.res.counterexample)}, {"r", num(s.res.counterexample_r_lower)}}
+                            : nlohmann::json(nullptr);
+  nlohmann::json leaves = nlohmann::json::array();
+  for (const LeafBox& l : s.res.leaves)
+    leaves.push_back({vec(l.lo), vec(l.hi), static_cast<int>(l.verdict), bounds_json(l.bounds), num(l.volume)});
+  j["leaves"] = leaves;
+  auto q = s.queue;  // a copy, drained in order
+  nlohmann::json nodes = nlohmann::json::array();
+  for (; !q.empty(); q.pop()) {
+    const Node& n = q.top();
+    nodes.push_back({vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent)});
+  }
+  j["queue"] = nodes;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump() << "\n";
+    if (!out) throw InputError(path, "", "cannot write the verifier's state file", "check the directory exists and is writable");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw InputError(path, "", "cannot replace the verifier's state file", "check the directory is writable");
+}
+
+State read_state(const Model& model, const std::string& path, const VerifyConfig& cfg) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open the verifier's state file", "give the file --state-file wrote");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    throw InputError(path, "", std::string("not a verifier state file: ") + e.what(), "give the file --state-file wrote");
+  }
+  if (j.value("format", "") != "asnde-verify-state/1")
+    throw InputError(path, "/format", "expected \"asnde-verify-state/1\"", "give the file --state-file wrote");
+  if (j.value("checkpoint_sha256", "") != model.sha256)
+    throw InputError(path, "/checkpoint_sha256", "the state was written for another checkpoint",
+                     "resume with the checkpoint the run started with");
+  const auto order = j.contains("settings") && j["settings"].is_object()
+                         ? parse_queue_order(j["settings"].value("order", ""))
+                         : std::nullopt;
+  if (!order) throw InputError(path, "/settings/order", "expected volume or worst", "give the file --state-file wrote");
+  State s(*order);
+  try {
+    VerifyConfig& c = s.res.config;
+    c.order = *order;
+    c = cfg;
+    c.min_width = j["settings"]["min_width"].get<double>();
+    c.batch = j["settings"]["batch"].get<std::size_t>();
+    c.drop_dMdu_udot = j["settings"]["drop_dMdu_udot"].get<bool>();
+    c.bounder = *parse_bounder(j["settings"]["bounder"].get<std::string>());
+    const auto& r = j["region"];
+    Region& reg = s.res.region;
+    reg.kind = r["kind"].get<std::string>();
+    for (const auto& b : r["cells"]) reg.cells.push_back({vec(b[0]), vec(b[1])});
+    reg.domain = {vec(r["domain"][0]), vec(r["domain"][1])};
+    reg.volume_fraction_of_domain = r["volume_fraction_of_domain"].get<double>();
+    reg.data_file = r["data_file"].get<std::string>();
+    reg.cells_per_axis = r["cells_per_axis"].get<int>();
+    reg.dilate = r["dilate"].get<int>();
+    s.next_id = j["next_id"].get<std::uint64_t>();
+    s.res.boxes = j["boxes"].get<std::size_t>();
+    s.res.decided_by_affine = j["decided_by"][0].get<std::size_t>();
+    s.res.decided_by_interval = j["decided_by"][1].get<std::size_t>();
+    if (!j["counterexample"].is_null()) {
+      s.res.have_counterexample = true;
+      s.res.counterexample = vec(j["counterexample"]["z"]);
+      s.res.counterexample_r_lower = num(j["counterexample"]["r"]);
+    }
+    for (const auto& l : j["leaves"]) {
+      s.res.leaves.push_back({vec(l[0]), vec(l[1]), static_cast<Verdict>(l[2].get<int>()), bounds_from(l[3]), num(l[4])});
+      const LeafBox& leaf = s.res.leaves.back();
+      if (leaf.verdict == Verdict::kCertified) s.certified += leaf.volume;
+      if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
+    }
+    for (const auto& n : j["queue"])
+      s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5])});
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path, "", std::string("damaged verifier state file: ") + e.what(),
+                     "start the run again without --resume");
+  }
+  s.res.resumed = true;
+  return s;
+}
+
+double box_volume(const Box& b) {
+  double v = 1;
+  for (Eigen::Index k = 0; k < b.size(); ++k) v *= b.hi[k] - b.lo[k];
+  return v;
+}
+
+void accumulate(BoxBounds& into, const BoxBounds& b) {
+  into.r_upper = std::max(into.r_upper, b.r_upper);
+  into.r_lower = std::min(into.r_lower, b.r_lower);
+  into.metric_eig_min_lower = std::min(into.metric_eig_min_lower, b.metric_eig_min_lower);
+  into.metric_eig_max_upper = std::max(into.metric_eig_max_upper, b.metric_eig_max_upper);
+  into.b_u_upper = std::max(into.b_u_upper, b.b_u_upper);
+  into.b_w_upper = std::max(into.b_w_upper, b.b_w_upper);
+}
+
+BoxBounds empty_accumulator() {
+  BoxBounds b;
+  b.r_upper = -kInf;
+  b.r_lower = kInf;
+  b.metric_eig_min_lower = kInf;
+  b.metric_eig_max_upper = -kInf;
+  b.b_u_upper = -kInf;
+  b.b_w_upper = -kInf;
+  return b;
+}
+
+VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  VerifyResult& res = s.res;
+  const VerifyConfig& c = res.config;
+  const EvalOptions opts{c.drop_dMdu_udot};
+  res.threads = cfg.threads > 0 ? cfg.threads : omp_get_max_threads();
+  res.stop_reason = "complete";
+  double last_write = 0;
+
+  while (!s.queue.empty()) {
     if (res.boxes >= cfg.max_boxes) {
       res.stop_reason = "max_boxes";
       break;
@@ -87,24 +284,22 @@ VerifyResult verify_region(const Model& model, const Box& region, const VerifyCo
       break;
     }
     std::vector<Node> batch;
-    while (!queue.empty() && batch.size() < cfg.batch && res.boxes + batch.size() < cfg.max_boxes) {
-      batch.push_back(queue.top());
-      queue.pop();
+    while (!s.queue.empty() && batch.size() < c.batch && res.boxes + batch.size() < cfg.max_boxes) {
+      batch.push_back(s.queue.top());
+      s.queue.pop();
     }
     std::vector<Outcome> out(batch.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(res.threads)
     for (long i = 0; i < static_cast<long>(batch.size()); ++i) {
       const Node& b = batch[static_cast<std::size_t>(i)];
       Outcome& o = out[static_cast<std::size_t>(i)];
-      const ResidualEnclosure e = enclose_residual(model, b.lo, b.hi, opts);
-      o.r_lower = e.r_lower;
-      o.r_upper = e.r_upper;
-      if (o.r_upper > 0 && o.r_lower <= 0) {
+      o.b = tightest(bound_box(model, b.lo, b.hi, c.bounder, opts, &o.decided_by, &o.score), b.parent);
+      if (o.b.r_upper > 0 && o.b.r_lower <= 0) {
         // A counterexample, proven at one point: the centre as a degenerate box.
         o.centre = 0.5 * (b.lo + b.hi);
-        const ResidualEnclosure c = enclose_residual(model, o.centre, o.centre, opts);
-        o.centre_violates = c.r_lower > 0;
-        o.centre_r_lower = c.r_lower;
+        const ResidualEnclosure e = enclose_residual(model, o.centre, o.centre, opts);
+        o.centre_violates = e.r_lower > 0;
+        o.centre_r_lower = e.r_lower;
       }
     }
     res.boxes += batch.size();
@@ -117,41 +312,128 @@ VerifyResult verify_region(const Model& model, const Box& region, const VerifyCo
         res.counterexample_r_lower = o.centre_r_lower;
       }
       Verdict v = Verdict::kUndecided;
-      if (o.r_upper <= 0)
+      if (o.b.r_upper <= 0)
         v = Verdict::kCertified;
-      else if (o.r_lower > 0)
+      else if (o.b.r_lower > 0)
         v = Verdict::kViolated;
-      const int axis = v == Verdict::kUndecided ? split_axis(b, region) : -1;
-      const bool splittable =
-          axis >= 0 && (b.hi[axis] - b.lo[axis]) > cfg.min_width * (region.hi[axis] - region.lo[axis]);
-      if (v != Verdict::kUndecided || !splittable) {
-        res.leaves.push_back({b.lo, b.hi, v, o.r_lower, o.r_upper, b.volume});
+      if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
+      const int axis = v == Verdict::kUndecided ? split_axis(b, res.region.domain, o.score, c.min_width) : -1;
+      if (axis < 0) {
+        res.leaves.push_back({b.lo, b.hi, v, o.b, b.volume});
+        if (v == Verdict::kCertified) s.certified += b.volume;
+        if (v == Verdict::kViolated) s.violated += b.volume;
         continue;
       }
       const double mid = 0.5 * (b.lo[axis] + b.hi[axis]);
-      Node left{b.lo, b.hi, o.r_upper, next_id++, 0.5 * b.volume};
-      Node right{b.lo, b.hi, o.r_upper, next_id++, 0.5 * b.volume};
+      Node left{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b};
+      Node right{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b};
       left.hi[axis] = mid;
       right.lo[axis] = mid;
-      queue.push(left);
-      queue.push(right);
+      s.queue.push(left);
+      s.queue.push(right);
+    }
+    if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
+      write_state(s, model, c.state_file);
+      last_write = elapsed();
+    }
+    if (cfg.progress) {
+      VerifyProgress p;
+      p.boxes = res.boxes;
+      p.queued = s.queue.size();
+      p.certified = s.certified;
+      p.violated = s.violated;
+      p.undecided = 1 - p.certified - p.violated;
+      p.elapsed_s = elapsed();
+      cfg.progress(p);
     }
   }
-  // Whatever is left in the queue is undecided; its bound is its parent's.
-  while (!queue.empty()) {
-    const Node& b = queue.top();
-    res.leaves.push_back({b.lo, b.hi, Verdict::kUndecided, -std::numeric_limits<double>::infinity(), b.priority,
-                          b.volume});
-    queue.pop();
+  if (!c.state_file.empty()) write_state(s, model, c.state_file);  // where it stopped: resumable
+  // Whatever is left in the queue is undecided; its bounds are its parent's.
+  std::vector<LeafBox> leaves = res.leaves;
+  for (auto q = s.queue; !q.empty(); q.pop()) {
+    const Node& b = q.top();
+    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume});
   }
+  res.leaves = std::move(leaves);
+  res.certified_fraction = res.violated_fraction = res.undecided_fraction = 0;
+  res.region_bounds = empty_accumulator();
+  res.certified_bounds = empty_accumulator();
   for (const LeafBox& l : res.leaves) {
     (l.verdict == Verdict::kCertified  ? res.certified_fraction
      : l.verdict == Verdict::kViolated ? res.violated_fraction
                                        : res.undecided_fraction) += l.volume;
-    res.r_upper_bound = std::max(res.r_upper_bound, l.r_upper);
+    accumulate(res.region_bounds, l.bounds);
+    if (l.verdict == Verdict::kCertified) accumulate(res.certified_bounds, l.bounds);
   }
+  res.r_upper_bound = res.region_bounds.r_upper;
   res.wall_s = elapsed();
   return res;
+}
+
+}  // namespace
+
+BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Bounder bounder,
+                    EvalOptions options, int* decided_by, Eigen::VectorXd* split_score) {
+  int by = 0;
+  BoxBounds b;
+  const bool use_affine = bounder != Bounder::kInterval && affine_supported(model);
+  if (use_affine) {
+    const ResidualParts<Affine> p = affine_residual(model, lo, hi, options);
+    b = affine_box_bounds_from(model, p);
+    if (decided(b)) by = 1;
+    if (split_score) {
+      // width x sensitivity: |coefficient| of each symbol in S, plus the remainder
+      // shared among the (x, u) coordinates by relative width (it shrinks when they
+      // are split, not when udot is).
+      const Eigen::Index d = lo.size();
+      Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+      double rem = 0;
+      for (Eigen::Index i = 0; i < p.S.rows(); ++i)
+        for (Eigen::Index j = i; j < p.S.cols(); ++j) {
+          for (Eigen::Index k = 0; k < d; ++k) s[k] += std::fabs(p.S(i, j).a[k]);
+          rem += p.S(i, j).e;
+        }
+      const Eigen::Index nu = model.n + model.m;
+      double wsum = 0;
+      for (Eigen::Index k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
+      if (wsum > 0)
+        for (Eigen::Index k = 0; k < nu; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
+      *split_score = std::isfinite(s.sum()) ? s : Eigen::VectorXd();
+    }
+  }
+  if (!use_affine || (bounder == Bounder::kBest && by == 0)) {
+    b = use_affine ? tightest(b, interval_box_bounds(model, lo, hi, options)) : interval_box_bounds(model, lo, hi, options);
+    if (by == 0 && decided(b)) by = 2;
+  }
+  if (decided_by) *decided_by = by;
+  return b;
+}
+
+VerifyResult verify(const Model& model, const Region& region, const VerifyConfig& cfg) {
+  if (!(cfg.min_width > 0)) throw InputError("--min-width", "", "expected a width > 0");
+  State s(cfg.order);
+  s.res.config = cfg;
+  s.res.region = region;
+  double total = 0;
+  for (const Box& b : region.cells) {
+    if (b.size() != model.point_dim()) throw InternalError("verify: a region cell of the wrong dimension");
+    total += box_volume(b);
+  }
+  for (const Box& b : region.cells)
+    s.queue.push({b.lo, b.hi, kInf, s.next_id++, total > 0 ? box_volume(b) / total : 1.0 / region.cells.size(), {}});
+  return run(model, s, cfg);
+}
+
+VerifyResult resume_verify(const Model& model, const std::string& state_file, const VerifyConfig& cfg) {
+  State s = read_state(model, state_file, cfg);
+  s.res.config.state_file = cfg.state_file.empty() ? state_file : cfg.state_file;
+  return run(model, s, cfg);
+}
+
+VerifyResult verify_region(const Model& model, const Box& box, const VerifyConfig& config) {
+  Region r = box_region(model);
+  r.cells = {box};
+  return verify(model, r, config);
 }
 
 }  // namespace asnde

@@ -1,37 +1,73 @@
 #pragma once
-// Branch and bound over a box of z = (x, u, udot): proves, box by box, S <= 0
-// everywhere in the box (certified), lambda_max(S) > 0 everywhere in the box
-// (violated), or neither within the budget (undecided).
+// Branch and bound over a region of z = (x, u, udot) (a box, or a union of
+// cells): proves, box by box, S <= 0 everywhere in the box (certified),
+// lambda_max(S) > 0 everywhere in the box (violated), or neither within the
+// budget (undecided).
 //
-// Small strategy pieces (after IBEX's bisector / cell buffer): the bounder
-// (residual_bounds.hpp, plain interval propagation for now), the splitter
-// (the coordinate of largest width relative to the region's), and the queue
-// order (largest proven upper bound first, ties by creation order). Work proceeds
-// in rounds: the next batch of boxes is taken from the queue, bounded in parallel,
-// and the outcomes are applied serially in batch order, so the result is
-// identical for any thread count. A box whose centre is a proven violation
-// (an interval evaluation at that single point with a positive lower bound) is
-// never certified; the best such point is the reported counterexample.
+// Small strategy pieces (after IBEX's bisector / cell buffer):
+//  * the bounder (box_bounds.hpp): affine forms (affine_bounds.hpp), plain
+//    interval propagation (residual_bounds.hpp), or the best of both per box;
+//  * the splitter: the coordinate with the largest width x sensitivity, read off
+//    the affine form of S (its coefficient of a symbol is the half-width times the
+//    partial derivative), the nonlinear remainder shared among the (x, u)
+//    coordinates by relative width; with the interval bounder alone, the widest
+//    coordinate relative to the domain;
+//  * the queue order: the largest box first (default), or the largest proven
+//    upper bound first; ties by creation order.
+// Work proceeds in rounds: the next batch of boxes is taken from the queue,
+// bounded in parallel, and the outcomes are applied serially in batch order, so
+// the result is identical for any thread count. A box whose centre is a proven
+// violation (an interval evaluation at that single point with a positive lower
+// bound) is never certified; the best such point is the reported counterexample.
+// The state between rounds (queue, leaves, counters) can be written to a file and
+// resumed from, which reaches the same result as an uninterrupted run.
 //
 // Soundness: a verdict rests only on the outward-rounded enclosures; floating-
 // point sampling never certifies anything.
 #include <Eigen/Dense>
 
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "models/checkpoint.hpp"
 #include "models/residual.hpp"
+#include "verify/box_bounds.hpp"
 
 namespace asnde {
+
+/// What is verified: a union of boxes over z (cells that do not overlap).
+struct Region {
+  std::string kind = "box";   ///< "box" or "tube"
+  std::vector<Box> cells;     ///< the boxes, disjoint up to their faces
+  Box domain;                 ///< the checkpoint's domain box (for relative widths)
+  double volume_fraction_of_domain = 1;
+  // tube settings, for the record
+  std::string data_file;
+  int cells_per_axis = 0, dilate = 0;
+};
+
+/// The domain box as a region.
+Region box_region(const Model& model);
+
+struct VerifyProgress {
+  std::size_t boxes = 0, queued = 0;
+  double certified = 0, violated = 0, undecided = 0, elapsed_s = 0;
+};
+
+enum class QueueOrder { kVolume, kWorst };
+std::optional<QueueOrder> parse_queue_order(const std::string& name);
+const char* queue_order_name(QueueOrder o);
 
 struct VerifyConfig {
   /// Boxes bounded before stopping. Default: 200000.
   std::size_t max_boxes = 200000;
-  /// Wall-clock limit in seconds; 0 = none. Default: 60.
+  /// Wall-clock limit in seconds for this run (a resumed run starts its own
+  /// clock); 0 = none. Default: 60.
   double time_limit = 60;
-  /// Smallest box width relative to the region's, per axis, below which a box is
+  /// Smallest box width relative to the domain's, per axis, below which a box is
   /// not split further. Default: 1e-6.
   double min_width = 1e-6;
   /// OpenMP threads; 0 = the OpenMP default. Results do not depend on it (unless
@@ -41,6 +77,16 @@ struct VerifyConfig {
   std::size_t batch = 256;
   /// Drop the dM/du udot term from Mdot (the paper's ablation iv). Default: false.
   bool drop_dMdu_udot = false;
+  /// Which bounder. Default: best (affine, then interval where undecided).
+  Bounder bounder = Bounder::kBest;
+  /// Which box next: the largest (volume, default: most volume decided per box)
+  /// or the one with the largest upper bound (worst: the region's bound drops fastest).
+  QueueOrder order = QueueOrder::kVolume;
+  /// Write the state to this file every `checkpoint_every` seconds ("" = never).
+  std::string state_file;
+  double checkpoint_every = 0;
+  /// Called after every round (progress display).
+  std::function<void(const VerifyProgress&)> progress;
 };
 
 enum class Verdict { kCertified, kViolated, kUndecided };
@@ -49,26 +95,43 @@ const char* verdict_name(Verdict v);
 struct LeafBox {
   Eigen::VectorXd lo, hi;
   Verdict verdict = Verdict::kUndecided;
-  double r_lower = 0, r_upper = 0;
+  BoxBounds bounds;   ///< the box's own, or its parent's for a box never bounded
   double volume = 0;  ///< fraction of the region's volume
 };
 
 struct VerifyResult {
   VerifyConfig config;
-  Box region;
+  Region region;
   double certified_fraction = 0, violated_fraction = 0, undecided_fraction = 0;
   double r_upper_bound = 0;          ///< proven: lambda_max(S) <= this on the whole region
   bool have_counterexample = false;  ///< a point proven to violate
   Eigen::VectorXd counterexample;
   double counterexample_r_lower = 0;  ///< proven lower bound of r at the counterexample
+  /// Proven over the whole region (min / max over the leaves).
+  BoxBounds region_bounds;
+  /// Proven over the certified boxes only (where the ISS theorem applies).
+  BoxBounds certified_bounds;
   std::size_t boxes = 0;              ///< boxes bounded
+  std::size_t decided_by_affine = 0, decided_by_interval = 0;
   std::string stop_reason;            ///< "complete", "max_boxes", "time_limit"
   std::vector<LeafBox> leaves;
   double wall_s = 0;
   int threads = 1;
+  bool resumed = false;
 };
 
-/// Verifies the region (a box over z = (x, u, udot)).
-VerifyResult verify_region(const Model& model, const Box& region, const VerifyConfig& config);
+/// Verifies the region.
+VerifyResult verify(const Model& model, const Region& region, const VerifyConfig& config);
+/// Continues the run whose state `config.state_file`... was written to `state_file`.
+VerifyResult resume_verify(const Model& model, const std::string& state_file, const VerifyConfig& config);
+
+/// Verifies a single box (the domain box by default).
+VerifyResult verify_region(const Model& model, const Box& box, const VerifyConfig& config);
+
+/// The bounds of one box with the chosen bounder; `decided_by` is set to 1 when the
+/// affine bounder decides it, 2 when only the interval bounder does, 0 otherwise.
+/// `split_score` (if given) receives the splitter's score per coordinate.
+BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Bounder bounder,
+                    EvalOptions options, int* decided_by = nullptr, Eigen::VectorXd* split_score = nullptr);
 
 }  // namespace asnde

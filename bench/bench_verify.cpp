@@ -1,0 +1,123 @@
+// Benchmark of the verifier's bounders (not a test: it prints figures).
+//
+// For a checkpoint: per bounder, the median overestimate of lambda_max(S) over a
+// box (proven upper bound minus the largest of 64 sampled values in the box) by
+// the box's relative half-width, over 200 random boxes each, and the bounder's
+// boxes per second on one thread; then the decided fraction of the region
+// against wall time for the branch and bound (best bounder, all threads), on the
+// domain box and, with --data, on the data's tube.
+//
+// usage: bench_verify CKPT [--data CSV] [--seconds S]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "models/checkpoint.hpp"
+#include "sampling/csv.hpp"
+#include "verify/affine_bounds.hpp"
+#include "verify/region.hpp"
+
+using namespace asnde;
+
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+void decided_against_time(const Model& model, const Region& region, double seconds, const char* label) {
+  std::printf("\n%s (%.4g%% of the domain, %zu cells): decided fraction against time\n", label,
+              100 * region.volume_fraction_of_domain, region.cells.size());
+  std::printf("  %8s %10s %12s %12s %12s %12s\n", "time_s", "boxes", "certified", "violated", "undecided", "decided");
+  VerifyConfig cfg;
+  cfg.max_boxes = static_cast<std::size_t>(1e12);
+  cfg.time_limit = seconds;
+  std::vector<double> marks;
+  for (double t = 1; t <= seconds + 1e-9; t *= 2) marks.push_back(t);
+  if (marks.back() < seconds) marks.push_back(seconds);
+  std::size_t next = 0;
+  VerifyProgress last;
+  cfg.progress = [&](const VerifyProgress& p) {
+    last = p;
+    while (next < marks.size() && p.elapsed_s >= marks[next]) {
+      std::printf("  %8.1f %10zu %11.4f%% %11.4f%% %11.4f%% %11.4f%%\n", p.elapsed_s, p.boxes, 100 * p.certified,
+                  100 * p.violated, 100 * p.undecided, 100 * (p.certified + p.violated));
+      std::fflush(stdout);
+      ++next;
+    }
+  };
+  const VerifyResult res = verify(model, region, cfg);
+  std::printf("  %8.1f %10zu %11.4f%% %11.4f%% %11.4f%% %11.4f%%  (%s)\n", res.wall_s, res.boxes,
+              100 * res.certified_fraction, 100 * res.violated_fraction, 100 * res.undecided_fraction,
+              100 * (res.certified_fraction + res.violated_fraction), res.stop_reason.c_str());
+  std::printf("  boxes decided by affine %zu, by interval %zu; proven r <= %.6g on the region\n", res.decided_by_affine,
+              res.decided_by_interval, res.r_upper_bound);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: bench_verify CKPT [--data CSV] [--seconds S]\n");
+    return 2;
+  }
+  std::string data;
+  double seconds = 120;
+  for (int a = 2; a + 1 < argc; a += 2) {
+    if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
+    if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);
+  }
+  const Model model = load_checkpoint(argv[1]);
+  const ResidualEvaluator eval(model);
+  const Box dom = model.domain.joint();
+  std::printf("asnde-audit %s verifier benchmark: %s\n", ASNDE_VERSION, model.name.c_str());
+  std::printf("\nmedian overestimate of lambda_max(S) (upper bound - sampled max) by relative box half-width,\n"
+              "200 random boxes each; boxes/s on one thread\n");
+  std::printf("  %-10s %12s %12s %12s %12s\n", "bounder", "3e-2", "3e-3", "3e-4", "boxes/s");
+  for (Bounder bd : {Bounder::kInterval, Bounder::kAffine, Bounder::kBest}) {
+    std::printf("  %-10s", bounder_name(bd));
+    double total_boxes = 0, total_time = 0;
+    for (double h : {3e-2, 3e-3, 3e-4}) {
+      std::mt19937_64 rng(42);
+      std::uniform_real_distribution<double> w(0, 1);
+      std::vector<double> over;
+      for (int b = 0; b < 200; ++b) {
+        Eigen::VectorXd lo(dom.size()), hi(dom.size());
+        for (Eigen::Index k = 0; k < dom.size(); ++k) {
+          const double W = dom.hi[k] - dom.lo[k];
+          const double c = dom.lo[k] + h * W + w(rng) * (1 - 2 * h) * W;
+          lo[k] = c - h * W;
+          hi[k] = c + h * W;
+        }
+        double smax = -1e300;
+        for (int s = 0; s < 64; ++s) {
+          Eigen::VectorXd z(dom.size());
+          for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = lo[k] + w(rng) * (hi[k] - lo[k]);
+          smax = std::max(smax, eval.summarize(eval.detail(z.data())).r);
+        }
+        const double t0 = now();
+        const BoxBounds bb = bound_box(model, lo, hi, bd, {});
+        total_time += now() - t0;
+        total_boxes += 1;
+        over.push_back(bb.r_upper - smax);
+      }
+      std::printf(" %12.4g", median(over));
+    }
+    std::printf(" %12.0f\n", total_boxes / total_time);
+  }
+  decided_against_time(model, box_region(model), seconds, "domain box");
+  if (!data.empty()) {
+    TubeStats st;
+    Region tube = tube_region(model, read_points_csv(data, model.n, model.m), 16, 1, &st);
+    tube.data_file = data;
+    decided_against_time(model, tube, seconds, "data tube (16 cells per axis, dilated by 1)");
+  }
+  return 0;
+}

@@ -1,0 +1,160 @@
+// Soundness of the affine bounder: the forms contain the exact values at sampled
+// points of the box (evaluated at the point's own symbols, which is stronger than
+// containing them in the forms' ranges); the eigenvalue, metric and gain bounds
+// hold at every sampled point; the scalar operations contain their real results.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "tests/random_model.hpp"
+#include "verify/affine_bounds.hpp"
+
+namespace asnde {
+namespace {
+
+// The symbols of z in the box, as Affine::symbol laid them out.
+std::vector<double> symbols_at(const Eigen::VectorXd& z, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  std::vector<double> eps(kAffineSymbols, 0.0);
+  for (Eigen::Index k = 0; k < z.size(); ++k) {
+    if (lo[k] == hi[k]) continue;
+    const Affine s = Affine::symbol(lo[k], hi[k], static_cast<int>(k));
+    eps[k] = (z[k] - s.c) / s.a[k];
+  }
+  return eps;
+}
+
+// |value - form(eps)| <= e, up to the rounding of this check.
+void expect_contains(const Affine& form, const std::vector<double>& eps, double value, const char* what) {
+  double lin = form.c, mag = std::fabs(form.c);
+  for (int k = 0; k < kAffineSymbols; ++k) lin += form.a[k] * eps[k], mag += std::fabs(form.a[k]);
+  const double tol = 1e-12 * (1 + mag + std::fabs(value));
+  EXPECT_LE(std::fabs(value - lin), form.e + tol) << what << ": value " << value << " form " << lin << " +- " << form.e;
+}
+
+class AffineBounds : public ::testing::TestWithParam<int> {};
+
+TEST_P(AffineBounds, FormsContainSampledResiduals) {
+  const auto spec = testing::all_specs()[static_cast<std::size_t>(GetParam())];
+  const Model model = testing::random_model(spec, 9100 + GetParam());
+  const ResidualEvaluator eval(model);
+  const Box dom = model.domain.joint();
+  std::mt19937_64 rng(GetParam());
+  std::uniform_real_distribution<double> w(0, 1);
+  for (double frac : {1e-5, 1e-3, 0.05, 0.5}) {
+    Eigen::VectorXd c(dom.size()), lo, hi;
+    for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+    lo = c - frac * dom.width();
+    hi = c + frac * dom.width();
+    const ResidualParts<Affine> p = affine_residual(model, lo, hi);
+    const BoxBounds b = affine_box_bounds(model, lo, hi);
+    ASSERT_LE(b.r_lower, b.r_upper);
+    for (int s = 0; s < 30; ++s) {
+      Eigen::VectorXd z(c.size());
+      for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
+      if (s == 0) z = lo;  // a vertex
+      const auto eps = symbols_at(z, lo, hi);
+      const PointDetail d = eval.detail(z.data());
+      const PointSummary ps = eval.summarize(d);
+      for (int i = 0; i < model.n; ++i) {
+        expect_contains(p.f[i], eps, d.f[i], "f");
+        for (int j = 0; j < model.n; ++j) {
+          expect_contains(p.A(i, j), eps, d.A(i, j), "A");
+          expect_contains(p.M(i, j), eps, d.M(i, j), "M");
+          expect_contains(p.Mdot(i, j), eps, d.Mdot(i, j), "Mdot");
+          expect_contains(p.S(i, j), eps, d.S(i, j), "S");
+          for (int k = 0; k < model.n; ++k) expect_contains(p.dM_dx[k](i, j), eps, d.dM_dx[k](i, j), "dM/dx");
+        }
+        for (int j = 0; j < model.m; ++j) expect_contains(p.B(i, j), eps, d.B(i, j), "B");
+      }
+      const double tol = 1e-12 * (1 + d.S.cwiseAbs().maxCoeff() + d.M.cwiseAbs().maxCoeff());
+      EXPECT_LE(ps.r, b.r_upper + tol) << "frac " << frac;
+      EXPECT_GE(ps.r, b.r_lower - tol) << "frac " << frac;
+      EXPECT_GE(ps.metric_eig_min, b.metric_eig_min_lower - tol);
+      EXPECT_LE(ps.metric_eig_max, b.metric_eig_max_upper + tol);
+      EXPECT_LE(ps.b_u, b.b_u_upper + 1e-9 * (1 + ps.b_u));
+      EXPECT_LE(ps.b_w, b.b_w_upper + 1e-9 * (1 + ps.b_w));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryKind, AffineBounds, ::testing::Range(0, static_cast<int>(testing::all_specs().size())));
+
+TEST(AffineBounds, TightenQuadraticallyOnSmallBoxes) {
+  // The remainder is second order in the box width: a box 10x smaller gives an
+  // overestimate (upper bound minus the centre value) at least 20x smaller.
+  testing::RandomModelSpec spec;
+  spec.hidden = 16;
+  const Model model = testing::random_model(spec, 5);
+  const ResidualEvaluator eval(model);
+  const Box dom = model.domain.joint();
+  const Eigen::VectorXd c = 0.5 * (dom.lo + dom.hi);
+  auto gap = [&](double frac) {
+    const BoxBounds b = affine_box_bounds(model, c - frac * dom.width(), c + frac * dom.width());
+    return b.r_upper - b.r_lower;
+  };
+  const double g3 = gap(1e-3), g4 = gap(1e-4);
+  EXPECT_GT(g3, 0);
+  EXPECT_LT(g4, g3 / 5);  // the first-order part shrinks linearly: the gap is O(w)
+  const double rem3 = affine_residual(model, c - 1e-3 * dom.width(), c + 1e-3 * dom.width()).S(0, 0).e;
+  const double rem4 = affine_residual(model, c - 1e-4 * dom.width(), c + 1e-4 * dom.width()).S(0, 0).e;
+  EXPECT_LT(rem4, rem3 / 20);  // the remainder is O(w^2)
+}
+
+TEST(AffineBounds, LinearCaseEqualsTheClosedFormToRounding) {
+  testing::RandomModelSpec spec;
+  spec.metric = MetricKind::kConstant;
+  Model model = testing::random_model(spec, 3);
+  model.f.net.layers.clear();
+  model.f.A0 << -1, 2, 0, -3;
+  model.metric.constant << 0.5, 0.25, 0.25, 1.0 / 3.0;
+  model.lambda = 0.4;
+  const Eigen::Matrix2d S = -Eigen::Matrix2d::Identity() + 0.8 * model.metric.constant;
+  const double r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S).eigenvalues()[1];
+  const Box dom = model.domain.joint();
+  const BoxBounds b = affine_box_bounds(model, dom.lo, dom.hi);
+  EXPECT_LE(b.r_lower, r);
+  EXPECT_GE(b.r_upper, r);
+  EXPECT_LT(b.r_upper - b.r_lower, 1e-13);
+  const Eigen::Vector2d em = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(model.metric.constant).eigenvalues();
+  EXPECT_LE(b.metric_eig_min_lower, em[0]);
+  EXPECT_GT(b.metric_eig_min_lower, em[0] - 1e-13);
+  EXPECT_GE(b.metric_eig_max_upper, em[1]);
+  EXPECT_LT(b.metric_eig_max_upper, em[1] + 1e-13);
+}
+
+TEST(AffineScalar, OperationsContainTheirRealResults) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  auto random_form = [&](double scale) {
+    Affine x(scale * g(rng));
+    for (int k = 0; k < 4; ++k) x.a[k] = 0.3 * scale * g(rng);
+    x.e = 0.01 * std::fabs(g(rng));
+    return x;
+  };
+  auto at = [](const Affine& x, const double* eps, double rem) {
+    double v = x.c;
+    for (int k = 0; k < kAffineSymbols; ++k) v += x.a[k] * eps[k];
+    return v + rem * x.e;
+  };
+  for (int t = 0; t < 2000; ++t) {
+    const Affine x = random_form(t % 3 == 0 ? 5.0 : 1.0), y = random_form(1.0);
+    double eps[kAffineSymbols] = {};
+    for (int k = 0; k < 4; ++k) eps[k] = w(rng);
+    const double rx = w(rng), ry = w(rng);
+    const double vx = at(x, eps, rx), vy = at(y, eps, ry);
+    const std::vector<double> e(eps, eps + kAffineSymbols);
+    expect_contains(x + y, e, vx + vy, "x + y");
+    expect_contains(x - y, e, vx - vy, "x - y");
+    expect_contains(x * y, e, vx * vy, "x * y");
+    expect_contains(sqr(x), e, vx * vx, "x^2");
+    expect_contains(scaled(x, 0.7), e, 0.7 * vx, "0.7 x");
+    expect_contains(divided(x, 3.0), e, vx / 3.0, "x / 3");
+    expect_contains(tanh(x), e, std::tanh(vx), "tanh");
+    expect_contains(sigmoid(x), e, 1 / (1 + std::exp(-vx)), "sigmoid");
+    expect_contains(softplus(x), e, std::log1p(std::exp(-std::fabs(vx))) + std::max(vx, 0.0), "softplus");
+  }
+}
+
+}  // namespace
+}  // namespace asnde

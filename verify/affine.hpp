@@ -1,0 +1,268 @@
+#pragma once
+// Affine forms with a rigorous remainder: the scalar of the verifier's affine
+// (first-order Taylor model / zonotope) bounder.
+//
+// A value is  c + sum_i a_i eps_i + [-e, e],  eps_i in [-1, 1] the box's input
+// symbols (one per coordinate of z = (x, u, udot)), e >= 0 a remainder that holds
+// everything nonlinear and every rounding error. Affine operations keep the
+// symbols exactly, so the dependency between f, A, M and dM on the box's inputs
+// survives every product instead of being thrown away as in interval arithmetic;
+// products and activations add a remainder quadratic in the box width.
+//
+// Soundness argument (the value enclosed contains the exact real result for every
+// real input of the box):
+//  * Every coefficient is computed in round-to-nearest. Each + - * / of doubles
+//    errs by at most u |fl(result)| + eta/2 (u = 2^-53, eta = 2^-1074, IEEE 754);
+//    each operation adds u times the sum of the magnitudes of the values it
+//    computed to the remainder, since a coefficient error multiplies an
+//    |eps_i| <= 1.
+//  * A remainder is a sum / product of at most a few hundred nonnegative doubles,
+//    whose computed value is below the exact one by at most a factor 1 - gamma_400
+//    (gamma_k = k u / (1 - k u) < 5e-14); up() multiplies it by 1 + 2^-40 (9.1e-13)
+//    and adds 2^-1000, far more than all underflow terms (eta per operation).
+//  * Nonlinear functions g (tanh, sigmoid, softplus) use the min-range
+//    linearization (as DeepZ does): over the input's range [l, h],
+//    alpha = min g' (at an end: g' is unimodal with its maximum at 0 for tanh and
+//    sigmoid, increasing for softplus), so g(t) - alpha t is nondecreasing and lies
+//    between its values at l and h, which interval.hpp encloses with the libm
+//    error widening. Then g(x) = alpha x + zeta +- delta.
+//  * NaN anywhere (from inf - inf) makes the consumer give up on the box
+//    (is_finite() false), which is sound: the box stays undecided.
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "models/network.hpp"
+#include "verify/interval.hpp"
+
+namespace asnde {
+
+/// Input symbols an affine form carries; z = (x, u, udot) has n + 2m of them.
+constexpr int kAffineSymbols = 16;
+
+namespace affine_detail {
+constexpr double kU = 0x1p-53;
+/// An upper bound of the exact value of a nonnegative bound computed in
+/// round-to-nearest (see the header comment).
+inline double up(double x) { return x * (1.0 + 0x1p-40) + 0x1p-1000; }
+}  // namespace affine_detail
+
+class Affine {
+ public:
+  double c = 0;                    ///< centre
+  double a[kAffineSymbols] = {};   ///< coefficients of the symbols
+  double e = 0;                    ///< remainder radius, >= 0
+
+  Affine() = default;
+  Affine(double v) : c(v) {}  // NOLINT: a constant, exactly
+
+  /// The input symbol k over [lo, hi]: centre and radius chosen so that
+  /// [c - r, c + r] contains [lo, hi].
+  static Affine symbol(double lo, double hi, int k) {
+    Affine x;
+    x.c = 0.5 * lo + 0.5 * hi;
+    const double r = std::max((Interval(hi) - Interval(x.c)).hi(), (Interval(x.c) - Interval(lo)).hi());
+    if (r > 0) x.a[k] = r;
+    return x;
+  }
+
+  /// sum_i |a_i| (rounded; an upper bound after up()).
+  double linear_radius() const {
+    double s = 0;
+    for (double v : a) s += std::fabs(v);
+    return s;
+  }
+  /// The range [c - R, c + R], R = sum |a_i| + e, outward.
+  Interval range() const {
+    const double R = affine_detail::up(linear_radius() + e);
+    return Interval::outward(c - R, c + R);
+  }
+  bool is_finite() const {
+    double s = c + e;
+    for (double v : a) s += v;
+    return std::isfinite(s);
+  }
+  /// Magnitude sum of everything stored: for rounding terms.
+  double magnitude() const { return std::fabs(c) + linear_radius(); }
+};
+
+inline Affine operator-(const Affine& x) {
+  Affine r;
+  r.c = -x.c;
+  for (int i = 0; i < kAffineSymbols; ++i) r.a[i] = -x.a[i];
+  r.e = x.e;
+  return r;
+}
+
+inline Affine operator+(const Affine& x, const Affine& y) {
+  Affine r;
+  r.c = x.c + y.c;
+  for (int i = 0; i < kAffineSymbols; ++i) r.a[i] = x.a[i] + y.a[i];
+  r.e = affine_detail::up(x.e + y.e + affine_detail::kU * r.magnitude());
+  return r;
+}
+
+inline Affine operator-(const Affine& x, const Affine& y) { return x + (-y); }
+
+/// x * s for a double s.
+inline Affine scaled(const Affine& x, double s) {
+  Affine r;
+  r.c = x.c * s;
+  for (int i = 0; i < kAffineSymbols; ++i) r.a[i] = x.a[i] * s;
+  r.e = affine_detail::up(x.e * std::fabs(s) + affine_detail::kU * r.magnitude());
+  return r;
+}
+
+/// x / s for a double s != 0.
+inline Affine divided(const Affine& x, double s) {
+  Affine r;
+  r.c = x.c / s;
+  for (int i = 0; i < kAffineSymbols; ++i) r.a[i] = x.a[i] / s;
+  r.e = affine_detail::up(x.e / std::fabs(s) + affine_detail::kU * r.magnitude());
+  return r;
+}
+
+inline Affine operator*(const Affine& x, const Affine& y) {
+  using affine_detail::kU;
+  Affine r;
+  r.c = x.c * y.c;
+  double acc = std::fabs(r.c), sx = 0, sy = 0;
+  for (int i = 0; i < kAffineSymbols; ++i) {
+    const double p = x.c * y.a[i], q = y.c * x.a[i];
+    r.a[i] = p + q;
+    acc += std::fabs(p) + std::fabs(q) + std::fabs(r.a[i]);
+    sx += std::fabs(x.a[i]);
+    sy += std::fabs(y.a[i]);
+  }
+  // (x_c + lx + ex)(y_c + ly + ey) - x_c y_c - x_c ly - y_c lx
+  //   = x_c ey + y_c ex + (lx + ex)(ly + ey).
+  const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + (sx + x.e) * (sy + y.e);
+  r.e = affine_detail::up(rem + kU * acc);
+  return r;
+}
+
+/// x^2, keeping sum a_i^2 eps_i^2 in [0, sum a_i^2] centred (tighter than x * x).
+inline Affine sqr(const Affine& x) {
+  using affine_detail::kU;
+  Affine r;
+  double sq = 0, cross = 0, suffix = 0, sx = 0;
+  for (int i = kAffineSymbols - 1; i >= 0; --i) {
+    const double ai = std::fabs(x.a[i]);
+    sq += ai * ai;
+    cross += ai * suffix;  // sum over j > i of |a_i| |a_j|
+    suffix += ai;
+  }
+  sx = suffix;
+  const double half_sq = 0.5 * sq, cc = x.c * x.c;
+  r.c = cc + half_sq;
+  double acc = sq + cc + std::fabs(r.c);
+  for (int i = 0; i < kAffineSymbols; ++i) {
+    r.a[i] = 2.0 * x.c * x.a[i];  // 2 * (c a_i): the doubling is exact
+    acc += std::fabs(r.a[i]);
+  }
+  // (c + l + e)^2 - c^2 - 2 c l = l^2 + 2 (c + l) e + e^2 with
+  // l^2 = sum a_i^2 eps_i^2 + 2 sum_{i<j} a_i a_j eps_i eps_j.
+  const double rem = half_sq + 2.0 * cross + 2.0 * (std::fabs(x.c) + sx) * x.e + x.e * x.e;
+  r.e = affine_detail::up(rem + kU * acc);
+  return r;
+}
+
+/// The same form (all coefficients equal); Eigen's product kernels compare their
+/// scaling factor with one this way.
+inline bool operator==(const Affine& x, const Affine& y) {
+  if (x.c != y.c || x.e != y.e) return false;
+  for (int i = 0; i < kAffineSymbols; ++i)
+    if (x.a[i] != y.a[i]) return false;
+  return true;
+}
+inline bool operator!=(const Affine& x, const Affine& y) { return !(x == y); }
+
+inline Affine& operator+=(Affine& x, const Affine& y) { return x = x + y; }
+inline Affine& operator-=(Affine& x, const Affine& y) { return x = x - y; }
+inline Affine& operator*=(Affine& x, const Affine& y) { return x = x * y; }
+
+namespace affine_detail {
+/// g(x) for a function g with g' >= alpha on x's range: alpha from `slope_lo`
+/// (a lower bound of g' over [l, h]); g enclosed at the ends by `g_at`.
+template <class G>
+Affine min_range(const Affine& x, G g_at, double slope_lo, Interval fallback) {
+  const Interval X = x.range();
+  if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) {
+    Affine r(fallback.mid());
+    r.e = up(std::max(fallback.hi() - r.c, r.c - fallback.lo()));
+    return r;
+  }
+  const double alpha = std::max(0.0, slope_lo);
+  const Interval A(alpha);
+  const double lower = (g_at(Interval(X.lo())) - A * Interval(X.lo())).lo();
+  const double upper = (g_at(Interval(X.hi())) - A * Interval(X.hi())).hi();
+  const double zeta = 0.5 * lower + 0.5 * upper;
+  const double delta = std::max((Interval(upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(lower)).hi());
+  Affine r = scaled(x, alpha);
+  const double c = r.c;
+  r.c = c + zeta;
+  r.e = up(r.e + delta + kU * std::fabs(r.c));
+  return r;
+}
+}  // namespace affine_detail
+
+inline Affine tanh(const Affine& x) {
+  const Interval X = x.range();
+  const double s = std::min(tanh_derivative(Interval(X.lo())).lo(), tanh_derivative(Interval(X.hi())).lo());
+  return affine_detail::min_range(x, [](const Interval& t) { return tanh(t); }, s, Interval(-1.0, 1.0));
+}
+inline Affine sigmoid(const Affine& x) {
+  const Interval X = x.range();
+  const double s = std::min(sigmoid_derivative(Interval(X.lo())).lo(), sigmoid_derivative(Interval(X.hi())).lo());
+  return affine_detail::min_range(x, [](const Interval& t) { return sigmoid(t); }, s, Interval(0.0, 1.0));
+}
+inline Affine softplus(const Affine& x) {
+  const Interval X = x.range();
+  // softplus' = sigmoid, increasing: its least value on [l, h] is at l.
+  const double s = sigmoid(Interval(X.lo())).lo();
+  return affine_detail::min_range(x, [](const Interval& t) { return softplus(t); }, s, Interval::entire());
+}
+
+/// An activation and its derivative, both as affine forms of the same symbols
+/// (the derivative from the value where that keeps the dependency: tanh' = 1 - t^2,
+/// sigmoid' = s - s^2).
+inline void activate(Activation act, const Affine& z, Affine& value, Affine& derivative) {
+  switch (act) {
+    case Activation::kIdentity:
+      value = z;
+      derivative = Affine(1.0);
+      return;
+    case Activation::kTanh:
+      value = tanh(z);
+      derivative = Affine(1.0) - sqr(value);
+      return;
+    case Activation::kSigmoid:
+      value = sigmoid(z);
+      derivative = value - sqr(value);
+      return;
+    case Activation::kSoftplus:
+      value = softplus(z);
+      derivative = sigmoid(z);
+      return;
+  }
+}
+
+// The network's forward pass on affine forms: one matrix product per layer over
+// the coefficient columns (affine_bounds.cpp), instead of the generic scalar loop.
+template <>
+void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const;
+
+}  // namespace asnde
+
+namespace Eigen {
+template <>
+struct NumTraits<asnde::Affine> : NumTraits<double> {
+  using Real = asnde::Affine;
+  using NonInteger = asnde::Affine;
+  using Nested = asnde::Affine;
+  using Literal = asnde::Affine;
+  enum { IsComplex = 0, IsInteger = 0, IsSigned = 1, RequireInitialization = 1, ReadCost = 18, AddCost = 40, MulCost = 80 };
+};
+}  // namespace Eigen

@@ -1,0 +1,290 @@
+#include "verify/affine_bounds.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "models/error.hpp"
+#include "models/metric_impl.hpp"
+#include "models/network_impl.hpp"
+#include "models/residual_impl.hpp"
+#include "verify/residual_bounds.hpp"
+
+namespace asnde {
+namespace {
+
+using affine_detail::kU;
+using affine_detail::up;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double gamma(double k) { return k * kU / (1 - k * kU); }
+
+// The number of leading symbols that carry a nonzero coefficient.
+int active_symbols(const Affine& x) {
+  for (int i = kAffineSymbols; i > 0; --i)
+    if (x.a[i - 1] != 0) return i;
+  return 0;
+}
+
+// A form as a row of D = 1 + d coefficients (centre first) and its remainder.
+void pack(const Affine& x, int d, double* row, Eigen::Index stride, double& rem) {
+  row[0] = x.c;
+  for (int i = 0; i < d; ++i) row[(i + 1) * stride] = x.a[i];
+  rem = x.e;
+}
+Affine unpack(const double* row, Eigen::Index stride, int d, double rem) {
+  Affine x;
+  x.c = row[0];
+  for (int i = 0; i < d; ++i) x.a[i] = row[(i + 1) * stride];
+  x.e = rem;
+  return x;
+}
+
+// Y = W X over coefficient columns, rigorous: the exact product W x of the forms
+// x (rows of X, remainders Xe) lies in the forms (rows of fl(W X), remainders Ye)
+// with Ye = |W| Xe + gamma_{k+1} |W| sum_cols |X|  (Higham's dot-product bound
+// summed over the columns, each of which multiplies an |eps| <= 1), inflated for
+// its own rounding by (1 + gamma_{k+2}) and up().
+struct Block {
+  Eigen::MatrixXd C;  // rows x (groups * D) coefficient columns
+  Eigen::MatrixXd E;  // rows x groups remainders
+};
+
+Block multiply(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const Block& X, int D) {
+  const Eigen::Index k = W.cols(), groups = X.E.cols();
+  const double g = gamma(static_cast<double>(k + 1)), g2 = 1 + gamma(static_cast<double>(k + 2));
+  Block Y;
+  Y.C.noalias() = W * X.C;
+  Eigen::MatrixXd R(X.E.rows(), groups);
+  for (Eigen::Index q = 0; q < groups; ++q)
+    R.col(q) = X.E.col(q) + g * X.C.middleCols(q * D, D).cwiseAbs().rowwise().sum();
+  Y.E.noalias() = Wabs * R;
+  for (Eigen::Index i = 0; i < Y.E.size(); ++i) Y.E(i) = up(Y.E(i) * g2);
+  return Y;
+}
+
+}  // namespace
+
+template <>
+void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
+  const Eigen::Index k0 = input_width(), p = dv.cols();
+  int d = 0;
+  for (Eigen::Index i = 0; i < v.size(); ++i) d = std::max(d, active_symbols(v[i]));
+  for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
+  const int D = d + 1;
+
+  // z_0 = (v - mean) / std and its tangents dv / std, as forms.
+  Block Z{Eigen::MatrixXd(k0, D), Eigen::MatrixXd(k0, 1)};
+  Block dZ{Eigen::MatrixXd(k0, p * D), Eigen::MatrixXd(k0, p)};
+  for (Eigen::Index i = 0; i < k0; ++i) {
+    const Affine zi = divided(v[i] - Affine(input_mean[i]), input_std[i]);
+    pack(zi, d, &Z.C(i, 0), Z.C.rows(), Z.E(i, 0));
+    for (Eigen::Index q = 0; q < p; ++q)
+      pack(divided(dv(i, q), input_std[i]), d, &dZ.C(i, q * D), dZ.C.rows(), dZ.E(i, q));
+  }
+  for (const Layer& layer : layers) {
+    const Eigen::MatrixXd Wabs = layer.weight.cwiseAbs();
+    Block P = multiply(layer.weight, Wabs, Z, D);
+    Block dP = multiply(layer.weight, Wabs, dZ, D);
+    const Eigen::Index rows = P.C.rows();
+    Z.C.resize(rows, D);
+    Z.E.resize(rows, 1);
+    dZ.C.resize(rows, p * D);
+    dZ.E.resize(rows, p);
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      Affine pre = unpack(&P.C(i, 0), rows, d, P.E(i, 0));
+      pre = pre + Affine(layer.bias[i]);
+      Affine value, slope;
+      activate(layer.activation, pre, value, slope);
+      pack(value, d, &Z.C(i, 0), rows, Z.E(i, 0));
+      for (Eigen::Index q = 0; q < p; ++q) {
+        const Affine t = slope * unpack(&dP.C(i, q * D), rows, d, dP.E(i, q));
+        pack(t, d, &dZ.C(i, q * D), rows, dZ.E(i, q));
+      }
+    }
+  }
+  const Eigen::Index out = Z.C.rows();
+  y.resize(out);
+  dy.resize(out, p);
+  for (Eigen::Index i = 0; i < out; ++i) {
+    y[i] = scaled(unpack(&Z.C(i, 0), out, d, Z.E(i, 0)), output_scale[i]) + Affine(output_offset[i]);
+    for (Eigen::Index q = 0; q < p; ++q) dy(i, q) = scaled(unpack(&dZ.C(i, q * D), out, d, dZ.E(i, q)), output_scale[i]);
+  }
+}
+
+template void assemble_residual<Affine>(const Model&, const EvalOptions&, const Vec<Affine>&, const Vec<Affine>&,
+                                        const Vec<Affine>&, ResidualParts<Affine>&);
+
+ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                      EvalOptions options) {
+  if (!affine_supported(model))
+    throw InternalError("affine_residual: more coordinates than affine symbols (" + std::to_string(kAffineSymbols) +
+                        ")");
+  const int n = model.n, m = model.m;
+  auto coordinate = [&](int k) { return lo[k] == hi[k] ? Affine(lo[k]) : Affine::symbol(lo[k], hi[k], k); };
+  Vec<Affine> x(n), u(m), udot(m);
+  for (int i = 0; i < n; ++i) x[i] = coordinate(i);
+  for (int j = 0; j < m; ++j) u[j] = coordinate(n + j), udot[j] = coordinate(n + m + j);
+  ResidualParts<Affine> parts;
+  assemble_residual<Affine>(model, options, x, u, udot, parts);
+  return parts;
+}
+
+namespace {
+
+// The symbols any entry of the upper triangle uses.
+std::vector<int> symbols_of(const Mat<Affine>& S) {
+  std::vector<int> used;
+  for (int k = 0; k < kAffineSymbols; ++k) {
+    bool any = false;
+    for (Eigen::Index i = 0; i < S.rows() && !any; ++i)
+      for (Eigen::Index j = i; j < S.cols() && !any; ++j) any = S(i, j).a[k] != 0;
+    if (any) used.push_back(k);
+  }
+  return used;
+}
+
+bool all_finite(const Mat<Affine>& S) {
+  for (Eigen::Index i = 0; i < S.size(); ++i)
+    if (!S(i).is_finite()) return false;
+  return true;
+}
+
+// An upper bound of max_a sum_b e_ab (a bound of ||D||_2 for |D| <= e, e symmetric).
+double remainder_norm(const Mat<Affine>& S) {
+  Interval worst(0.0);
+  for (Eigen::Index i = 0; i < S.rows(); ++i) {
+    Interval row(0.0);
+    for (Eigen::Index j = 0; j < S.cols(); ++j) row += Interval(i <= j ? S(i, j).e : S(j, i).e);
+    worst = Interval(std::max(worst.hi(), row.hi()));
+  }
+  return worst.hi();
+}
+
+// Calls f(V) for the linear part S_lin at every vertex of the used symbols, as a
+// symmetric interval matrix (upper triangle mirrored). Without vertex enumeration
+// (too many symbols) f is called once with the entries' full ranges and
+// `with_remainder` set.
+template <class F>
+void for_each_vertex(const Mat<Affine>& S, F f) {
+  const Eigen::Index n = S.rows();
+  const std::vector<int> used = symbols_of(S);
+  IMat V(n, n);
+  if (static_cast<int>(used.size()) > kMaxVertexSymbols) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i; j < n; ++j) V(i, j) = V(j, i) = S(i, j).range();
+    f(V, true);
+    return;
+  }
+  const std::size_t count = std::size_t{1} << used.size();
+  for (std::size_t mask = 0; mask < count; ++mask) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i; j < n; ++j) {
+        const Affine& s = S(i, j);
+        Interval t(s.c);
+        for (std::size_t b = 0; b < used.size(); ++b) {
+          const double c = s.a[used[b]];
+          t += Interval((mask >> b) & 1 ? c : -c);
+        }
+        V(i, j) = V(j, i) = t;
+      }
+    f(V, false);
+  }
+}
+
+}  // namespace
+
+void affine_lambda_max_bounds(const Mat<Affine>& S, double& lower, double& upper) {
+  const Eigen::Index n = S.rows();
+  lower = -kInf;
+  upper = kInf;
+  if (n == 0 || !all_finite(S)) return;
+  const double rho = remainder_norm(S);
+  double worst = -kInf;
+  bool ranged = false;
+  for_each_vertex(S, [&](const IMat& V, bool with_remainder) {
+    double lo = 0, hi = 0;
+    lambda_max_bounds(V, lo, hi);
+    worst = std::max(worst, hi);
+    ranged = with_remainder;
+  });
+  upper = ranged ? worst : (Interval(worst) + Interval(rho)).hi();
+
+  // Lower: the Rayleigh quotient at the centre matrix's top eigenvector w.
+  Eigen::MatrixXd C(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j) C(i, j) = C(j, i) = S(i, j).c;
+  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
+  if (n > 1) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
+  }
+  Interval q0(0.0), rem(0.0), den(0.0);
+  Interval q[kAffineSymbols];
+  for (Eigen::Index i = 0; i < n; ++i) {
+    den += Interval(w[i]) * Interval(w[i]);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const Affine& s = i <= j ? S(i, j) : S(j, i);
+      const Interval ww = Interval(w[i]) * Interval(w[j]);
+      q0 += ww * Interval(s.c);
+      for (int k = 0; k < kAffineSymbols; ++k)
+        if (s.a[k] != 0) q[k] += ww * Interval(s.a[k]);
+      rem += abs(ww) * Interval(s.e);
+    }
+  }
+  Interval num = q0 - rem;
+  for (int k = 0; k < kAffineSymbols; ++k) num -= abs(q[k]);
+  lower = (Interval(num.lo()) / den).lo();
+}
+
+double affine_lambda_min_lower(const Mat<Affine>& S) {
+  const Eigen::Index n = S.rows();
+  if (n == 0 || !all_finite(S)) return -kInf;
+  const double rho = remainder_norm(S);
+  double least = kInf;
+  bool ranged = false;
+  for_each_vertex(S, [&](const IMat& V, bool with_remainder) {
+    IMat negV(n, n);
+    for (Eigen::Index i = 0; i < V.size(); ++i) negV(i) = -V(i);
+    double lo = 0, hi = 0;
+    lambda_max_bounds(negV, lo, hi);
+    least = std::min(least, -hi);
+    ranged = with_remainder;
+  });
+  return ranged ? least : (Interval(least) - Interval(rho)).lo();
+}
+
+BoxBounds affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                            EvalOptions options) {
+  return affine_box_bounds_from(model, affine_residual(model, lo, hi, options));
+}
+
+BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>& p) {
+  BoxBounds b;
+  affine_lambda_max_bounds(p.S, b.r_lower, b.r_upper);
+  b.metric_eig_min_lower = affine_lambda_min_lower(p.M);
+  double lo_unused = 0, hi_m = kInf;
+  affine_lambda_max_bounds(p.M, lo_unused, hi_m);
+  b.metric_eig_max_upper = hi_m;
+  if (model.m > 0) {
+    const Mat<Affine> BtMB = p.B.transpose() * p.M * p.B;
+    double l = 0, h = kInf;
+    affine_lambda_max_bounds(BtMB, l, h);
+    b.b_u_upper = sqrt_up(h);
+  } else {
+    b.b_u_upper = 0;
+  }
+  if (model.E.cols() > 0) {
+    const Mat<Affine> E = model.E.cast<Affine>();
+    const Mat<Affine> EtME = E.transpose() * p.M * E;
+    double l = 0, h = kInf;
+    affine_lambda_max_bounds(EtME, l, h);
+    b.b_w_upper = sqrt_up(h);
+  } else {
+    b.b_w_upper = 0;
+  }
+  return b;
+}
+
+}  // namespace asnde

@@ -1,0 +1,52 @@
+#pragma once
+// The affine bounder (bounder 3 of the verifier): the residual over a box of
+// z = (x, u, udot) as affine forms of the box's n + 2m input symbols
+// (verify/affine.hpp), carried exactly through every affine layer of both
+// networks, their forward-mode Jacobian tangents, the metric factor,
+// M = L L^T + eps I, dM, Mdot and S, with rigorous remainders for everything
+// nonlinear and for rounding. The same code that evaluates the residual at a
+// point (models/residual_impl.hpp) runs on the forms.
+//
+// From the forms to eigenvalue bounds. S(z) = S_lin(eps) + D with S_lin affine in
+// eps in [-1, 1]^d and |D_ab| <= e_ab. lambda_max is convex on symmetric matrices,
+// so lambda_max(S_lin(eps)) is largest at a vertex of the eps-cube, and
+// lambda_max(S_lin + D) <= lambda_max(S_lin) + ||D||_2 <= ... + max_a sum_b e_ab.
+// Hence (d <= kMaxVertexSymbols; otherwise the entries' ranges are used)
+//   r_upper = max over the 2^d vertices of an outward bound of lambda_max(S_lin(v))
+//             + max row sum of e.
+// Each vertex matrix is evaluated in interval arithmetic and bounded by
+// lambda_max_bounds (exact for n <= 2). A lower bound, for the violated verdict:
+// for the top eigenvector w of the centre matrix, lambda_max(S(z)) >= w^T S(z) w / w^T w
+// for every z, and w^T S(z) w is affine in eps plus a remainder; its minimum over
+// the cube is the centre value minus the coefficient magnitudes.
+// The metric's extreme eigenvalues (lambda_min concave, lambda_max convex) and
+// lambda_max(B^T M B), lambda_max(E^T M E) are bounded at the vertices the same way.
+#include <Eigen/Dense>
+
+#include "models/checkpoint.hpp"
+#include "models/residual.hpp"
+#include "verify/affine.hpp"
+#include "verify/box_bounds.hpp"
+
+namespace asnde {
+
+/// Vertex enumeration is used up to this many active symbols (2^10 vertices).
+constexpr int kMaxVertexSymbols = 10;
+
+/// The residual's forms over the box [lo, hi] of z = (x, u, udot).
+ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                      EvalOptions options = {});
+
+/// Bounds of lambda_max over the set { S_lin(eps) + D } of a symmetric matrix of forms
+/// (the upper triangle is read).
+void affine_lambda_max_bounds(const Mat<Affine>& S, double& lower, double& upper);
+/// A lower bound of lambda_min over the same set.
+double affine_lambda_min_lower(const Mat<Affine>& S);
+
+/// Everything the branch and bound needs from the affine bounder for one box.
+BoxBounds affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                            EvalOptions options = {});
+/// The same from the residual's forms.
+BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>& parts);
+
+}  // namespace asnde

@@ -1,0 +1,86 @@
+#include "verify/box_bounds.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "verify/affine.hpp"
+#include "verify/residual_bounds.hpp"
+
+namespace asnde {
+
+BoxBounds tightest(const BoxBounds& a, const BoxBounds& b) {
+  BoxBounds t;
+  t.r_lower = std::max(a.r_lower, b.r_lower);
+  t.r_upper = std::min(a.r_upper, b.r_upper);
+  t.metric_eig_min_lower = std::max(a.metric_eig_min_lower, b.metric_eig_min_lower);
+  t.metric_eig_max_upper = std::min(a.metric_eig_max_upper, b.metric_eig_max_upper);
+  t.b_u_upper = std::min(a.b_u_upper, b.b_u_upper);
+  t.b_w_upper = std::min(a.b_w_upper, b.b_w_upper);
+  return t;
+}
+
+std::optional<Bounder> parse_bounder(const std::string& name) {
+  if (name == "interval") return Bounder::kInterval;
+  if (name == "affine") return Bounder::kAffine;
+  if (name == "best") return Bounder::kBest;
+  return std::nullopt;
+}
+
+const char* bounder_name(Bounder b) {
+  switch (b) {
+    case Bounder::kInterval: return "interval";
+    case Bounder::kAffine: return "affine";
+    case Bounder::kBest: return "best";
+  }
+  return "?";
+}
+
+bool affine_supported(const Model& model) { return model.point_dim() <= kAffineSymbols; }
+
+double sqrt_up(double v) {
+  if (!(v > 0)) return v == 0 || v < 0 ? 0.0 : std::numeric_limits<double>::infinity();
+  // sqrt is correctly rounded (IEEE 754): one ulp up bounds the exact root.
+  return std::nextafter(std::sqrt(v), std::numeric_limits<double>::infinity());
+}
+
+namespace {
+IMat imul(const IMat& a, const IMat& b) {
+  IMat c(a.rows(), b.cols());
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      Interval s(0.0);
+      for (Eigen::Index k = 0; k < a.cols(); ++k) s += a(i, k) * b(k, j);
+      c(i, j) = s;
+    }
+  return c;
+}
+IMat itranspose(const IMat& a) {
+  IMat t(a.cols(), a.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < a.cols(); ++j) t(j, i) = a(i, j);
+  return t;
+}
+double lambda_max_upper(const IMat& X) {
+  double lo = 0, hi = 0;
+  lambda_max_bounds(X, lo, hi);
+  return hi;
+}
+}  // namespace
+
+BoxBounds interval_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                              EvalOptions options) {
+  const ResidualEnclosure e = enclose_residual(model, lo, hi, options);
+  BoxBounds b;
+  b.r_lower = e.r_lower;
+  b.r_upper = e.r_upper;
+  IMat negM(e.M.rows(), e.M.cols());
+  for (Eigen::Index i = 0; i < e.M.size(); ++i) negM(i) = -e.M(i);
+  b.metric_eig_min_lower = -lambda_max_upper(negM);
+  b.metric_eig_max_upper = lambda_max_upper(e.M);
+  b.b_u_upper = model.m > 0 ? sqrt_up(lambda_max_upper(imul(imul(itranspose(e.B), e.M), e.B))) : 0.0;
+  const IMat E = model.E.cast<Interval>();
+  b.b_w_upper = model.E.cols() > 0 ? sqrt_up(lambda_max_upper(imul(imul(itranspose(E), e.M), E))) : 0.0;
+  return b;
+}
+
+}  // namespace asnde

@@ -1,0 +1,46 @@
+#pragma once
+// What a bounder proves about one box of z = (x, u, udot), and the bounders the
+// branch and bound can use (the best of them is taken per box).
+#include <Eigen/Dense>
+
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "models/checkpoint.hpp"
+#include "models/residual.hpp"
+
+namespace asnde {
+
+/// Proven bounds over a box: every value holds at every real point of the box.
+struct BoxBounds {
+  double r_lower = -std::numeric_limits<double>::infinity();  ///< lambda_max(S) >= r_lower
+  double r_upper = std::numeric_limits<double>::infinity();   ///< lambda_max(S) <= r_upper
+  double metric_eig_min_lower = 0;                            ///< lambda_min(M) >= this
+  double metric_eig_max_upper = std::numeric_limits<double>::infinity();  ///< lambda_max(M) <= this
+  double b_u_upper = std::numeric_limits<double>::infinity();  ///< ||M^{1/2} B||_2 <= this
+  double b_w_upper = std::numeric_limits<double>::infinity();  ///< ||M^{1/2} E||_2 <= this
+};
+
+/// The tightest of two sets of proven bounds over the same box (both hold).
+BoxBounds tightest(const BoxBounds& a, const BoxBounds& b);
+
+enum class Bounder {
+  kInterval,  ///< plain interval bound propagation (residual_bounds.hpp)
+  kAffine,    ///< affine forms of the box's inputs (affine_bounds.hpp)
+  kBest,      ///< affine, and interval where the affine bound leaves the box undecided
+};
+std::optional<Bounder> parse_bounder(const std::string& name);
+const char* bounder_name(Bounder b);
+
+/// True when the affine bounder can carry one symbol per coordinate of z.
+bool affine_supported(const Model& model);
+
+/// The interval bounder's bounds over [lo, hi].
+BoxBounds interval_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                              EvalOptions options = {});
+
+/// An upper bound of sqrt(max(0, v)), rounded up.
+double sqrt_up(double v);
+
+}  // namespace asnde

@@ -1,0 +1,186 @@
+#include "verify/recheck.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <numeric>
+#include <sstream>
+
+#include "models/error.hpp"
+#include "models/json_source.hpp"
+#include "verify/branch_and_bound.hpp"
+
+namespace asnde {
+
+namespace {
+
+Eigen::VectorXd read_vector(const nlohmann::json& j, const std::string& file, const std::string& where, int dim) {
+  if (!j.is_array() || static_cast<int>(j.size()) != dim)
+    throw InputError(file, where, "expected an array of " + std::to_string(dim) + " numbers",
+                     "give a certificate written by `asnde-audit verify --boxes` for this checkpoint");
+  Eigen::VectorXd v(dim);
+  for (int k = 0; k < dim; ++k) {
+    if (!j[static_cast<std::size_t>(k)].is_number())
+      throw InputError(file, where + "/" + std::to_string(k), "expected a number", "");
+    v[k] = j[static_cast<std::size_t>(k)].get<double>();
+  }
+  return v;
+}
+
+void note(RecheckResult& r, const std::string& s) {
+  if (r.problems.size() < 20) r.problems.push_back(s);
+}
+
+}  // namespace
+
+RecheckResult recheck_certificate(const Model& model, const std::string& file) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const nlohmann::json doc = parse_json_file(file);
+  RecheckResult r;
+  r.file = file;
+  if (!doc.is_object() || doc.value("format", "") != "asnde-cert/1")
+    throw InputError(file, "/format", "expected \"asnde-cert/1\"", "give a certificate written by `asnde-audit verify`");
+  if (!doc.contains("boxes"))
+    throw InputError(file, "/boxes", "the certificate lists no boxes", "run `asnde-audit verify` with --boxes");
+  const std::string sha = doc.contains("checkpoint") && doc["checkpoint"].is_object()
+                              ? doc["checkpoint"].value("sha256", "")
+                              : "";
+  if (sha != model.sha256)
+    throw InputError(file, "/checkpoint/sha256", "the certificate was made for another checkpoint (" + sha + ")",
+                     "recheck with the checkpoint it was made for");
+  bool drop = false;
+  if (doc.contains("settings") && doc["settings"].is_object()) drop = doc["settings"].value("drop_dMdu_udot", false);
+  r.claimed_certified_fraction = doc.value("certified_fraction", 0.0);
+  const int dim = model.point_dim();
+  const Box dom = model.domain.joint();
+  const nlohmann::json& boxes = doc["boxes"];
+  if (!boxes.is_array()) throw InputError(file, "/boxes", "expected an array", "");
+  const std::size_t N = boxes.size();
+  std::vector<Eigen::VectorXd> lo(N), hi(N);
+  std::vector<int> claim(N);  // 0 undecided, 1 certified, 2 violated
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::string where = "/boxes/" + std::to_string(i);
+    const nlohmann::json& b = boxes[i];
+    if (!b.is_object()) throw InputError(file, where, "expected an object with lo, hi, verdict", "");
+    lo[i] = read_vector(b.value("lo", nlohmann::json()), file, where + "/lo", dim);
+    hi[i] = read_vector(b.value("hi", nlohmann::json()), file, where + "/hi", dim);
+    const std::string v = b.value("verdict", "");
+    if (v == "certified") claim[i] = 1;
+    else if (v == "violated") claim[i] = 2;
+    else if (v == "undecided") claim[i] = 0;
+    else throw InputError(file, where + "/verdict", "expected certified, violated or undecided, found \"" + v + "\"", "");
+    for (int k = 0; k < dim; ++k)
+      if (!(lo[i][k] <= hi[i][k]))
+        throw InputError(file, where, "a box with lo > hi on coordinate " + std::to_string(k), "");
+  }
+  r.boxes = N;
+
+  // Every box inside the domain.
+  std::vector<char> inside(N, 1);
+  for (std::size_t i = 0; i < N; ++i)
+    for (int k = 0; k < dim; ++k)
+      if (lo[i][k] < dom.lo[k] || hi[i][k] > dom.hi[k]) inside[i] = 0;
+
+  // No two boxes overlap in their interiors: a sweep along the axis where boxes
+  // are narrowest on average.
+  int axis = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < dim; ++k) {
+    double w = 0;
+    for (std::size_t i = 0; i < N; ++i) w += hi[i][k] - lo[i][k];
+    const double W = dom.hi[k] - dom.lo[k];
+    if (W > 0 && w / W < best) best = w / W, axis = k;
+  }
+  std::vector<std::size_t> order(N);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return lo[a][axis] < lo[b][axis] || (lo[a][axis] == lo[b][axis] && a < b);
+  });
+  std::vector<char> overlapped(N, 0);
+  for (std::size_t p = 0; p < N; ++p) {
+    const std::size_t i = order[p];
+    for (std::size_t q = p + 1; q < N; ++q) {
+      const std::size_t j = order[q];
+      if (!(lo[j][axis] < hi[i][axis])) break;
+      bool overlap = true;
+      for (int k = 0; k < dim && overlap; ++k) overlap = lo[i][k] < hi[j][k] && lo[j][k] < hi[i][k];
+      if (overlap) {
+        ++r.overlapping_pairs;
+        overlapped[i] = overlapped[j] = 1;
+        note(r, "boxes " + std::to_string(i) + " and " + std::to_string(j) + " overlap");
+      }
+    }
+  }
+
+  // Bound every decided box again.
+  std::vector<BoxBounds> bounds(N);
+  const EvalOptions opts{drop};
+#pragma omp parallel for schedule(dynamic, 16)
+  for (long i = 0; i < static_cast<long>(N); ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    if (claim[k] != 0) bounds[k] = bound_box(model, lo[k], hi[k], Bounder::kBest, opts);
+  }
+  double dom_vol = 1;
+  for (int k = 0; k < dim; ++k) dom_vol *= dom.hi[k] - dom.lo[k];
+  for (std::size_t i = 0; i < N; ++i) {
+    double vol = 1;
+    for (int k = 0; k < dim; ++k) vol *= hi[i][k] - lo[i][k];
+    if (!inside[i]) {
+      ++r.outside_domain;
+      note(r, "box " + std::to_string(i) + " is not inside the domain");
+    }
+    if (claim[i] == 0) {
+      ++r.undecided;
+      continue;
+    }
+    const bool ok = inside[i] && !overlapped[i] &&
+                    (claim[i] == 1 ? bounds[i].r_upper <= 0 : bounds[i].r_lower > 0);
+    if (claim[i] == 1) {
+      ++r.certified_claimed;
+      if (ok) ++r.certified_confirmed, r.certified_volume_fraction_of_domain += vol / dom_vol;
+      else if (inside[i] && !overlapped[i]) note(r, "box " + std::to_string(i) + " is not certified again (r <= " + std::to_string(bounds[i].r_upper) + ")");
+    } else {
+      ++r.violated_claimed;
+      if (ok) ++r.violated_confirmed, r.violated_volume_fraction_of_domain += vol / dom_vol;
+      else if (inside[i] && !overlapped[i]) note(r, "box " + std::to_string(i) + " is not proven violated again (r >= " + std::to_string(bounds[i].r_lower) + ")");
+    }
+  }
+  r.confirmed = r.certified_confirmed == r.certified_claimed && r.violated_confirmed == r.violated_claimed &&
+                r.outside_domain == 0 && r.overlapping_pairs == 0;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+nlohmann::json recheck_json(const RecheckResult& r) {
+  return {{"format", "asnde-recheck/1"},
+          {"certificate", r.file},
+          {"confirmed", r.confirmed},
+          {"boxes", r.boxes},
+          {"certified", {{"claimed", r.certified_claimed}, {"confirmed", r.certified_confirmed}}},
+          {"violated", {{"claimed", r.violated_claimed}, {"confirmed", r.violated_confirmed}}},
+          {"undecided", r.undecided},
+          {"outside_domain", r.outside_domain},
+          {"overlapping_pairs", r.overlapping_pairs},
+          {"certified_volume_fraction_of_domain", r.certified_volume_fraction_of_domain},
+          {"violated_volume_fraction_of_domain", r.violated_volume_fraction_of_domain},
+          {"claimed_certified_fraction_of_region", r.claimed_certified_fraction},
+          {"problems", r.problems},
+          {"wall_time_s", r.wall_s}};
+}
+
+std::string recheck_summary(const RecheckResult& r) {
+  std::ostringstream o;
+  o.precision(6);
+  o << r.file << ": " << (r.confirmed ? "confirmed" : "NOT confirmed") << "; " << r.boxes << " boxes, certified "
+    << r.certified_confirmed << "/" << r.certified_claimed << " confirmed (" << 100 * r.certified_volume_fraction_of_domain
+    << "% of the domain), violated " << r.violated_confirmed << "/" << r.violated_claimed << " confirmed ("
+    << 100 * r.violated_volume_fraction_of_domain << "% of the domain), " << r.undecided << " undecided";
+  if (r.outside_domain) o << ", " << r.outside_domain << " outside the domain";
+  if (r.overlapping_pairs) o << ", " << r.overlapping_pairs << " overlapping pairs";
+  o << "\n";
+  for (const std::string& p : r.problems) o << "  " << p << "\n";
+  return o.str();
+}
+
+}  // namespace asnde

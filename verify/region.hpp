@@ -1,0 +1,22 @@
+#pragma once
+// Regions for the verifier beyond the domain box.
+//
+// The data's tube: the cells of a K-per-axis grid over the (x, u) part of the
+// domain box that contain an observed point, dilated by D cells (every cell within
+// D steps along each axis of a marked one), each with the full udot range of the
+// domain. Observed points outside the domain box are not in any cell (counted).
+#include <string>
+
+#include "sampling/csv.hpp"
+#include "verify/branch_and_bound.hpp"
+
+namespace asnde {
+
+struct TubeStats {
+  std::size_t points = 0, outside = 0, marked_cells = 0, cells = 0;
+};
+
+/// The tube of the observed points (rows of data.z; only the x, u columns are read).
+Region tube_region(const Model& model, const PointTable& data, int cells_per_axis, int dilate, TubeStats* stats = nullptr);
+
+}  // namespace asnde
