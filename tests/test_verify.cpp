@@ -6,7 +6,10 @@
 #include <random>
 
 #include "tests/random_model.hpp"
+#include <cstdio>
+
 #include "verify/branch_and_bound.hpp"
+#include "verify/region.hpp"
 
 namespace asnde {
 namespace {
@@ -42,7 +45,9 @@ TEST(Verify, ViolatingLinearModelIsProvenViolatedOnTheWholeBox) {
   EXPECT_EQ(r.certified_fraction, 0.0);
 }
 
-TEST(Verify, VerdictsAgreeWithSampledPointsOnRandomModels) {
+class VerifyBounder : public ::testing::TestWithParam<Bounder> {};
+
+TEST_P(VerifyBounder, VerdictsAgreeWithSampledPointsOnRandomModels) {
   int decided = 0;
   for (int t = 0; t < 8; ++t) {
     testing::RandomModelSpec spec = testing::all_specs()[static_cast<std::size_t>(5 * t + 1)];
@@ -55,6 +60,7 @@ TEST(Verify, VerdictsAgreeWithSampledPointsOnRandomModels) {
     c.max_boxes = 3000;
     c.time_limit = 0;
     c.threads = 2;
+    c.bounder = GetParam();
     const VerifyResult r = verify_region(model, region, c);
     EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
     const ResidualEvaluator eval(model);
@@ -75,11 +81,108 @@ TEST(Verify, VerdictsAgreeWithSampledPointsOnRandomModels) {
         EXPECT_LE(rr, r.r_upper_bound + 1e-12);
       }
     }
+    // The region's metric and gain bounds hold at sampled points of the region.
+    for (int s = 0; s < 50; ++s) {
+      Eigen::VectorXd z(region.size());
+      for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = region.lo[k] + w(rng) * (region.hi[k] - region.lo[k]);
+      const PointSummary ps = eval.summarize(eval.detail(z.data()));
+      EXPECT_GE(ps.metric_eig_min, r.region_bounds.metric_eig_min_lower - 1e-12);
+      EXPECT_LE(ps.metric_eig_max, r.region_bounds.metric_eig_max_upper + 1e-12);
+      EXPECT_LE(ps.b_u, r.region_bounds.b_u_upper + 1e-12);
+      EXPECT_LE(ps.b_w, r.region_bounds.b_w_upper + 1e-12);
+    }
     if (r.have_counterexample) {
       EXPECT_GT(lambda_max_sym(eval.detail(r.counterexample.data()).S), 0);
     }
   }
   EXPECT_GT(decided, 50);  // the property was exercised, not vacuous
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryBounder, VerifyBounder,
+                         ::testing::Values(Bounder::kInterval, Bounder::kAffine, Bounder::kBest),
+                         [](const ::testing::TestParamInfo<Bounder>& i) { return std::string(bounder_name(i.param)); });
+
+TEST(Verify, AffineBounderDecidesMoreThanIntervalPropagation) {
+  testing::RandomModelSpec spec;
+  spec.hidden = 16;
+  spec.lambda = 0.05;
+  const Model model = testing::random_model(spec, 21);
+  const Box dom = model.domain.joint();
+  const Box region{dom.center() - 0.06 * dom.width(), dom.center() + 0.06 * dom.width()};
+  VerifyConfig c;
+  c.max_boxes = 1500;
+  c.time_limit = 0;
+  c.bounder = Bounder::kInterval;
+  const VerifyResult a = verify_region(model, region, c);
+  c.bounder = Bounder::kAffine;
+  const VerifyResult b = verify_region(model, region, c);
+  EXPECT_GT(b.certified_fraction + b.violated_fraction, a.certified_fraction + a.violated_fraction);
+  EXPECT_GT(b.certified_fraction + b.violated_fraction, 0.5);
+}
+
+TEST(Verify, ResumedRunReachesTheSameResultAsAnUninterruptedOne) {
+  testing::RandomModelSpec spec;
+  spec.lambda = 0.05;
+  const Model model = testing::random_model(spec, 23);
+  const Box dom = model.domain.joint();
+  const Box region{dom.center() - 0.2 * dom.width(), dom.center() + 0.2 * dom.width()};
+  VerifyConfig c;
+  c.max_boxes = 2500;
+  c.time_limit = 0;
+  c.batch = 64;
+  const VerifyResult whole = verify_region(model, region, c);
+  const std::string state = ::testing::TempDir() + "asnde_verify_state.json";
+  c.max_boxes = 1000;
+  c.state_file = state;
+  const VerifyResult first = verify_region(model, region, c);
+  EXPECT_EQ(first.stop_reason, "max_boxes");
+  c.max_boxes = 2500;
+  c.state_file.clear();
+  const VerifyResult rest = resume_verify(model, state, c);
+  EXPECT_TRUE(rest.resumed);
+  EXPECT_EQ(rest.boxes, whole.boxes);
+  EXPECT_EQ(rest.certified_fraction, whole.certified_fraction);
+  EXPECT_EQ(rest.violated_fraction, whole.violated_fraction);
+  EXPECT_EQ(rest.r_upper_bound, whole.r_upper_bound);
+  ASSERT_EQ(rest.leaves.size(), whole.leaves.size());
+  for (std::size_t i = 0; i < rest.leaves.size(); ++i) {
+    EXPECT_EQ(rest.leaves[i].lo, whole.leaves[i].lo);
+    EXPECT_EQ(rest.leaves[i].hi, whole.leaves[i].hi);
+    EXPECT_EQ(rest.leaves[i].verdict, whole.leaves[i].verdict);
+  }
+  std::remove(state.c_str());
+}
+
+TEST(Verify, TubeHoldsTheVisitedCellsDilated) {
+  testing::RandomModelSpec spec;
+  const Model model = testing::random_model(spec, 3);
+  const Box dom = model.domain.joint();
+  PointTable data;
+  data.z = Eigen::MatrixXd::Zero(3, model.point_dim());
+  data.z.row(0).head(3) = dom.lo.head(3).transpose();                    // a corner cell
+  data.z.row(1).head(3) = (0.5 * (dom.lo + dom.hi)).head(3).transpose();  // a middle cell
+  data.z.row(2).head(3) = (dom.hi.head(3) + Eigen::VectorXd::Ones(3)).transpose();  // outside
+  TubeStats st;
+  const Region t0 = tube_region(model, data, 10, 0, &st);
+  EXPECT_EQ(st.outside, 1u);
+  EXPECT_EQ(st.marked_cells, 2u);
+  EXPECT_EQ(t0.cells.size(), 2u);
+  EXPECT_DOUBLE_EQ(t0.volume_fraction_of_domain, 2.0 / 1000);
+  const Region t1 = tube_region(model, data, 10, 1, &st);
+  EXPECT_EQ(t1.cells.size(), 8u + 27u);  // the corner's 2^3 neighbourhood, the middle's 3^3
+  for (const Box& b : t1.cells) {
+    for (Eigen::Index k = 0; k < b.size(); ++k) {
+      EXPECT_GE(b.lo[k], dom.lo[k]);
+      EXPECT_LE(b.hi[k], dom.hi[k]);
+    }
+    EXPECT_EQ(b.lo.tail(1)[0], dom.lo.tail(1)[0]);  // the full udot range
+    EXPECT_EQ(b.hi.tail(1)[0], dom.hi.tail(1)[0]);
+  }
+  VerifyConfig c;
+  c.max_boxes = 200;
+  c.time_limit = 0;
+  const VerifyResult r = verify(model, t1, c);
+  EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
 }
 
 TEST(Verify, SameResultForOneAndTwoThreads) {

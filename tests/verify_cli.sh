@@ -1,0 +1,59 @@
+#!/bin/bash
+# The verifier as a user runs it: a certificate with --boxes is confirmed by
+# recheck (exit 0) and a tampered one is not (exit 1); a run killed in the middle
+# and resumed from its state file reaches the result of an uninterrupted run;
+# bad invocations exit 2.
+# usage: verify_cli.sh ASNDE_AUDIT EXAMPLES_DIR
+set -u
+exe=$1
+ex=$2
+demo=$ex/duffing-demo.json
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail=0
+check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; else echo "ok: $1"; fi; }
+field() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
+
+"$exe" verify "$demo" --boxes --max-boxes 4000 --time-limit 0 --out "$work/cert.json" 2>/dev/null
+check "verify --boxes writes a certificate" "[ -s '$work/cert.json' ]"
+"$exe" recheck "$demo" "$work/cert.json" --out "$work/recheck.json" > "$work/recheck.txt"
+check "recheck confirms an honest certificate (exit 0)" "[ $? -eq 0 ] && grep -q ': confirmed' '$work/recheck.txt'"
+check "recheck finds certified boxes" "[ \$(/usr/bin/python3 -c \"import json; print(json.load(open('$work/recheck.json'))['certified']['confirmed'] > 0)\") = True ]"
+
+/usr/bin/python3 - "$work/cert.json" "$work/tampered.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+for b in d["boxes"]:
+    if b["verdict"] == "undecided" and b["r_lower"] is not None and b["r_lower"] <= 0 < b["r_upper"]:
+        b["verdict"] = "certified"
+        break
+json.dump(d, open(sys.argv[2], "w"))
+PY
+"$exe" recheck "$demo" "$work/tampered.json" > "$work/tampered.txt"
+check "recheck rejects a box claimed certified that is not (exit 1)" "[ $? -eq 1 ] && grep -q 'NOT confirmed' '$work/tampered.txt'"
+
+# Killed and resumed.
+"$exe" verify "$demo" --max-boxes 60000 --time-limit 0 --out "$work/whole.json" 2>/dev/null
+"$exe" verify "$demo" --max-boxes 60000 --time-limit 0 --state-file "$work/state.json" --checkpoint-every 0.2 \
+    --out "$work/killed.json" 2>/dev/null &
+pid=$!
+sleep 1.5
+kill -9 $pid 2>/dev/null
+wait $pid 2>/dev/null
+check "the killed run left its state file" "[ -s '$work/state.json' ]"
+check "the killed run wrote no certificate" "[ ! -e '$work/killed.json' ]"
+"$exe" verify "$demo" --resume "$work/state.json" --max-boxes 60000 --time-limit 0 --out "$work/resumed.json" 2>/dev/null
+for key in certified_fraction violated_fraction undecided_fraction r_upper_bound boxes_bounded leaves; do
+  a=$(field "$work/whole.json" $key); b=$(field "$work/resumed.json" $key)
+  check "resumed $key = uninterrupted ($a)" "[ '$a' = '$b' ]"
+done
+check "the resumed certificate says so" "grep -q '\"resumed\": true' '$work/resumed.json'"
+
+# Bad input: exit 2, nothing written.
+"$exe" verify "$demo" --region tube --out "$work/bad.json" 2>/dev/null
+check "--region tube without --data exits 2" "[ $? -eq 2 ] && [ ! -e '$work/bad.json' ]"
+"$exe" verify "$ex/trained/duffing-asnde-adaptive.json" --resume "$work/state.json" --out "$work/bad.json" 2>/dev/null
+check "resuming with another checkpoint exits 2" "[ $? -eq 2 ] && [ ! -e '$work/bad.json' ]"
+"$exe" recheck "$ex/trained/duffing-asnde-adaptive.json" "$work/cert.json" >/dev/null 2>&1
+check "recheck with another checkpoint exits 2" "[ $? -eq 2 ]"
+exit $fail
