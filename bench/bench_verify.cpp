@@ -7,7 +7,7 @@
 // against wall time for the branch and bound (best bounder, all threads), on the
 // domain box and, with --data, on the data's tube.
 //
-// usage: bench_verify CKPT [--data CSV] [--seconds S]
+// usage: bench_verify CKPT [--data CSV] [--seconds S] [--orders decide,volume,worst]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -32,13 +32,15 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
-void decided_against_time(const Model& model, const Region& region, double seconds, const char* label) {
-  std::printf("\n%s (%.4g%% of the domain, %zu cells): decided fraction against time\n", label,
-              100 * region.volume_fraction_of_domain, region.cells.size());
+void decided_against_time(const Model& model, const Region& region, double seconds, const char* label,
+                          QueueOrder order) {
+  std::printf("\n%s (%.4g%% of the domain, %zu cells), queue order %s: decided fraction against time\n", label,
+              100 * region.volume_fraction_of_domain, region.cells.size(), queue_order_name(order));
   std::printf("  %8s %10s %12s %12s %12s %12s\n", "time_s", "boxes", "certified", "violated", "undecided", "decided");
   VerifyConfig cfg;
   cfg.max_boxes = static_cast<std::size_t>(1e12);
   cfg.time_limit = seconds;
+  cfg.order = order;
   std::vector<double> marks;
   for (double t = 1; t <= seconds + 1e-9; t *= 2) marks.push_back(t);
   if (marks.back() < seconds) marks.push_back(seconds);
@@ -70,9 +72,15 @@ int main(int argc, char** argv) {
   }
   std::string data;
   double seconds = 120;
+  std::vector<QueueOrder> orders = {QueueOrder::kDecide};
   for (int a = 2; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
     if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--orders")) {
+      orders.clear();
+      for (const char* o : {"decide", "volume", "worst"})
+        if (std::strstr(argv[a + 1], o)) orders.push_back(*parse_queue_order(o));
+    }
   }
   const Model model = load_checkpoint(argv[1]);
   const ResidualEvaluator eval(model);
@@ -112,12 +120,12 @@ int main(int argc, char** argv) {
     }
     std::printf(" %12.0f\n", total_boxes / total_time);
   }
-  decided_against_time(model, box_region(model), seconds, "domain box");
+  for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
   if (!data.empty()) {
     TubeStats st;
     Region tube = tube_region(model, read_points_csv(data, model.n, model.m), 16, 1, &st);
     tube.data_file = data;
-    decided_against_time(model, tube, seconds, "data tube (16 cells per axis, dilated by 1)");
+    for (QueueOrder o : orders) decided_against_time(model, tube, seconds, "data tube (16 cells per axis, dilated by 1)", o);
   }
   return 0;
 }

@@ -1,5 +1,5 @@
 // asnde-audit verify CKPT --out cert.json [--region box|tube --data CSV --cells K --dilate D]
-//                       [--bounder best|affine|interval] [--boxes] [--max-boxes N] [--time-limit S]
+//                       [--bounder affine|best|interval] [--order decide|volume|worst] [--boxes] [--max-boxes N] [--time-limit S]
 //                       [--state-file F --checkpoint-every S] [--resume F]
 // asnde-audit recheck CKPT cert.json
 #include <unistd.h>
@@ -19,7 +19,7 @@ namespace asnde::cli {
 
 namespace {
 struct VerifyArgs {
-  std::string checkpoint, out, region = "box", data, bounder = "best", resume;
+  std::string checkpoint, out, region = "box", data, bounder = "affine", order = "decide", resume;
   int cells = 16, dilate = 1;
   bool boxes = false;
   VerifyConfig config;
@@ -45,8 +45,11 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("--cells", a->cells, "--region tube: grid cells per (x, u) axis (default 16)");
   sub->add_option("--dilate", a->dilate, "--region tube: dilation in cells (default 1)");
   sub->add_option("--bounder", a->bounder,
-                  "best (affine, then interval where undecided; default), affine, or interval")
+                  "affine (default), best (affine, then interval where undecided), or interval")
       ->check(CLI::IsMember({"best", "affine", "interval"}));
+  sub->add_option("--order", a->order,
+                  "queue order: decide (default: largest volume per closeness to a verdict), volume, worst")
+      ->check(CLI::IsMember({"decide", "volume", "worst"}));
   sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
   sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)");
   sub->add_option("--time-limit", c.time_limit, "wall-clock limit in seconds, 0 = none (default 60)");
@@ -60,6 +63,7 @@ void add_verify_command(CLI::App& app) {
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);
     a->config.bounder = *parse_bounder(a->bounder);
+    a->config.order = *parse_queue_order(a->order);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     if (tty)

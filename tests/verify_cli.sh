@@ -23,10 +23,10 @@ check "recheck finds certified boxes" "[ \$(/usr/bin/python3 -c \"import json; p
 /usr/bin/python3 - "$work/cert.json" "$work/tampered.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
-for b in d["boxes"]:
-    if b["verdict"] == "undecided" and b["r_lower"] is not None and b["r_lower"] <= 0 < b["r_upper"]:
-        b["verdict"] = "certified"
-        break
+# The undecided box with the largest upper bound: it holds points with r > 0.
+worst = max((b for b in d["boxes"] if b["verdict"] == "undecided" and b["r_upper"] is not None),
+            key=lambda b: b["r_upper"])
+worst["verdict"] = "certified"
 json.dump(d, open(sys.argv[2], "w"))
 PY
 "$exe" recheck "$demo" "$work/tampered.json" > "$work/tampered.txt"

@@ -29,10 +29,13 @@ const char* verdict_name(Verdict v) {
 std::optional<QueueOrder> parse_queue_order(const std::string& name) {
   if (name == "volume") return QueueOrder::kVolume;
   if (name == "worst") return QueueOrder::kWorst;
+  if (name == "decide") return QueueOrder::kDecide;
   return std::nullopt;
 }
 
-const char* queue_order_name(QueueOrder o) { return o == QueueOrder::kVolume ? "volume" : "worst"; }
+const char* queue_order_name(QueueOrder o) {
+  return o == QueueOrder::kVolume ? "volume" : o == QueueOrder::kWorst ? "worst" : "decide";
+}
 
 Region box_region(const Model& model) {
   Region r;
@@ -51,7 +54,17 @@ struct Node {
   std::uint64_t id;    // creation order, to break ties deterministically
   double volume;
   BoxBounds parent;    // the parent's bounds (hold on this box too)
+  double urgency = 0;  // kDecide: volume / closeness of the parent's bounds to a verdict
 };
+
+// How far the bounds [r_lower, r_upper] (r_lower <= 0 < r_upper) are from a
+// verdict, relative to their width: min(r_upper, -r_lower) / (r_upper - r_lower),
+// in (0, 1/2]; infinite or unknown bounds count as far (1/2).
+double closeness(const BoxBounds& b) {
+  const double w = b.r_upper - b.r_lower;
+  if (!std::isfinite(w) || !(w > 0)) return 0.5;
+  return std::max(std::min(b.r_upper, -b.r_lower) / w, 1e-12);
+}
 
 // The queue order: `worst` takes the largest proven upper bound first (it drives
 // r_upper_bound down fastest); `volume` the largest box first (it decides the most
@@ -60,6 +73,7 @@ struct NodeOrder {
   QueueOrder order = QueueOrder::kVolume;
   bool operator()(const Node& a, const Node& b) const {
     if (order == QueueOrder::kVolume && a.volume != b.volume) return a.volume < b.volume;
+    if (order == QueueOrder::kDecide && a.urgency != b.urgency) return a.urgency < b.urgency;
     if (a.priority != b.priority) return a.priority < b.priority;
     return a.id > b.id;
   }
@@ -164,7 +178,7 @@ void write_state(const State& s, const Model& model, const std::string& path) {
   nlohmann::json nodes = nlohmann::json::array();
   for (; !q.empty(); q.pop()) {
     const Node& n = q.top();
-    nodes.push_back({vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent)});
+    nodes.push_back({vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent), num(n.urgency)});
   }
   j["queue"] = nodes;
   const std::string tmp = path + ".tmp";
@@ -229,7 +243,7 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
       if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
     }
     for (const auto& n : j["queue"])
-      s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5])});
+      s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6])});
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, "", std::string("damaged verifier state file: ") + e.what(),
                      "start the run again without --resume");
@@ -325,8 +339,9 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         continue;
       }
       const double mid = 0.5 * (b.lo[axis] + b.hi[axis]);
-      Node left{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b};
-      Node right{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b};
+      const double urgency = 0.5 * b.volume / closeness(o.b);
+      Node left{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b, urgency};
+      Node right{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b, urgency};
       left.hi[axis] = mid;
       right.lo[axis] = mid;
       s.queue.push(left);
@@ -420,7 +435,10 @@ VerifyResult verify(const Model& model, const Region& region, const VerifyConfig
     total += box_volume(b);
   }
   for (const Box& b : region.cells)
-    s.queue.push({b.lo, b.hi, kInf, s.next_id++, total > 0 ? box_volume(b) / total : 1.0 / region.cells.size(), {}});
+  {
+    const double v = total > 0 ? box_volume(b) / total : 1.0 / region.cells.size();
+    s.queue.push({b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5});
+  }
   return run(model, s, cfg);
 }
 

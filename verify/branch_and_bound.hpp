@@ -12,8 +12,9 @@
 //    partial derivative), the nonlinear remainder shared among the (x, u)
 //    coordinates by relative width; with the interval bounder alone, the widest
 //    coordinate relative to the domain;
-//  * the queue order: the largest box first (default), or the largest proven
-//    upper bound first; ties by creation order.
+//  * the queue order: the box whose parent was closest to a verdict per volume
+//    (default), the largest box, or the largest proven upper bound; ties by
+//    creation order.
 // Work proceeds in rounds: the next batch of boxes is taken from the queue,
 // bounded in parallel, and the outcomes are applied serially in batch order, so
 // the result is identical for any thread count. A box whose centre is a proven
@@ -57,7 +58,7 @@ struct VerifyProgress {
   double certified = 0, violated = 0, undecided = 0, elapsed_s = 0;
 };
 
-enum class QueueOrder { kVolume, kWorst };
+enum class QueueOrder { kDecide, kVolume, kWorst };
 std::optional<QueueOrder> parse_queue_order(const std::string& name);
 const char* queue_order_name(QueueOrder o);
 
@@ -77,11 +78,15 @@ struct VerifyConfig {
   std::size_t batch = 256;
   /// Drop the dM/du udot term from Mdot (the paper's ablation iv). Default: false.
   bool drop_dMdu_udot = false;
-  /// Which bounder. Default: best (affine, then interval where undecided).
-  Bounder bounder = Bounder::kBest;
-  /// Which box next: the largest (volume, default: most volume decided per box)
-  /// or the one with the largest upper bound (worst: the region's bound drops fastest).
-  QueueOrder order = QueueOrder::kVolume;
+  /// Which bounder. Default: affine (bench_verify: on the shipped and benchmark
+  /// checkpoints interval propagation never decided a box the affine bounder left
+  /// undecided, and costs time; `best` runs both).
+  Bounder bounder = Bounder::kAffine;
+  /// Which box next: decide (default): the largest volume per closeness of the
+  /// parent's bounds to a verdict, min(r_upper, -r_lower) / (r_upper - r_lower);
+  /// volume: the largest box; worst: the largest upper bound (r_upper_bound drops
+  /// fastest). bench_verify measures them.
+  QueueOrder order = QueueOrder::kDecide;
   /// Write the state to this file every `checkpoint_every` seconds ("" = never).
   std::string state_file;
   double checkpoint_every = 0;
