@@ -73,6 +73,7 @@ add_library(asnde
   sampling/sobol.cpp
   sampling/statistics.cpp
   verify/affine_bounds.cpp
+  verify/affine_network.cpp
   verify/box_bounds.cpp
   verify/branch_and_bound.cpp
   verify/contraction_objective.cpp

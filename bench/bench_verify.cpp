@@ -88,9 +88,16 @@ int main(int argc, char** argv) {
   std::printf("asnde-audit %s verifier benchmark: %s\n", ASNDE_VERSION, model.name.c_str());
   std::printf("\nmedian overestimate of lambda_max(S) (upper bound - sampled max) by relative box half-width,\n"
               "200 random boxes each; boxes/s on one thread\n");
-  std::printf("  %-10s %12s %12s %12s %12s\n", "bounder", "3e-2", "3e-3", "3e-4", "boxes/s");
-  for (Bounder bd : {Bounder::kInterval, Bounder::kAffine, Bounder::kBest}) {
-    std::printf("  %-10s", bounder_name(bd));
+  std::printf("  %-20s %12s %12s %12s %12s\n", "bounder", "3e-2", "3e-3", "3e-4", "boxes/s");
+  struct Row { const char* name; Bounder b; FreshSymbols f; };
+  const Row rows[] = {{"interval", Bounder::kInterval, FreshSymbols::kAll},
+                      {"affine/no-fresh", Bounder::kAffine, FreshSymbols::kNone},
+                      {"affine/fresh-values", Bounder::kAffine, FreshSymbols::kValues},
+                      {"affine/fresh-all", Bounder::kAffine, FreshSymbols::kAll}};
+  for (const Row& row : rows) {
+    const Bounder bd = row.b;
+    set_fresh_symbols(row.f);
+    std::printf("  %-20s", row.name);
     double total_boxes = 0, total_time = 0;
     for (double h : {3e-2, 3e-3, 3e-4}) {
       std::mt19937_64 rng(42);
@@ -120,6 +127,7 @@ int main(int argc, char** argv) {
     }
     std::printf(" %12.0f\n", total_boxes / total_time);
   }
+  set_fresh_symbols(FreshSymbols::kAll);
   for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
   if (!data.empty()) {
     TubeStats st;

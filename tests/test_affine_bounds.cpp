@@ -31,9 +31,20 @@ void expect_contains(const Affine& form, const std::vector<double>& eps, double 
   EXPECT_LE(std::fabs(value - lin), form.e + tol) << what << ": value " << value << " form " << lin << " +- " << form.e;
 }
 
-class AffineBounds : public ::testing::TestWithParam<int> {};
+class AffineBounds : public ::testing::TestWithParam<int> {
+ protected:
+  void TearDown() override {
+    set_fresh_symbols(FreshSymbols::kAll);
+    set_fresh_symbol_budget(2048);
+  }
+};
 
 TEST_P(AffineBounds, FormsContainSampledResiduals) {
+  // Every fresh-symbol mode, and an order reduction that folds most of them.
+  const FreshSymbols modes[] = {FreshSymbols::kNone, FreshSymbols::kValues, FreshSymbols::kAll, FreshSymbols::kAll};
+  const int mode_index = GetParam() % 4;
+  set_fresh_symbols(modes[mode_index]);
+  set_fresh_symbol_budget(mode_index == 3 ? 5 : 2048);
   const auto spec = testing::all_specs()[static_cast<std::size_t>(GetParam())];
   const Model model = testing::random_model(spec, 9100 + GetParam());
   const ResidualEvaluator eval(model);

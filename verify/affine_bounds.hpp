@@ -30,6 +30,19 @@
 
 namespace asnde {
 
+/// Which nonlinear errors inside a network get a fresh symbol of their own
+/// (verify/affine_network.cpp): none (all go to the remainder), the activations'
+/// (values), or also the products of slopes and tangents (all, the default).
+enum class FreshSymbols { kNone, kValues, kAll };
+/// Process-wide setting (benchmarks); thread-safe.
+void set_fresh_symbols(FreshSymbols mode);
+FreshSymbols fresh_symbols();
+/// How many fresh symbols a network's forms keep after each layer (the rest are
+/// folded into the remainders: zonotope order reduction). Default 2048 (more
+/// than a paper-size network makes: 4 x 64 tanh layers with 3 tangents, 1028).
+void set_fresh_symbol_budget(int budget);
+int fresh_symbol_budget();
+
 /// Vertex enumeration is used up to this many active symbols (2^10 vertices).
 constexpr int kMaxVertexSymbols = 10;
 

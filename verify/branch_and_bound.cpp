@@ -298,7 +298,9 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       break;
     }
     std::vector<Node> batch;
-    while (!s.queue.empty() && batch.size() < c.batch && res.boxes + batch.size() < cfg.max_boxes) {
+    // Whole rounds only (max_boxes is rounded up to one): a run stopped on
+    // max_boxes and resumed goes through the same rounds as an uninterrupted one.
+    while (!s.queue.empty() && batch.size() < c.batch) {
       batch.push_back(s.queue.top());
       s.queue.pop();
     }

@@ -63,7 +63,8 @@ std::optional<QueueOrder> parse_queue_order(const std::string& name);
 const char* queue_order_name(QueueOrder o);
 
 struct VerifyConfig {
-  /// Boxes bounded before stopping. Default: 200000.
+  /// Boxes bounded before stopping, rounded up to whole rounds of `batch`.
+  /// Default: 200000.
   std::size_t max_boxes = 200000;
   /// Wall-clock limit in seconds for this run (a resumed run starts its own
   /// clock); 0 = none. Default: 60.

@@ -1,0 +1,365 @@
+// The network's forward pass and its forward-mode tangents on affine forms
+// (the specialization Network::forward<Affine> declared in verify/affine.hpp).
+//
+// Inside the network, forms are long: besides the box's input symbols they get a
+// fresh symbol for every nonlinear error (DeepZ-style zonotopes): the remainder
+// of each neuron's activation, and (FreshSymbols::kAll) of each product of an
+// activation slope with a tangent entry. A fresh symbol stands for one real
+// quantity known to lie in [-1, 1] times its coefficient, used consistently
+// by every form that carries it, so its contributions propagate through the next
+// layers' weights with their signs (the weights' cancellations are kept) instead
+// of through |W| as a remainder would. At the network's outputs the fresh symbols
+// are folded into the remainder of the short forms that the rest of the residual
+// uses.
+//
+// Layout: the forms of a layer are the columns of a (1 + symbols) x width matrix
+// (the centre first), so each layer is one matrix product per group of forms.
+// Rounding: Y = X W^T errs, per coefficient, by at most gamma_{k+1} (|X| |W|^T)
+// (Higham's dot-product bound, any order, FMA included); summed over a form's
+// coefficients (each multiplies an |eps| <= 1) that is gamma_{k+1} times the
+// form's coefficient magnitudes pushed through |W|, which goes into the form's
+// remainder together with |W| times the incoming remainders, both inflated for
+// their own rounding.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <vector>
+
+#include "verify/affine.hpp"
+#include "verify/affine_bounds.hpp"
+
+namespace asnde {
+
+namespace {
+
+using affine_detail::kU;
+using affine_detail::up;
+
+std::atomic<FreshSymbols> g_fresh{FreshSymbols::kAll};
+
+double gamma(double k) { return k * kU / (1 - k * kU); }
+
+// A group of forms in a reusable buffer: coefficients (rows: centre, then
+// symbols; one column per form; the top-left D x k corner is in use) and
+// remainders. Buffers live per thread and only grow, so bounding a box does not
+// allocate.
+struct Forms {
+  Eigen::MatrixXd C;
+  Eigen::VectorXd e;
+  void reserve(Eigen::Index rows, Eigen::Index cols) {
+    if (C.rows() < rows || C.cols() < cols) C.resize(std::max(rows, C.rows()), std::max(cols, C.cols()));
+    if (e.size() < cols) e.resize(cols);
+  }
+};
+
+// Y = W X for the k_in forms X -> k_out forms, rigorous (see above); rows D..Dn of
+// Y are zeroed (room for the layer's fresh symbols).
+void multiply(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const Forms& X, Eigen::Index D, Eigen::Index Dn,
+              Forms& Y) {
+  const Eigen::Index kin = W.cols(), kout = W.rows();
+  const double g = gamma(static_cast<double>(kin + 1)), g2 = 1 + gamma(static_cast<double>(kin + 2));
+  Y.C.topLeftCorner(D, kout).noalias() = X.C.topLeftCorner(D, kin) * W.transpose();
+  Y.C.block(D, 0, Dn - D, kout).setZero();
+  const Eigen::VectorXd mag = X.C.topLeftCorner(D, kin).cwiseAbs().colwise().sum().transpose();
+  Y.e.head(kout).noalias() = Wabs * (X.e.head(kin) + g * mag);
+  for (Eigen::Index i = 0; i < kout; ++i) Y.e[i] = up(Y.e[i] * g2);
+}
+
+struct Workspace {
+  Forms Z, Zn, P;
+  std::vector<Forms> T, Tn, dP;
+  std::vector<double> slope, score;
+  std::vector<Eigen::Index> order;
+};
+
+std::atomic<int> g_budget{2048};
+
+// Zonotope order reduction: keeps the `budget` fresh symbols (rows from D0 on)
+// of largest total magnitude over all forms and folds the others into each
+// form's remainder (|coefficient| per form: sound, since each |eps| <= 1).
+// Returns the new number of rows.
+Eigen::Index reduce(Workspace& w, Eigen::Index D0, Eigen::Index D, Eigen::Index k, std::size_t p, Eigen::Index budget) {
+  const Eigen::Index fresh = D - D0;
+  if (fresh <= budget) return D;
+  w.score.assign(static_cast<std::size_t>(fresh), 0.0);
+  auto add_scores = [&](const Forms& f) {
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const double* c = f.C.col(i).data();
+      for (Eigen::Index j = 0; j < fresh; ++j) w.score[static_cast<std::size_t>(j)] += std::fabs(c[D0 + j]);
+    }
+  };
+  add_scores(w.Z);
+  for (std::size_t q = 0; q < p; ++q) add_scores(w.T[q]);
+  w.order.resize(static_cast<std::size_t>(fresh));
+  for (Eigen::Index j = 0; j < fresh; ++j) w.order[static_cast<std::size_t>(j)] = j;
+  // Largest first; ties by index (deterministic).
+  std::stable_sort(w.order.begin(), w.order.end(), [&](Eigen::Index a, Eigen::Index b) {
+    return w.score[static_cast<std::size_t>(a)] > w.score[static_cast<std::size_t>(b)];
+  });
+  std::sort(w.order.begin(), w.order.begin() + budget);  // kept rows in their original order
+  std::vector<char> keep(static_cast<std::size_t>(fresh), 0);
+  for (Eigen::Index j = 0; j < budget; ++j) keep[static_cast<std::size_t>(w.order[static_cast<std::size_t>(j)])] = 1;
+  auto compact = [&](Forms& f) {
+    for (Eigen::Index i = 0; i < k; ++i) {
+      double* c = f.C.col(i).data();
+      double folded = 0;
+      Eigen::Index to = D0;
+      for (Eigen::Index j = 0; j < fresh; ++j) {
+        if (keep[static_cast<std::size_t>(j)]) c[to++] = c[D0 + j];
+        else folded += std::fabs(c[D0 + j]);
+      }
+      f.e[i] = up(f.e[i] + folded);
+    }
+  };
+  compact(w.Z);
+  for (std::size_t q = 0; q < p; ++q) compact(w.T[q]);
+  return D0 + budget;
+}
+
+// A long form held in a column, with its remainder.
+struct Long {
+  const double* a;  // centre a[0], coefficients a[1..D-1]
+  Eigen::Index D;
+  double e;
+  double radius() const {
+    double s = 0;
+    for (Eigen::Index j = 1; j < D; ++j) s += std::fabs(a[j]);
+    return s;
+  }
+};
+
+// out = alpha * x + zeta, returning the rounding bound of the operation.
+double affine_map(const Long& x, double alpha, double zeta, double* out) {
+  double acc = 0;
+  for (Eigen::Index j = 0; j < x.D; ++j) {
+    out[j] = alpha * x.a[j];
+    acc += std::fabs(out[j]);
+  }
+  out[0] += zeta;
+  acc += std::fabs(out[0]);
+  return kU * acc;
+}
+
+// The min-range linearization of g over the range of x: out = alpha x + zeta and
+// the remainder alpha e_x + delta (+ rounding) returned.
+template <class G>
+double min_range_long(const Long& x, G g_at, double (*slope_lo)(const Interval&, const Interval&), double* out,
+                      Interval fallback) {
+  const double R = up(x.radius() + x.e);
+  const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
+  if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) {
+    std::fill(out, out + x.D, 0.0);
+    out[0] = fallback.mid();
+    return up(std::max(fallback.hi() - out[0], out[0] - fallback.lo()));
+  }
+  const double alpha = std::max(0.0, slope_lo(Interval(X.lo()), Interval(X.hi())));
+  const Interval A(alpha);
+  const double lower = (g_at(Interval(X.lo())) - A * Interval(X.lo())).lo();
+  const double upper = (g_at(Interval(X.hi())) - A * Interval(X.hi())).hi();
+  const double zeta = 0.5 * lower + 0.5 * upper;
+  const double delta = std::max((Interval(upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(lower)).hi());
+  const double rnd = affine_map(x, alpha, zeta, out);
+  return up(alpha * x.e + delta + rnd);
+}
+
+// out = 1 - x^2 (tanh') or x - x^2 (sigmoid'), keeping sum a_j^2 eps_j^2 centred;
+// returns the remainder.
+double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
+  double sq = 0, cross = 0, suffix = 0;
+  for (Eigen::Index j = t.D - 1; j >= 1; --j) {
+    const double aj = std::fabs(t.a[j]);
+    sq += aj * aj;
+    cross += aj * suffix;
+    suffix += aj;
+  }
+  const double c = t.a[0];
+  const double cc = c * c, half = 0.5 * sq;
+  double acc = sq + cc;
+  // x^2 = (cc + half) + sum 2 c a_j eps_j + [rem]; rem = half + 2 cross + 2 (|c| + suffix) e + e^2
+  const double sq_c = cc + half;
+  acc += std::fabs(sq_c);
+  if (sigmoid_form) {
+    out[0] = c - sq_c;
+    for (Eigen::Index j = 1; j < t.D; ++j) {
+      const double tj = 2.0 * c * t.a[j];
+      out[j] = t.a[j] - tj;
+      acc += std::fabs(tj) + std::fabs(out[j]);
+    }
+  } else {
+    out[0] = 1.0 - sq_c;
+    for (Eigen::Index j = 1; j < t.D; ++j) {
+      out[j] = -2.0 * c * t.a[j];
+      acc += std::fabs(out[j]);
+    }
+  }
+  acc += std::fabs(out[0]);
+  const double rem = half + 2.0 * cross + 2.0 * (std::fabs(c) + suffix) * t.e + t.e * t.e;
+  return up(rem + (sigmoid_form ? t.e : 0.0) + kU * acc);
+}
+
+// out = x * y for long forms; returns the remainder.
+double product(const Long& x, const Long& y, double* out) {
+  out[0] = x.a[0] * y.a[0];
+  double acc = std::fabs(out[0]), sx = 0, sy = 0;
+  for (Eigen::Index j = 1; j < x.D; ++j) {
+    const double p = x.a[0] * y.a[j], q = y.a[0] * x.a[j];
+    out[j] = p + q;
+    acc += std::fabs(p) + std::fabs(q) + std::fabs(out[j]);
+    sx += std::fabs(x.a[j]);
+    sy += std::fabs(y.a[j]);
+  }
+  const double rem = std::fabs(x.a[0]) * y.e + std::fabs(y.a[0]) * x.e + (sx + x.e) * (sy + y.e);
+  return up(rem + kU * acc);
+}
+
+double tanh_slope_lo(const Interval& l, const Interval& h) {
+  return std::min(tanh_derivative(l).lo(), tanh_derivative(h).lo());
+}
+double sigmoid_slope_lo(const Interval& l, const Interval& h) {
+  return std::min(sigmoid_derivative(l).lo(), sigmoid_derivative(h).lo());
+}
+double softplus_slope_lo(const Interval& l, const Interval&) { return sigmoid(l).lo(); }
+
+// A short form from a long one: the first d symbols kept, the rest folded in.
+Affine fold(const double* a, Eigen::Index D, int d, double e, double scale, double offset) {
+  Affine x;
+  x.c = a[0];
+  for (int j = 0; j < d; ++j) x.a[j] = a[j + 1];
+  double extra = 0;
+  for (Eigen::Index j = d + 1; j < D; ++j) extra += std::fabs(a[j]);
+  x.e = up(e + extra);
+  x = scaled(x, scale);
+  return offset != 0 ? x + Affine(offset) : x;
+}
+
+int active_symbols(const Affine& x) {
+  for (int i = kAffineSymbols; i > 0; --i)
+    if (x.a[i - 1] != 0) return i;
+  return 0;
+}
+
+}  // namespace
+
+void set_fresh_symbols(FreshSymbols mode) { g_fresh.store(mode); }
+void set_fresh_symbol_budget(int budget) { g_budget.store(std::max(0, budget)); }
+int fresh_symbol_budget() { return g_budget.load(); }
+FreshSymbols fresh_symbols() { return g_fresh.load(); }
+
+template <>
+void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
+  const FreshSymbols mode = g_fresh.load();
+  const Eigen::Index k0 = input_width(), p = dv.cols();
+  int d = 0;
+  for (Eigen::Index i = 0; i < v.size(); ++i) d = std::max(d, active_symbols(v[i]));
+  for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
+  const Eigen::Index D0 = 1 + d;
+
+  // The symbols the forms will have: D0, then per nonlinear layer its fresh ones.
+  Eigen::Index Dmax = D0, kmax = k0;
+  for (const Layer& layer : layers) {
+    const Eigen::Index k = layer.weight.rows();
+    kmax = std::max(kmax, k);
+    if (layer.activation != Activation::kIdentity && mode != FreshSymbols::kNone)
+      Dmax += k + (mode == FreshSymbols::kAll ? k * p : 0);
+  }
+  thread_local Workspace w;
+  const std::size_t P = static_cast<std::size_t>(p);
+  w.T.resize(P);
+  w.Tn.resize(P);
+  w.dP.resize(P);
+  for (Forms* f : {&w.Z, &w.Zn, &w.P}) f->reserve(Dmax, kmax);
+  for (std::size_t q = 0; q < P; ++q)
+    for (Forms* f : {&w.T[q], &w.Tn[q], &w.dP[q]}) f->reserve(Dmax, kmax);
+  w.slope.resize(static_cast<std::size_t>(Dmax));
+
+  // z_0 = (v - mean) / std and its tangents dv / std.
+  auto put = [&](const Affine& a, Forms& f, Eigen::Index col) {
+    f.C(0, col) = a.c;
+    for (int j = 0; j < d; ++j) f.C(1 + j, col) = a.a[j];
+    f.e[col] = a.e;
+  };
+  for (Eigen::Index i = 0; i < k0; ++i) {
+    put(divided(v[i] - Affine(input_mean[i]), input_std[i]), w.Z, i);
+    for (Eigen::Index q = 0; q < p; ++q) put(divided(dv(i, q), input_std[i]), w.T[static_cast<std::size_t>(q)], i);
+  }
+
+  Eigen::Index D = D0;
+  for (const Layer& layer : layers) {
+    const Eigen::MatrixXd Wabs = layer.weight.cwiseAbs();
+    const Eigen::Index k = layer.weight.rows();
+    const bool nonlinear = layer.activation != Activation::kIdentity;
+    const bool fresh_values = nonlinear && mode != FreshSymbols::kNone;
+    const bool fresh_tangents = nonlinear && mode == FreshSymbols::kAll;
+    const Eigen::Index Dn = D + (fresh_values ? k : 0) + (fresh_tangents ? k * p : 0);
+    multiply(layer.weight, Wabs, w.Z, D, Dn, w.P);
+    for (std::size_t q = 0; q < P; ++q) multiply(layer.weight, Wabs, w.T[q], D, Dn, w.dP[q]);
+    // Bias.
+    for (Eigen::Index i = 0; i < k; ++i) {
+      w.P.C(0, i) += layer.bias[i];
+      w.P.e[i] = up(w.P.e[i] + kU * std::fabs(w.P.C(0, i)));
+    }
+    double* slope = w.slope.data();
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const Long pre{w.P.C.col(i).data(), Dn, w.P.e[i]};
+      double* out = w.Zn.C.col(i).data();
+      double& out_e = w.Zn.e[i];
+      out_e = 0;
+      double slope_e = 0;
+      switch (layer.activation) {
+        case Activation::kIdentity:
+          std::copy(pre.a, pre.a + Dn, out);
+          out_e = pre.e;
+          std::fill(slope, slope + Dn, 0.0);
+          slope[0] = 1.0;
+          break;
+        case Activation::kTanh:
+        case Activation::kSigmoid: {
+          const bool sg = layer.activation == Activation::kSigmoid;
+          const double rem = sg ? min_range_long(pre, [](const Interval& t) { return sigmoid(t); }, sigmoid_slope_lo, out,
+                                                 Interval(0.0, 1.0))
+                                : min_range_long(pre, [](const Interval& t) { return tanh(t); }, tanh_slope_lo, out,
+                                                 Interval(-1.0, 1.0));
+          if (fresh_values) out[D + i] = rem; else out_e = rem;
+          slope_e = slope_from_value(Long{out, Dn, out_e}, sg, slope);
+          break;
+        }
+        case Activation::kSoftplus: {
+          const double rem = min_range_long(pre, [](const Interval& t) { return softplus(t); }, softplus_slope_lo, out,
+                                            Interval::entire());
+          if (fresh_values) out[D + i] = rem; else out_e = rem;
+          slope_e = min_range_long(pre, [](const Interval& t) { return sigmoid(t); }, sigmoid_slope_lo, slope,
+                                   Interval(0.0, 1.0));
+          break;
+        }
+      }
+      const Long s{slope, Dn, slope_e};
+      for (std::size_t q = 0; q < P; ++q) {
+        Forms& src = w.dP[q];
+        Forms& dst = w.Tn[q];
+        double* o = dst.C.col(i).data();
+        const double rem = product(s, Long{src.C.col(i).data(), Dn, src.e[i]}, o);
+        if (fresh_tangents) {
+          o[D + (fresh_values ? k : 0) + static_cast<Eigen::Index>(q) * k + i] = rem;
+          dst.e[i] = 0;
+        } else {
+          dst.e[i] = rem;
+        }
+      }
+    }
+    std::swap(w.Z, w.Zn);
+    std::swap(w.T, w.Tn);
+    D = reduce(w, D0, Dn, k, P, g_budget.load());
+  }
+  const Eigen::Index out = output_width();
+  y.resize(out);
+  dy.resize(out, p);
+  for (Eigen::Index i = 0; i < out; ++i) {
+    y[i] = fold(w.Z.C.col(i).data(), D, d, w.Z.e[i], output_scale[i], output_offset[i]);
+    for (Eigen::Index q = 0; q < p; ++q) {
+      const Forms& t = w.T[static_cast<std::size_t>(q)];
+      dy(i, q) = fold(t.C.col(i).data(), D, d, t.e[i], output_scale[i], 0.0);
+    }
+  }
+}
+
+}  // namespace asnde
