@@ -5,7 +5,9 @@
 // networks, their forward-mode Jacobian tangents, the metric factor,
 // M = L L^T + eps I, dM, Mdot and S, with rigorous remainders for everything
 // nonlinear and for rounding. The same code that evaluates the residual at a
-// point (models/residual_impl.hpp) runs on the forms.
+// point (models/residual_impl.hpp) runs on the forms. Inside each network the
+// forms also carry a fresh symbol per nonlinear error (verify/affine_network.cpp),
+// so that those errors pass through the later layers with their signs.
 //
 // From the forms to eigenvalue bounds. S(z) = S_lin(eps) + D with S_lin affine in
 // eps in [-1, 1]^d and |D_ab| <= e_ab. lambda_max is convex on symmetric matrices,

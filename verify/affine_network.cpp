@@ -65,55 +65,74 @@ void multiply(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const Forms
   for (Eigen::Index i = 0; i < kout; ++i) Y.e[i] = up(Y.e[i] * g2);
 }
 
+// Tangent forms split in two row blocks: the rows they share with the values
+// (centre, input symbols, the activations' fresh symbols) and their own rows (the
+// fresh symbols of their own slope x tangent products, which no other group of
+// forms carries). Only the rows a group can hold are multiplied.
+struct Split {
+  Forms S, O;
+};
+
+// Y = W X for split forms: both blocks multiplied, the remainder (kept in S.e)
+// from both.
+void multiply_split(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const Split& X, Eigen::Index Ds,
+                    Eigen::Index Dsn, Eigen::Index Do, Eigen::Index Don, Split& Y) {
+  const Eigen::Index kin = W.cols(), kout = W.rows();
+  const double g = gamma(static_cast<double>(kin + 1)), g2 = 1 + gamma(static_cast<double>(kin + 2));
+  Y.S.C.topLeftCorner(Ds, kout).noalias() = X.S.C.topLeftCorner(Ds, kin) * W.transpose();
+  Y.S.C.block(Ds, 0, Dsn - Ds, kout).setZero();
+  Eigen::VectorXd mag = X.S.C.topLeftCorner(Ds, kin).cwiseAbs().colwise().sum().transpose();
+  if (Do > 0) {
+    Y.O.C.topLeftCorner(Do, kout).noalias() = X.O.C.topLeftCorner(Do, kin) * W.transpose();
+    mag += X.O.C.topLeftCorner(Do, kin).cwiseAbs().colwise().sum().transpose();
+  }
+  Y.O.C.block(Do, 0, Don - Do, kout).setZero();
+  Y.S.e.head(kout).noalias() = Wabs * (X.S.e.head(kin) + g * mag);
+  for (Eigen::Index i = 0; i < kout; ++i) Y.S.e[i] = up(Y.S.e[i] * g2);
+}
+
 struct Workspace {
-  Forms Z, Zn, P;
-  std::vector<Forms> T, Tn, dP;
+  Forms V, Vn, P;
+  std::vector<Split> T, Tn, dP;
   std::vector<double> slope, score;
   std::vector<Eigen::Index> order;
+  std::vector<char> keep;
 };
 
 std::atomic<int> g_budget{2048};
 
-// Zonotope order reduction: keeps the `budget` fresh symbols (rows from D0 on)
-// of largest total magnitude over all forms and folds the others into each
-// form's remainder (|coefficient| per form: sound, since each |eps| <= 1).
-// Returns the new number of rows.
-Eigen::Index reduce(Workspace& w, Eigen::Index D0, Eigen::Index D, Eigen::Index k, std::size_t p, Eigen::Index budget) {
-  const Eigen::Index fresh = D - D0;
-  if (fresh <= budget) return D;
-  w.score.assign(static_cast<std::size_t>(fresh), 0.0);
-  auto add_scores = [&](const Forms& f) {
+// Zonotope order reduction of rows [first, first + count) of the given groups of
+// forms: keeps the `budget` rows of largest total magnitude and folds the others
+// into each form's remainder (|coefficient| per form: sound, since each
+// |eps| <= 1); group g's remainders are *rem[g]. Returns the new row count.
+Eigen::Index reduce_rows(Workspace& w, const std::vector<Forms*>& groups, const std::vector<Eigen::VectorXd*>& rem,
+                         Eigen::Index first, Eigen::Index count, Eigen::Index k, Eigen::Index budget) {
+  if (count <= budget) return count;
+  w.score.assign(static_cast<std::size_t>(count), 0.0);
+  for (Forms* f : groups)
     for (Eigen::Index i = 0; i < k; ++i) {
-      const double* c = f.C.col(i).data();
-      for (Eigen::Index j = 0; j < fresh; ++j) w.score[static_cast<std::size_t>(j)] += std::fabs(c[D0 + j]);
+      const double* c = f->C.col(i).data() + first;
+      for (Eigen::Index j = 0; j < count; ++j) w.score[static_cast<std::size_t>(j)] += std::fabs(c[j]);
     }
-  };
-  add_scores(w.Z);
-  for (std::size_t q = 0; q < p; ++q) add_scores(w.T[q]);
-  w.order.resize(static_cast<std::size_t>(fresh));
-  for (Eigen::Index j = 0; j < fresh; ++j) w.order[static_cast<std::size_t>(j)] = j;
-  // Largest first; ties by index (deterministic).
+  w.order.resize(static_cast<std::size_t>(count));
+  for (Eigen::Index j = 0; j < count; ++j) w.order[static_cast<std::size_t>(j)] = j;
   std::stable_sort(w.order.begin(), w.order.end(), [&](Eigen::Index a, Eigen::Index b) {
     return w.score[static_cast<std::size_t>(a)] > w.score[static_cast<std::size_t>(b)];
   });
-  std::sort(w.order.begin(), w.order.begin() + budget);  // kept rows in their original order
-  std::vector<char> keep(static_cast<std::size_t>(fresh), 0);
-  for (Eigen::Index j = 0; j < budget; ++j) keep[static_cast<std::size_t>(w.order[static_cast<std::size_t>(j)])] = 1;
-  auto compact = [&](Forms& f) {
+  w.keep.assign(static_cast<std::size_t>(count), 0);
+  for (Eigen::Index j = 0; j < budget; ++j) w.keep[static_cast<std::size_t>(w.order[static_cast<std::size_t>(j)])] = 1;
+  for (std::size_t g = 0; g < groups.size(); ++g)
     for (Eigen::Index i = 0; i < k; ++i) {
-      double* c = f.C.col(i).data();
+      double* c = groups[g]->C.col(i).data() + first;
       double folded = 0;
-      Eigen::Index to = D0;
-      for (Eigen::Index j = 0; j < fresh; ++j) {
-        if (keep[static_cast<std::size_t>(j)]) c[to++] = c[D0 + j];
-        else folded += std::fabs(c[D0 + j]);
+      Eigen::Index to = 0;
+      for (Eigen::Index j = 0; j < count; ++j) {
+        if (w.keep[static_cast<std::size_t>(j)]) c[to++] = c[j];
+        else folded += std::fabs(c[j]);
       }
-      f.e[i] = up(f.e[i] + folded);
+      (*rem[g])[i] = up((*rem[g])[i] + folded);
     }
-  };
-  compact(w.Z);
-  for (std::size_t q = 0; q < p; ++q) compact(w.T[q]);
-  return D0 + budget;
+  return budget;
 }
 
 // A long form held in a column, with its remainder.
@@ -197,18 +216,27 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
   return up(rem + (sigmoid_form ? t.e : 0.0) + kU * acc);
 }
 
-// out = x * y for long forms; returns the remainder.
-double product(const Long& x, const Long& y, double* out) {
-  out[0] = x.a[0] * y.a[0];
-  double acc = std::fabs(out[0]), sx = 0, sy = 0;
-  for (Eigen::Index j = 1; j < x.D; ++j) {
-    const double p = x.a[0] * y.a[j], q = y.a[0] * x.a[j];
-    out[j] = p + q;
-    acc += std::fabs(p) + std::fabs(q) + std::fabs(out[j]);
-    sx += std::fabs(x.a[j]);
-    sy += std::fabs(y.a[j]);
+// out = s * y for a slope s (shared rows only) and a tangent form y (shared rows
+// yS, own rows yO): shared part s_c yS + y_c s, own part s_c yO; returns the
+// remainder.
+double split_product(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye, double* outS,
+                     double* outO) {
+  const double sc = s.a[0], yc = yS[0];
+  outS[0] = sc * yc;
+  double acc = std::fabs(outS[0]), ss = 0, sy = 0;
+  for (Eigen::Index j = 1; j < s.D; ++j) {
+    const double p = sc * yS[j], q = yc * s.a[j];
+    outS[j] = p + q;
+    acc += std::fabs(p) + std::fabs(q) + std::fabs(outS[j]);
+    ss += std::fabs(s.a[j]);
+    sy += std::fabs(yS[j]);
   }
-  const double rem = std::fabs(x.a[0]) * y.e + std::fabs(y.a[0]) * x.e + (sx + x.e) * (sy + y.e);
+  for (Eigen::Index j = 0; j < Do; ++j) {
+    outO[j] = sc * yO[j];
+    acc += std::fabs(outO[j]);
+    sy += std::fabs(yO[j]);
+  }
+  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + (ss + s.e) * (sy + ye);
   return up(rem + kU * acc);
 }
 
@@ -254,23 +282,28 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
   for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
   const Eigen::Index D0 = 1 + d;
 
-  // The symbols the forms will have: D0, then per nonlinear layer its fresh ones.
-  Eigen::Index Dmax = D0, kmax = k0;
+  // Row capacities: shared rows (D0 and the activations' fresh symbols), own rows
+  // of each tangent group (its products' fresh symbols).
+  Eigen::Index Smax = D0, Omax = 0, kmax = k0;
   for (const Layer& layer : layers) {
     const Eigen::Index k = layer.weight.rows();
     kmax = std::max(kmax, k);
-    if (layer.activation != Activation::kIdentity && mode != FreshSymbols::kNone)
-      Dmax += k + (mode == FreshSymbols::kAll ? k * p : 0);
+    if (layer.activation == Activation::kIdentity) continue;
+    if (mode != FreshSymbols::kNone) Smax += k;
+    if (mode == FreshSymbols::kAll) Omax += k;
   }
   thread_local Workspace w;
   const std::size_t P = static_cast<std::size_t>(p);
   w.T.resize(P);
   w.Tn.resize(P);
   w.dP.resize(P);
-  for (Forms* f : {&w.Z, &w.Zn, &w.P}) f->reserve(Dmax, kmax);
+  for (Forms* f : {&w.V, &w.Vn, &w.P}) f->reserve(Smax, kmax);
   for (std::size_t q = 0; q < P; ++q)
-    for (Forms* f : {&w.T[q], &w.Tn[q], &w.dP[q]}) f->reserve(Dmax, kmax);
-  w.slope.resize(static_cast<std::size_t>(Dmax));
+    for (Split* f : {&w.T[q], &w.Tn[q], &w.dP[q]}) {
+      f->S.reserve(Smax, kmax);
+      f->O.reserve(std::max<Eigen::Index>(Omax, 1), kmax);
+    }
+  w.slope.resize(static_cast<std::size_t>(Smax));
 
   // z_0 = (v - mean) / std and its tangents dv / std.
   auto put = [&](const Affine& a, Forms& f, Eigen::Index col) {
@@ -279,20 +312,23 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
     f.e[col] = a.e;
   };
   for (Eigen::Index i = 0; i < k0; ++i) {
-    put(divided(v[i] - Affine(input_mean[i]), input_std[i]), w.Z, i);
-    for (Eigen::Index q = 0; q < p; ++q) put(divided(dv(i, q), input_std[i]), w.T[static_cast<std::size_t>(q)], i);
+    put(divided(v[i] - Affine(input_mean[i]), input_std[i]), w.V, i);
+    for (Eigen::Index q = 0; q < p; ++q) put(divided(dv(i, q), input_std[i]), w.T[static_cast<std::size_t>(q)].S, i);
   }
 
-  Eigen::Index D = D0;
+  Eigen::Index Ds = D0, Do = 0;
+  const Eigen::Index budget = g_budget.load();
+  std::vector<Forms*> shared_groups;
+  std::vector<Eigen::VectorXd*> shared_rems;
   for (const Layer& layer : layers) {
     const Eigen::MatrixXd Wabs = layer.weight.cwiseAbs();
     const Eigen::Index k = layer.weight.rows();
     const bool nonlinear = layer.activation != Activation::kIdentity;
     const bool fresh_values = nonlinear && mode != FreshSymbols::kNone;
     const bool fresh_tangents = nonlinear && mode == FreshSymbols::kAll;
-    const Eigen::Index Dn = D + (fresh_values ? k : 0) + (fresh_tangents ? k * p : 0);
-    multiply(layer.weight, Wabs, w.Z, D, Dn, w.P);
-    for (std::size_t q = 0; q < P; ++q) multiply(layer.weight, Wabs, w.T[q], D, Dn, w.dP[q]);
+    const Eigen::Index Dsn = Ds + (fresh_values ? k : 0), Don = Do + (fresh_tangents ? k : 0);
+    multiply(layer.weight, Wabs, w.V, Ds, Dsn, w.P);
+    for (std::size_t q = 0; q < P; ++q) multiply_split(layer.weight, Wabs, w.T[q], Ds, Dsn, Do, Don, w.dP[q]);
     // Bias.
     for (Eigen::Index i = 0; i < k; ++i) {
       w.P.C(0, i) += layer.bias[i];
@@ -300,16 +336,16 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
     }
     double* slope = w.slope.data();
     for (Eigen::Index i = 0; i < k; ++i) {
-      const Long pre{w.P.C.col(i).data(), Dn, w.P.e[i]};
-      double* out = w.Zn.C.col(i).data();
-      double& out_e = w.Zn.e[i];
+      const Long pre{w.P.C.col(i).data(), Dsn, w.P.e[i]};
+      double* out = w.Vn.C.col(i).data();
+      double& out_e = w.Vn.e[i];
       out_e = 0;
       double slope_e = 0;
       switch (layer.activation) {
         case Activation::kIdentity:
-          std::copy(pre.a, pre.a + Dn, out);
+          std::copy(pre.a, pre.a + Dsn, out);
           out_e = pre.e;
-          std::fill(slope, slope + Dn, 0.0);
+          std::fill(slope, slope + Dsn, 0.0);
           slope[0] = 1.0;
           break;
         case Activation::kTanh:
@@ -319,45 +355,56 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
                                                  Interval(0.0, 1.0))
                                 : min_range_long(pre, [](const Interval& t) { return tanh(t); }, tanh_slope_lo, out,
                                                  Interval(-1.0, 1.0));
-          if (fresh_values) out[D + i] = rem; else out_e = rem;
-          slope_e = slope_from_value(Long{out, Dn, out_e}, sg, slope);
+          if (fresh_values) out[Ds + i] = rem; else out_e = rem;
+          slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
           break;
         }
         case Activation::kSoftplus: {
           const double rem = min_range_long(pre, [](const Interval& t) { return softplus(t); }, softplus_slope_lo, out,
                                             Interval::entire());
-          if (fresh_values) out[D + i] = rem; else out_e = rem;
+          if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = min_range_long(pre, [](const Interval& t) { return sigmoid(t); }, sigmoid_slope_lo, slope,
                                    Interval(0.0, 1.0));
           break;
         }
       }
-      const Long s{slope, Dn, slope_e};
+      const Long s{slope, Dsn, slope_e};
       for (std::size_t q = 0; q < P; ++q) {
-        Forms& src = w.dP[q];
-        Forms& dst = w.Tn[q];
-        double* o = dst.C.col(i).data();
-        const double rem = product(s, Long{src.C.col(i).data(), Dn, src.e[i]}, o);
+        Split& src = w.dP[q];
+        Split& dst = w.Tn[q];
+        double* oS = dst.S.C.col(i).data();
+        double* oO = dst.O.C.col(i).data();
+        const double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
         if (fresh_tangents) {
-          o[D + (fresh_values ? k : 0) + static_cast<Eigen::Index>(q) * k + i] = rem;
-          dst.e[i] = 0;
+          oO[Do + i] = rem;
+          dst.S.e[i] = 0;
         } else {
-          dst.e[i] = rem;
+          dst.S.e[i] = rem;
         }
       }
     }
-    std::swap(w.Z, w.Zn);
+    std::swap(w.V, w.Vn);
     std::swap(w.T, w.Tn);
-    D = reduce(w, D0, Dn, k, P, g_budget.load());
+    // Order reduction: the shared rows over all groups at once, each group's own
+    // rows on their own (no other group carries them).
+    shared_groups.assign({&w.V});
+    shared_rems.assign({&w.V.e});
+    for (std::size_t q = 0; q < P; ++q) shared_groups.push_back(&w.T[q].S), shared_rems.push_back(&w.T[q].S.e);
+    Ds = D0 + reduce_rows(w, shared_groups, shared_rems, D0, Dsn - D0, k, budget);
+    Eigen::Index own = Don;
+    for (std::size_t q = 0; q < P; ++q) own = reduce_rows(w, {&w.T[q].O}, {&w.T[q].S.e}, 0, Don, k, budget);
+    Do = own;
   }
   const Eigen::Index out = output_width();
   y.resize(out);
   dy.resize(out, p);
   for (Eigen::Index i = 0; i < out; ++i) {
-    y[i] = fold(w.Z.C.col(i).data(), D, d, w.Z.e[i], output_scale[i], output_offset[i]);
+    y[i] = fold(w.V.C.col(i).data(), Ds, d, w.V.e[i], output_scale[i], output_offset[i]);
     for (Eigen::Index q = 0; q < p; ++q) {
-      const Forms& t = w.T[static_cast<std::size_t>(q)];
-      dy(i, q) = fold(t.C.col(i).data(), D, d, t.e[i], output_scale[i], 0.0);
+      const Split& t = w.T[static_cast<std::size_t>(q)];
+      double own = 0;
+      for (Eigen::Index j = 0; j < Do; ++j) own += std::fabs(t.O.C(j, i));
+      dy(i, q) = fold(t.S.C.col(i).data(), Ds, d, up(t.S.e[i] + own), output_scale[i], 0.0);
     }
   }
 }
