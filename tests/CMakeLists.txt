@@ -50,3 +50,9 @@ set_tests_properties(example_verify_demo PROPERTIES PASS_REGULAR_EXPRESSION "cer
 add_test(NAME verify_recheck_resume_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(verify_recheck_resume_cli PROPERTIES TIMEOUT 900)
+# Issue #7's goal for a model with a margin (paper-size networks, sampled max r = -0.225):
+# certified on 100% of its box.
+add_test(NAME verify_margin_model_certified
+         COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/bench/paper-size.json
+                 --time-limit 0 --max-boxes 50000 --out ${CMAKE_CURRENT_BINARY_DIR}/paper-size-cert.json)
+set_tests_properties(verify_margin_model_certified PROPERTIES PASS_REGULAR_EXPRESSION "\\(complete,.*certified 100%, violated 0%, undecided 0%" TIMEOUT 900)
