@@ -164,7 +164,10 @@ inline Affine sqr(const Affine& x) {
   }
   // (c + l + e)^2 - c^2 - 2 c l = l^2 + 2 (c + l) e + e^2 with
   // l^2 = sum a_i^2 eps_i^2 + 2 sum_{i<j} a_i a_j eps_i eps_j.
-  const double rem = half_sq + 2.0 * cross + 2.0 * (std::fabs(x.c) + sx) * x.e + x.e * x.e;
+  // The centre holds sum a_i^2 / 2 as computed (kAffineSymbols rounded squares
+  // and sums): its error, at most gamma_{17} sq / 2, goes into the remainder.
+  const double sum_error = 17.0 * kU / (1.0 - 17.0 * kU) * sq;
+  const double rem = half_sq + 2.0 * cross + 2.0 * (std::fabs(x.c) + sx) * x.e + x.e * x.e + sum_error;
   r.e = affine_detail::up(rem + kU * acc);
   return r;
 }

@@ -140,20 +140,19 @@ struct Long {
   const double* a;  // centre a[0], coefficients a[1..D-1]
   Eigen::Index D;
   double e;
-  double radius() const {
-    double s = 0;
-    for (Eigen::Index j = 1; j < D; ++j) s += std::fabs(a[j]);
-    return s;
-  }
+  // sum_j |a_j| (any summation order: the callers' bounds go through up()).
+  double radius() const { return D > 1 ? Eigen::Map<const Eigen::VectorXd>(a + 1, D - 1).cwiseAbs().sum() : 0.0; }
 };
+
+using CMap = Eigen::Map<const Eigen::VectorXd>;
+using VMap = Eigen::Map<Eigen::VectorXd>;
+// A bound of sum_j |fl(c y_j)| from c and sum_j |y_j|: each |fl(c y_j)| <= (1 + u) |c| |y_j|.
+inline double product_magnitude(double c, double sum_abs) { return std::fabs(c) * sum_abs * (1.0 + 0x1p-50); }
 
 // out = alpha * x + zeta, returning the rounding bound of the operation.
 double affine_map(const Long& x, double alpha, double zeta, double* out) {
-  double acc = 0;
-  for (Eigen::Index j = 0; j < x.D; ++j) {
-    out[j] = alpha * x.a[j];
-    acc += std::fabs(out[j]);
-  }
+  VMap(out, x.D) = alpha * CMap(x.a, x.D);
+  double acc = product_magnitude(alpha, CMap(x.a, x.D).cwiseAbs().sum());
   out[0] += zeta;
   acc += std::fabs(out[0]);
   return kU * acc;
@@ -184,35 +183,33 @@ double min_range_long(const Long& x, G g_at, double (*slope_lo)(const Interval&,
 // out = 1 - x^2 (tanh') or x - x^2 (sigmoid'), keeping sum a_j^2 eps_j^2 centred;
 // returns the remainder.
 double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
-  double sq = 0, cross = 0, suffix = 0;
-  for (Eigen::Index j = t.D - 1; j >= 1; --j) {
-    const double aj = std::fabs(t.a[j]);
-    sq += aj * aj;
-    cross += aj * suffix;
-    suffix += aj;
-  }
+  const Eigen::Index n = t.D - 1;
+  const CMap lin(t.a + 1, n);
   const double c = t.a[0];
+  const double SA = lin.cwiseAbs().sum(), sq = lin.squaredNorm();
+  // x^2 = (c^2 + sq/2) + sum 2 c a_j eps_j + [rem],
+  // rem = (sum a_j eps_j)^2 - sq/2 +- ... <= SA^2 - sq/2, plus 2 (|c| + SA) e + e^2.
+  // SA and sq are sums of n nonnegative terms (sq of rounded squares): the exact
+  // values lie within a factor 1 +- gamma_{n+1} of the computed ones.
+  const double g = gamma(static_cast<double>(n + 2));
+  const Interval SAu = Interval(SA) / Interval(1.0 - g);
+  const Interval sql = Interval(sq) / Interval(1.0 + g);
+  const double quad = std::max(0.0, (SAu * SAu - Interval(0.5) * sql).hi());
   const double cc = c * c, half = 0.5 * sq;
-  double acc = sq + cc;
-  // x^2 = (cc + half) + sum 2 c a_j eps_j + [rem]; rem = half + 2 cross + 2 (|c| + suffix) e + e^2
   const double sq_c = cc + half;
-  acc += std::fabs(sq_c);
+  double acc = cc + half + std::fabs(sq_c);
   if (sigmoid_form) {
     out[0] = c - sq_c;
-    for (Eigen::Index j = 1; j < t.D; ++j) {
-      const double tj = 2.0 * c * t.a[j];
-      out[j] = t.a[j] - tj;
-      acc += std::fabs(tj) + std::fabs(out[j]);
-    }
+    VMap(out + 1, n) = lin - (2.0 * c) * lin;
+    acc += product_magnitude(2.0 * c, SA);
   } else {
     out[0] = 1.0 - sq_c;
-    for (Eigen::Index j = 1; j < t.D; ++j) {
-      out[j] = -2.0 * c * t.a[j];
-      acc += std::fabs(out[j]);
-    }
+    VMap(out + 1, n) = (-2.0 * c) * lin;
   }
-  acc += std::fabs(out[0]);
-  const double rem = half + 2.0 * cross + 2.0 * (std::fabs(c) + suffix) * t.e + t.e * t.e;
+  acc += std::fabs(out[0]) + VMap(out + 1, n).cwiseAbs().sum();
+  // The centre holds sq / 2 as computed: its error, at most gamma_{n+1} sq / 2, goes
+  // into the remainder (g sq covers it).
+  const double rem = quad + 2.0 * (std::fabs(c) + SA) * t.e + t.e * t.e + g * sq;
   return up(rem + (sigmoid_form ? t.e : 0.0) + kU * acc);
 }
 
@@ -222,21 +219,20 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
 double split_product(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye, double* outS,
                      double* outO) {
   const double sc = s.a[0], yc = yS[0];
+  const Eigen::Index n = s.D - 1;
   outS[0] = sc * yc;
-  double acc = std::fabs(outS[0]), ss = 0, sy = 0;
-  for (Eigen::Index j = 1; j < s.D; ++j) {
-    const double p = sc * yS[j], q = yc * s.a[j];
-    outS[j] = p + q;
-    acc += std::fabs(p) + std::fabs(q) + std::fabs(outS[j]);
-    ss += std::fabs(s.a[j]);
-    sy += std::fabs(yS[j]);
+  const double ss = CMap(s.a + 1, n).cwiseAbs().sum();
+  const double syS = CMap(yS + 1, n).cwiseAbs().sum();
+  VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
+  double acc = std::fabs(outS[0]) + product_magnitude(sc, syS) + product_magnitude(yc, ss) +
+               VMap(outS + 1, n).cwiseAbs().sum();
+  double syO = 0;
+  if (Do > 0) {
+    syO = CMap(yO, Do).cwiseAbs().sum();
+    VMap(outO, Do) = sc * CMap(yO, Do);
+    acc += product_magnitude(sc, syO);
   }
-  for (Eigen::Index j = 0; j < Do; ++j) {
-    outO[j] = sc * yO[j];
-    acc += std::fabs(outO[j]);
-    sy += std::fabs(yO[j]);
-  }
-  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + (ss + s.e) * (sy + ye);
+  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + (ss + s.e) * (syS + syO + ye);
   return up(rem + kU * acc);
 }
 
