@@ -12,6 +12,7 @@
 #include "models/error.hpp"
 #include "reports/atomic_file.hpp"
 #include "reports/cert_json.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/recheck.hpp"
 #include "verify/region.hpp"
 
@@ -20,7 +21,8 @@ namespace asnde::cli {
 namespace {
 struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "decide", resume;
-  int cells = 16, dilate = 1;
+  int cells = 16, dilate = 1, fresh_budget = 2048;
+  std::string fresh = "all";
   bool boxes = false;
   VerifyConfig config;
 };
@@ -50,6 +52,13 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("--order", a->order,
                   "queue order: decide (default: largest volume per closeness to a verdict), volume, worst")
       ->check(CLI::IsMember({"decide", "volume", "worst"}));
+  sub->add_option("--fresh-symbols", a->fresh,
+                  "affine bounder: which nonlinear errors inside a network get their own symbol: all (default),\n"
+                  "values (activations only: faster, looser) or none")
+      ->check(CLI::IsMember({"all", "values", "none"}));
+  sub->add_option("--fresh-budget", a->fresh_budget,
+                  "affine bounder: fresh symbols kept per layer (order reduction; default 2048; lower it for wide networks)")
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
   sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)");
   sub->add_option("--time-limit", c.time_limit, "wall-clock limit in seconds, 0 = none (default 60)");
@@ -64,6 +73,9 @@ void add_verify_command(CLI::App& app) {
     const Model model = load_checkpoint(a->checkpoint);
     a->config.bounder = *parse_bounder(a->bounder);
     a->config.order = *parse_queue_order(a->order);
+    set_fresh_symbols(a->fresh == "all" ? FreshSymbols::kAll : a->fresh == "values" ? FreshSymbols::kValues
+                                                                                     : FreshSymbols::kNone);
+    set_fresh_symbol_budget(a->fresh_budget);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     if (tty)

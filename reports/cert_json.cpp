@@ -5,6 +5,7 @@
 
 #include "reports/audit_json.hpp"
 #include "reports/point_output.hpp"
+#include "verify/affine_bounds.hpp"
 
 namespace asnde {
 
@@ -47,7 +48,11 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"batch", c.batch},
                      {"threads", res.threads},
                      {"drop_dMdu_udot", c.drop_dMdu_udot},
-                     {"resumed", res.resumed}};
+                     {"resumed", res.resumed},
+                     {"fresh_symbols", fresh_symbols() == FreshSymbols::kAll      ? "all"
+                                       : fresh_symbols() == FreshSymbols::kValues ? "values"
+                                                                                  : "none"},
+                     {"fresh_symbol_budget", fresh_symbol_budget()}};
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;
