@@ -44,22 +44,6 @@ double sqrt_up(double v) {
 }
 
 namespace {
-IMat imul(const IMat& a, const IMat& b) {
-  IMat c(a.rows(), b.cols());
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index j = 0; j < b.cols(); ++j) {
-      Interval s(0.0);
-      for (Eigen::Index k = 0; k < a.cols(); ++k) s += a(i, k) * b(k, j);
-      c(i, j) = s;
-    }
-  return c;
-}
-IMat itranspose(const IMat& a) {
-  IMat t(a.cols(), a.rows());
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index j = 0; j < a.cols(); ++j) t(j, i) = a(i, j);
-  return t;
-}
 double lambda_max_upper(const IMat& X) {
   double lo = 0, hi = 0;
   lambda_max_bounds(X, lo, hi);
@@ -77,9 +61,9 @@ BoxBounds interval_box_bounds(const Model& model, const Eigen::VectorXd& lo, con
   for (Eigen::Index i = 0; i < e.M.size(); ++i) negM(i) = -e.M(i);
   b.metric_eig_min_lower = -lambda_max_upper(negM);
   b.metric_eig_max_upper = lambda_max_upper(e.M);
-  b.b_u_upper = model.m > 0 ? sqrt_up(lambda_max_upper(imul(imul(itranspose(e.B), e.M), e.B))) : 0.0;
+  b.b_u_upper = model.m > 0 ? sqrt_up(lambda_max_upper(interval_product(interval_product(interval_transpose(e.B), e.M), e.B))) : 0.0;
   const IMat E = model.E.cast<Interval>();
-  b.b_w_upper = model.E.cols() > 0 ? sqrt_up(lambda_max_upper(imul(imul(itranspose(E), e.M), E))) : 0.0;
+  b.b_w_upper = model.E.cols() > 0 ? sqrt_up(lambda_max_upper(interval_product(interval_product(interval_transpose(E), e.M), E))) : 0.0;
   return b;
 }
 

@@ -10,9 +10,11 @@ namespace {
 
 IMat point_matrix(const Eigen::MatrixXd& m) { return m.cast<Interval>(); }
 
+}  // namespace
+
 // Interval matrix product written out (the order of the outward-rounded sums does
 // not matter for soundness; writing it out keeps Eigen's kernels out of it).
-IMat mul(const IMat& a, const IMat& b) {
+IMat interval_product(const IMat& a, const IMat& b) {
   IMat c(a.rows(), b.cols());
   for (Eigen::Index i = 0; i < a.rows(); ++i)
     for (Eigen::Index j = 0; j < b.cols(); ++j) {
@@ -22,6 +24,15 @@ IMat mul(const IMat& a, const IMat& b) {
     }
   return c;
 }
+
+IMat interval_transpose(const IMat& a) {
+  IMat t(a.cols(), a.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    for (Eigen::Index j = 0; j < a.cols(); ++j) t(j, i) = a(i, j);
+  return t;
+}
+
+namespace {
 
 IMat add(const IMat& a, const IMat& b) {
   IMat c(a.rows(), a.cols());
@@ -35,12 +46,6 @@ IMat scale(const IMat& a, const Interval& s) {
   return c;
 }
 
-IMat transpose(const IMat& a) {
-  IMat t(a.cols(), a.rows());
-  for (Eigen::Index i = 0; i < a.rows(); ++i)
-    for (Eigen::Index j = 0; j < a.cols(); ++j) t(j, i) = a(i, j);
-  return t;
-}
 
 Interval mag_interval(const Interval& x) { return abs(x); }
 
@@ -133,12 +138,12 @@ ResidualEnclosure enclose_residual(const Model& model, const Eigen::VectorXd& lo
       }
       for (Eigen::Index q = 0; q < k; ++q) dL[static_cast<std::size_t>(q)](fe.row, fe.col) = slope * ne.jacobian(o, q);
     }
-    const IMat Lt = transpose(L);
-    e.M = mul(L, Lt);
+    const IMat Lt = interval_transpose(L);
+    e.M = interval_product(L, Lt);
     for (int i = 0; i < n; ++i) e.M(i, i) += Interval(met.eps);
     for (Eigen::Index q = 0; q < k; ++q) {
-      const IMat G = mul(dL[static_cast<std::size_t>(q)], Lt);
-      dM[static_cast<std::size_t>(q)] = add(G, transpose(G));
+      const IMat G = interval_product(dL[static_cast<std::size_t>(q)], Lt);
+      dM[static_cast<std::size_t>(q)] = add(G, interval_transpose(G));
     }
   }
   e.Mdot = IMat::Constant(n, n, Interval(0.0));
@@ -147,8 +152,8 @@ ResidualEnclosure enclose_residual(const Model& model, const Eigen::VectorXd& lo
     if (!options.drop_dMdu_udot)
       for (int j = 0; j < m; ++j) e.Mdot = add(e.Mdot, scale(dM[static_cast<std::size_t>(n + j)], ud[j]));
   }
-  const IMat MA = mul(e.M, e.A);
-  e.S = add(add(e.Mdot, add(transpose(MA), MA)), scale(e.M, Interval(2.0) * Interval(model.lambda)));
+  const IMat MA = interval_product(e.M, e.A);
+  e.S = add(add(e.Mdot, add(interval_transpose(MA), MA)), scale(e.M, Interval(2.0) * Interval(model.lambda)));
   lambda_max_bounds(e.S, e.r_lower, e.r_upper);
   return e;
 }

@@ -47,6 +47,10 @@ struct ResidualEnclosure {
 ResidualEnclosure enclose_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                    EvalOptions options = {});
 
+/// a b and a^T for interval matrices, outward-rounded.
+IMat interval_product(const IMat& a, const IMat& b);
+IMat interval_transpose(const IMat& a);
+
 /// Upper and lower bounds of lambda_max over a symmetric interval matrix.
 void lambda_max_bounds(const IMat& S, double& lower, double& upper);
 
