@@ -77,12 +77,22 @@ add_library(asnde
   verify/box_bounds.cpp
   verify/branch_and_bound.cpp
   verify/contraction_objective.cpp
+  verify/contraction_rate.cpp
+  verify/invariance.cpp
+  verify/iss_constants.cpp
   verify/network_bounds.cpp
   verify/recheck.cpp
   verify/region.cpp
   verify/residual_bounds.cpp
   verify/worst_case.cpp
+  reports/audit_document.cpp
   reports/audit_json.cpp
+  reports/figures.cpp
+  reports/full_audit.cpp
+  reports/gate.cpp
+  reports/markdown_summary.cpp
+  reports/report_table.cpp
+  reports/slice.cpp
   reports/cert_json.cpp
   reports/worst_json.cpp
   reports/point_output.cpp
@@ -102,6 +112,8 @@ add_executable(asnde-audit
   cli/cmd_sample.cpp
   cli/cmd_search.cpp
   cli/cmd_verify.cpp
+  cli/cmd_audit.cpp
+  cli/cmd_report.cpp
 )
 target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
 

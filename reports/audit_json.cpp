@@ -20,6 +20,7 @@ nlohmann::json region_json(const Model& model, const RegionStats& st) {
   j["r_argmax"] = point_json(model, st.r_argmax);
   j["r_mean"] = st.r_mean;
   j["r_quantiles"] = {{"p50", st.r_p50}, {"p90", st.r_p90}, {"p95", st.r_p95}, {"p99", st.r_p99}};
+  j["r_cdf"] = {{"p_step", 1.0 / RegionStats::kCdfSteps}, {"quantiles", st.r_cdf}};
   j["r_quantiles_exact"] = st.quantiles_exact;
   j["quantile_rank_error_bound"] = st.quantile_rank_error;
   j["violations"] = st.violations;

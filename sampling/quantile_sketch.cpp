@@ -72,6 +72,24 @@ double QuantileSketch::quantile(double p) {
   return items.back().first;
 }
 
+std::vector<double> QuantileSketch::quantiles(const std::vector<double>& ps) {
+  std::vector<double> q;
+  q.reserve(ps.size());
+  if (exact() && count_ > 0) {
+    std::sort(exact_.begin(), exact_.end());
+    for (double p : ps) {
+      if (!(p >= 0 && p <= 1)) throw InternalError("QuantileSketch::quantiles: p outside [0, 1]");
+      const double h = static_cast<double>(exact_.size() - 1) * p;
+      const auto lo = static_cast<std::size_t>(std::floor(h));
+      const double a = exact_[lo];
+      q.push_back(lo + 1 >= exact_.size() ? a : a + (h - static_cast<double>(lo)) * (exact_[lo + 1] - a));
+    }
+    return q;
+  }
+  for (double p : ps) q.push_back(quantile(p));
+  return q;
+}
+
 double QuantileSketch::rank_error_bound() const {
   if (exact()) return 0;
   return compaction_error_ + std::ldexp(1.0, static_cast<int>(levels_.size() - 1));

@@ -32,6 +32,9 @@ class QuantileSketch {
   /// Q(p), p in [0, 1]; requires count() > 0.
   double quantile(double p);
 
+  /// Q(p) for each p of `ps` (each in [0, 1]); one sort when exact.
+  std::vector<double> quantiles(const std::vector<double>& ps);
+
   /// Worst-case rank error of quantile() in values (0 when exact).
   double rank_error_bound() const;
 

@@ -132,6 +132,11 @@ RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points,
   st.metric_cond_max = all.cond_max;
   st.b_u_max = all.b_u_max;
   st.b_w_max = all.b_w_max;
+  {
+    std::vector<double> ps;
+    for (int k = 0; k <= RegionStats::kCdfSteps; ++k) ps.push_back(static_cast<double>(k) / RegionStats::kCdfSteps);
+    st.r_cdf = r_q.quantiles(ps);
+  }
   st.r_p50 = r_q.quantile(0.50);
   st.r_p90 = r_q.quantile(0.90);
   st.r_p95 = r_q.quantile(0.95);

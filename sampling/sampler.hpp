@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "models/residual.hpp"
 #include "sampling/point_set.hpp"
@@ -43,6 +44,10 @@ struct RegionStats {
   Eigen::VectorXd r_argmax;  ///< z = (x, u, udot) of the largest r (first one on ties)
   double r_mean = 0;
   double r_p50 = 0, r_p90 = 0, r_p95 = 0, r_p99 = 0;
+  /// The empirical CDF of r as quantiles at p = k / kCdfSteps, k = 0..kCdfSteps
+  /// (r_cdf[0] is the smallest r, r_cdf[kCdfSteps] the largest).
+  static constexpr int kCdfSteps = 200;
+  std::vector<double> r_cdf;
   bool quantiles_exact = true;     ///< false past the sketch's exact capacity
   double quantile_rank_error = 0;  ///< worst-case rank error of the quantiles (0 when exact)
   std::size_t violations = 0;  ///< points with r > 0 (or a non-finite r)
