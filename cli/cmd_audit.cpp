@@ -25,7 +25,7 @@ struct AuditArgs {
   int cells = 16, dilate = 1, threads = 0;
   std::uint64_t seed = 0;
   double verify_time = -1, search_time = -1;
-  std::size_t samples = 0;
+  std::size_t samples = 0, verify_boxes = 0;
 };
 
 void parse_slice(const Model& model, const AuditArgs& a, SliceConfig& c) {
@@ -88,6 +88,9 @@ void add_audit_command(CLI::App& app) {
   sub->add_option("--dilate", a->dilate, "--region tube: dilation in cells (default 1)");
   sub->add_option("--samples", a->samples, "interior Sobol points (default: the preset's, 65536)");
   sub->add_option("--verify-time", a->verify_time, "the verifier's time limit in seconds (default: the preset's, 30)");
+  sub->add_option("--verify-boxes", a->verify_boxes,
+                  "the verifier's box budget (default: the preset's, 200000); with --verify-time 0 the result does "
+                  "not depend on the machine's speed");
   sub->add_option("--search-time", a->search_time, "the search's time limit in seconds (default: the preset's, 30)");
   sub->add_flag("--no-search", a->no_search, "skip the worst-case search");
   sub->add_flag("--no-verify", a->no_verify, "skip the verifier (the card then has no proven part)");
@@ -115,6 +118,7 @@ void add_audit_command(CLI::App& app) {
     c.tube_dilate = a->dilate;
     if (a->samples) c.sample.count = a->samples;
     if (a->verify_time >= 0) c.verify.time_limit = a->verify_time;
+    if (a->verify_boxes) c.verify.max_boxes = a->verify_boxes;
     if (a->search_time >= 0) c.search.time_limit = a->search_time;
     c.run_search = !a->no_search;
     c.run_verify = !a->no_verify;

@@ -1,6 +1,7 @@
 #include "reports/figures.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -73,6 +74,14 @@ void merge_rects(std::vector<SliceData::Rect>& rects) {
       rects.swap(out);
     }
   }
+}
+
+// "x1" -> "x_{1}", "udot2" -> "\dot u_{2}" (math mode).
+std::string tex_coordinate(const std::string& name) {
+  std::size_t k = 0;
+  while (k < name.size() && std::isalpha(static_cast<unsigned char>(name[k]))) ++k;
+  const std::string base = name.substr(0, k), index = name.substr(k);
+  return (base == "udot" ? std::string("\\dot u") : base) + (index.empty() ? "" : "_{" + index + "}");
 }
 
 }  // namespace
@@ -219,7 +228,8 @@ std::string pgf_heatmap(const SliceData& s, const std::string& title) {
     << " (point evaluations at cell centres: evidence), the r = 0 contour (black, interpolated: evidence),\n"
     << "% the verifier's certified boxes (green fill: proof) and violated boxes (dark red outline: proof).\n";
   t << "\\begin{tikzpicture}\n\\begin{axis}[width=0.9\\columnwidth, height=0.9\\columnwidth, "
-    << "title={" << latex_escape(title) << "}, xlabel={$" << s.name_a << "$}, ylabel={$" << s.name_b << "$}, "
+    << "title={" << latex_escape(title) << "}, xlabel={$" << tex_coordinate(s.name_a) << "$}, ylabel={$"
+    << tex_coordinate(s.name_b) << "$}, "
     << "xmin=" << g(s.a_lo) << ", xmax=" << g(s.a_hi) << ", ymin=" << g(s.b_lo) << ", ymax=" << g(s.b_hi)
     << ", enlargelimits=false, axis on top, colorbar, colorbar style={title={$r$}}, "
     << "colormap={rb}{rgb255(0cm)=(33,102,172); rgb255(1cm)=(247,247,247); rgb255(2cm)=(178,24,43)}, "
@@ -237,7 +247,7 @@ std::string pgf_heatmap(const SliceData& s, const std::string& title) {
   t << "\n};\n";
   for (const SliceData::Rect& r : s.rects) {
     if (r.certified)
-      t << "\\fill[green!45!black, fill opacity=0.3] (axis cs:" << g(r.a_lo) << "," << g(r.b_lo) << ") rectangle (axis cs:"
+      t << "\\fill[green!45!black, fill opacity=0.25] (axis cs:" << g(r.a_lo) << "," << g(r.b_lo) << ") rectangle (axis cs:"
         << g(r.a_hi) << "," << g(r.b_hi) << ");\n";
     else
       t << "\\draw[red!50!black, thin] (axis cs:" << g(r.a_lo) << "," << g(r.b_lo) << ") rectangle (axis cs:"

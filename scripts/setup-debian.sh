@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs what asnde-audit needs to build and test on Debian 12, with apt-get,
 # when it is missing. Safe to run again: installed packages are left alone.
+# With --with-latex it also installs pdflatex, booktabs and PGFPlots (texlive,
+# about 400 MB), which the report_latex_compiles test uses to compile the
+# report's LaTeX; without them that test is skipped.
 set -euo pipefail
 
 packages=(
@@ -10,6 +13,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-torch
 )
+if [[ ${1:-} == --with-latex ]]; then
+  packages+=(texlive-latex-base texlive-latex-recommended texlive-pictures)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

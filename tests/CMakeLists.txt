@@ -9,6 +9,7 @@ add_executable(asnde_tests
   test_network_bounds.cpp
   test_residual.cpp
   test_residual_bounds.cpp
+  test_reports.cpp
   test_sampling.cpp
   test_search.cpp
   test_verify.cpp
@@ -56,3 +57,26 @@ add_test(NAME verify_margin_model_certified
          COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/bench/paper-size.json
                  --time-limit 0 --max-boxes 50000 --out ${CMAKE_CURRENT_BINARY_DIR}/paper-size-cert.json)
 set_tests_properties(verify_margin_model_certified PROPERTIES PASS_REGULAR_EXPRESSION "\\(complete,.*certified 100%, violated 0%, undecided 0%" TIMEOUT 900)
+# Issue #5: audit, report and gate end to end; the report's text against golden
+# files; the LaTeX compiled with pdflatex (skipped when texlive is absent).
+add_test(NAME audit_report_gate_cli
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/audit_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(audit_report_gate_cli PROPERTIES TIMEOUT 900)
+add_test(NAME report_golden_text
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_golden.sh $<TARGET_FILE:asnde-audit> ${CMAKE_CURRENT_SOURCE_DIR}/data/report)
+add_test(NAME report_latex_compiles
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_latex.sh $<TARGET_FILE:asnde-audit> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(report_latex_compiles PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# The example CI step (examples/ci/audit-gate.sh) passes on the margin model and fails on the demo.
+add_test(NAME example_ci_gate_passes
+         COMMAND bash ${PROJECT_SOURCE_DIR}/examples/ci/audit-gate.sh $<TARGET_FILE:asnde-audit>
+                 ${PROJECT_SOURCE_DIR}/bench/paper-size.json ${CMAKE_CURRENT_BINARY_DIR}/ci-gate-pass
+                 --quick --verify-time 0 --verify-boxes 50000 --no-rate)
+set_tests_properties(example_ci_gate_passes PROPERTIES TIMEOUT 600)
+# (exit status 1 exactly: a failed threshold, not bad input)
+add_test(NAME example_ci_gate_fails
+         COMMAND bash -c "bash \"$0\" \"$1\" \"$2\" \"$3\" --quick --verify-time 0 --verify-boxes 4000 --no-rate; test $? -eq 1"
+                 ${PROJECT_SOURCE_DIR}/examples/ci/audit-gate.sh $<TARGET_FILE:asnde-audit>
+                 ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json ${CMAKE_CURRENT_BINARY_DIR}/ci-gate-fail)
+set_tests_properties(example_ci_gate_fails PROPERTIES TIMEOUT 600)

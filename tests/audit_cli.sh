@@ -1,0 +1,87 @@
+#!/bin/bash
+# The audit / report / gate commands end to end, as a user runs them: audit a
+# shipped example, report it (LaTeX, figures, Markdown), gate it with passing and
+# failing thresholds (exit 0 / 1, JUnit XML), and bad input (exit 2, no audit.json).
+# usage: audit_cli.sh ASNDE_AUDIT EXAMPLES_DIR TEST_DATA_DIR
+set -u
+exe=$1
+ex=$2
+data=$3
+demo=$ex/duffing-demo.json
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail=0
+check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; else echo "ok: $1"; fi; }
+py() { /usr/bin/python3 -c "$@"; }
+
+"$exe" audit "$demo" --quick --data "$ex/duffing-demo-data.csv" --verify-time 0 --verify-boxes 4000 \
+    --out "$work/audit" 2> "$work/audit.err"
+check "audit --quick exits 0" "[ $? -eq 0 ]"
+for f in audit.json sample.json worst.json cert.json; do
+  check "audit writes $f" "[ -s '$work/audit/$f' ]"
+done
+check "audit.json is asnde-full-audit/1 with sampled and proven parts labelled" "py \"
+import json
+d = json.load(open('$work/audit/audit.json'))
+c = d['certificate_card']
+assert d['format'] == 'asnde-full-audit/1'
+assert d['sample']['evidence'] == 'sampled' and d['verify']['evidence'] == 'proof'
+assert c['sampled']['evidence'] == 'sampled' and c['proven']['evidence'] == 'proof'
+assert set(d['sample']['regions']) == {'interior', 'shell', 'hull'}
+assert d['invariance']['verdict'] in ('proven', 'refuted', 'undecided')
+assert c['theorem_applies'] is False and len(c['why_not']) > 0
+k = c['proven']['constants']; s = c['sampled']['constants']
+# a proven bound is never on the wrong side of a sampled value
+assert k['m_lo'] <= s['m_lo'] and k['m_hi'] >= s['m_hi'] and k['kappa'] >= s['kappa']
+assert d['search']['r_max'] >= d['sample']['regions']['interior']['r_max']
+assert d['verify']['r_upper_bound'] >= d['search']['r_max']
+\""
+"$exe" recheck "$demo" "$work/audit/cert.json" > /dev/null
+check "the audit's cert.json is confirmed by recheck" "[ $? -eq 0 ]"
+
+"$exe" report "$work/audit/audit.json" "$data/report/margin-audit.json" --latex "$work/table.tex" \
+    --figures "$work/fig" --markdown "$work/summary.md" 2> /dev/null
+check "report exits 0" "[ $? -eq 0 ]"
+check "report writes a booktabs table with two rows" "grep -q toprule '$work/table.tex' && [ \$(grep -c '\\\\\\\\\$' '$work/table.tex') -eq 4 ]"
+check "report writes the CDF, heatmaps (tex + svg) and a preview" \
+      "[ -s '$work/fig/r-cdf.tex' ] && ls '$work/fig'/heatmap-1-*.svg '$work/fig'/heatmap-2-*.tex > /dev/null && [ -s '$work/fig/preview.tex' ]"
+check "the SVG is well-formed XML" "py \"import xml.etree.ElementTree as E, glob; [E.parse(f) for f in glob.glob('$work/fig/*.svg')]\""
+check "the Markdown summary has the table and the card" "grep -q '^| model |' '$work/summary.md' && grep -q 'not all proven' '$work/summary.md'"
+
+"$exe" gate "$work/audit/audit.json" --max-violation-rate 10% --max-r 2 --min-certified-fraction 0.1 \
+    --junit "$work/pass.xml" > "$work/pass.txt"
+check "gate with thresholds that hold exits 0" "[ $? -eq 0 ] && grep -q 'gate: passed' '$work/pass.txt'"
+"$exe" gate "$work/audit/audit.json" --max-violation-rate 1% --max-r 2 --require-theorem --junit "$work/fail.xml" \
+    > "$work/fail.txt" 2> /dev/null
+check "gate with a failing threshold exits 1" "[ $? -eq 1 ] && grep -q '^FAIL .*max-violation-rate' '$work/fail.txt'"
+check "the JUnit report counts the failures" "py \"
+import xml.etree.ElementTree as E
+r = E.parse('$work/fail.xml').getroot()
+assert r.get('tests') == '3' and r.get('failures') == '2', (r.get('tests'), r.get('failures'))
+assert E.parse('$work/pass.xml').getroot().get('failures') == '0'
+\""
+"$exe" gate "$data/report/margin-audit.json" --require-theorem --min-certified-fraction 1 --max-kappa 2 > /dev/null
+check "the margin model passes --require-theorem" "[ $? -eq 0 ]"
+
+# Bad input: exit 2, and no audit.json passed off as complete.
+"$exe" audit "$data/malformed/E_rows.json" --quick --out "$work/bad" 2> "$work/bad.err"
+check "audit of a malformed checkpoint exits 2 without audit.json" "[ $? -eq 2 ] && [ ! -e '$work/bad/audit.json' ]"
+"$exe" audit "$demo" --quick --region tube --out "$work/bad2" 2> "$work/bad2.err"
+check "audit --region tube without --data exits 2" "[ $? -eq 2 ] && grep -q 'add --data' '$work/bad2.err'"
+"$exe" audit "$demo" --quick --slice x1,x9 --out "$work/bad3" 2> /dev/null
+check "audit with an unknown slice axis exits 2" "[ $? -eq 2 ] && [ ! -e '$work/bad3/audit.json' ]"
+"$exe" report "$work/audit/sample.json" --latex "$work/x.tex" 2> "$work/r.err"
+check "report of a part (not audit.json) exits 2 naming /format" "[ $? -eq 2 ] && grep -q '/format' '$work/r.err' && [ ! -e '$work/x.tex' ]"
+"$exe" report "$work/missing.json" --latex "$work/x.tex" 2> /dev/null
+check "report of a missing file exits 2" "[ $? -eq 2 ]"
+echo '{"format": "asnde-full-audit/1", "checkpoint": {"name": "x", "sha256": "0"}, "model": {"lambda": 1}}' > "$work/trunc.json"
+"$exe" report "$work/trunc.json" --markdown "$work/x.md" 2> "$work/t.err"
+check "report of a truncated audit names the missing JSON path" "[ $? -eq 2 ] && grep -q '/sample/regions/interior' '$work/t.err'"
+"$exe" audit "$demo" --quick --no-verify --out "$work/nov" 2> /dev/null
+"$exe" gate "$work/nov/audit.json" --min-certified-fraction 0.5 > /dev/null 2> "$work/g.err"
+check "gate on a figure the audit lacks exits 2 with the fix" "[ $? -eq 2 ] && grep -q 'without --no-verify' '$work/g.err'"
+"$exe" gate "$work/audit/audit.json" 2> /dev/null
+check "gate without thresholds exits 2" "[ $? -eq 2 ]"
+"$exe" gate "$work/audit/audit.json" --max-violation-rate abc 2> /dev/null
+check "gate with a malformed fraction exits 2" "[ $? -eq 2 ]"
+exit $fail
