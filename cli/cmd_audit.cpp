@@ -21,7 +21,7 @@ namespace {
 struct AuditArgs {
   std::string checkpoint, out, data, region = "box", slice, slice_at;
   bool quick = false, thorough = false, no_search = false, no_verify = false, no_invariance = false,
-       no_rate = false, no_slice = false, drop = false, print_json = false;
+       no_rate = false, no_slice = false, drop = false, print_json = false, boxes = false;
   int cells = 16, dilate = 1, threads = 0;
   std::uint64_t seed = 0;
   double verify_time = -1, search_time = -1;
@@ -89,9 +89,11 @@ void add_audit_command(CLI::App& app) {
   sub->add_option("--samples", a->samples, "interior Sobol points (default: the preset's, 65536)");
   sub->add_option("--verify-time", a->verify_time, "the verifier's time limit in seconds (default: the preset's, 30)");
   sub->add_option("--verify-boxes", a->verify_boxes,
-                  "the verifier's box budget (default: the preset's, 200000); with --verify-time 0 the result does "
+                  "the verifier's box budget (default: the preset's, 2000000); with --verify-time 0 the result does "
                   "not depend on the machine's speed");
   sub->add_option("--search-time", a->search_time, "the search's time limit in seconds (default: the preset's, 30)");
+  sub->add_flag("--boxes", a->boxes,
+                "list every leaf box in cert.json, for asnde-audit recheck (large: about 150 bytes a box)");
   sub->add_flag("--no-search", a->no_search, "skip the worst-case search");
   sub->add_flag("--no-verify", a->no_verify, "skip the verifier (the card then has no proven part)");
   sub->add_flag("--no-invariance", a->no_invariance, "skip the forward-invariance check");
@@ -160,7 +162,7 @@ void add_audit_command(CLI::App& app) {
       files["search"] = "worst.json";
     }
     if (audit.verify) {
-      write_file_atomic((dir / "cert.json").string(), cert_json(model, *audit.verify, true).dump(1) + "\n");
+      write_file_atomic((dir / "cert.json").string(), cert_json(model, *audit.verify, a->boxes).dump(1) + "\n");
       files["verify"] = "cert.json";
     }
     const nlohmann::json doc = full_audit_json(model, audit, files);

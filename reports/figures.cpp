@@ -43,39 +43,6 @@ std::string svg_color(double v, double scale) {
   return buf;
 }
 
-// Joins rectangles of the same verdict that share a whole edge, until none do: the
-// same union with far fewer rectangles (the verifier's leaves come from bisection,
-// so neighbours' edges are the same floating-point numbers).
-void merge_rects(std::vector<SliceData::Rect>& rects) {
-  for (bool changed = true; changed;) {
-    changed = false;
-    for (int pass = 0; pass < 2; ++pass) {
-      // pass 0: neighbours along a (same b-range); pass 1: along b (same a-range).
-      auto key = [pass](const SliceData::Rect& r) {
-        return pass == 0 ? std::make_tuple(r.certified, r.b_lo, r.b_hi, r.a_lo)
-                         : std::make_tuple(r.certified, r.a_lo, r.a_hi, r.b_lo);
-      };
-      std::sort(rects.begin(), rects.end(), [&](const auto& x, const auto& y) { return key(x) < key(y); });
-      std::vector<SliceData::Rect> out;
-      for (const SliceData::Rect& r : rects) {
-        if (!out.empty()) {
-          SliceData::Rect& p = out.back();
-          const bool joins = p.certified == r.certified &&
-                             (pass == 0 ? p.b_lo == r.b_lo && p.b_hi == r.b_hi && p.a_hi == r.a_lo
-                                        : p.a_lo == r.a_lo && p.a_hi == r.a_hi && p.b_hi == r.b_lo);
-          if (joins) {
-            (pass == 0 ? p.a_hi : p.b_hi) = pass == 0 ? r.a_hi : r.b_hi;
-            changed = true;
-            continue;
-          }
-        }
-        out.push_back(r);
-      }
-      rects.swap(out);
-    }
-  }
-}
-
 // "x1" -> "x_{1}", "udot2" -> "\dot u_{2}" (math mode).
 std::string tex_coordinate(const std::string& name) {
   std::size_t k = 0;
@@ -131,9 +98,10 @@ bool read_slice(const AuditDocument& d, SliceData& s) {
     const std::string p = "/slice/boxes/" + std::to_string(k);
     const std::string v = str(p + "/verdict");
     if (v != "certified" && v != "violated") throw InputError(d.file, p + "/verdict", "expected certified or violated");
-    s.rects.push_back({num(p + "/a/0"), num(p + "/a/1"), num(p + "/b/0"), num(p + "/b/1"), v == "certified"});
+    s.rects.push_back({num(p + "/a/0"), num(p + "/a/1"), num(p + "/b/0"), num(p + "/b/1"),
+                       v == "certified" ? Verdict::kCertified : Verdict::kViolated});
   }
-  merge_rects(s.rects);
+  merge_slice_rects(s.rects);
   return true;
 }
 
@@ -245,8 +213,8 @@ std::string pgf_heatmap(const SliceData& s, const std::string& title) {
     }
   }
   t << "\n};\n";
-  for (const SliceData::Rect& r : s.rects) {
-    if (r.certified)
+  for (const SliceRect& r : s.rects) {
+    if (r.verdict == Verdict::kCertified)
       t << "\\fill[green!45!black, fill opacity=0.25] (axis cs:" << g(r.a_lo) << "," << g(r.b_lo) << ") rectangle (axis cs:"
         << g(r.a_hi) << "," << g(r.b_hi) << ");\n";
     else
@@ -287,10 +255,10 @@ std::string svg_heatmap(const SliceData& s, const std::string& title) {
     for (int i = 0; i < K; ++i)
       o << "<rect x=\"" << g(L + i * cw) << "\" y=\"" << g(T + H - (j + 1) * ch) << "\" width=\"" << g(cw + 0.3)
         << "\" height=\"" << g(ch + 0.3) << "\" fill=\"" << svg_color(s.at(i, j), scale) << "\"/>\n";
-  for (const SliceData::Rect& r : s.rects) {
+  for (const SliceRect& r : s.rects) {
     o << "<rect x=\"" << g(X(r.a_lo)) << "\" y=\"" << g(Y(r.b_hi)) << "\" width=\"" << g(X(r.a_hi) - X(r.a_lo))
       << "\" height=\"" << g(Y(r.b_lo) - Y(r.b_hi)) << "\" "
-      << (r.certified ? "fill=\"#1b7837\" fill-opacity=\"0.3\" stroke=\"#1b7837\" stroke-width=\"0.3\""
+      << (r.verdict == Verdict::kCertified ? "fill=\"#1b7837\" fill-opacity=\"0.3\" stroke=\"#1b7837\" stroke-width=\"0.3\""
                       : "fill=\"none\" stroke=\"#67001f\" stroke-width=\"0.6\"")
       << "/>\n";
   }

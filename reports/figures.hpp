@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "reports/audit_document.hpp"
+#include "reports/slice.hpp"
 
 namespace asnde {
 
@@ -19,11 +20,7 @@ struct SliceData {
   double a_lo = 0, a_hi = 1, b_lo = 0, b_hi = 1;
   int resolution = 0;
   std::vector<double> r;  ///< r[j * K + i]: cell (i, j); +inf where not finite
-  struct Rect {
-    double a_lo, a_hi, b_lo, b_hi;
-    bool certified;
-  };
-  std::vector<Rect> rects;
+  std::vector<SliceRect> rects;
   double at(int i, int j) const { return r[static_cast<std::size_t>(j) * resolution + i]; }
   double a_of(double i) const { return a_lo + (i + 0.5) * (a_hi - a_lo) / resolution; }
   double b_of(double j) const { return b_lo + (j + 0.5) * (b_hi - b_lo) / resolution; }

@@ -40,6 +40,7 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
     c.search.random_starts = 2;
     c.search.time_limit = 10;
     c.verify.time_limit = 5;
+    c.verify.max_boxes = 500000;
     c.invariance.samples_per_face = 1024;
     c.invariance.time_limit = 3;
     c.rate.steps = 3;
@@ -49,6 +50,7 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
     c.sample.count = 65536;
     c.search.time_limit = 30;
     c.verify.time_limit = 30;
+    c.verify.max_boxes = 2000000;
     c.invariance.time_limit = 10;
     c.rate.steps = 5;
     c.rate.verify.time_limit = 4;
@@ -60,7 +62,7 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
     c.search.random_starts = 8;
     c.search.time_limit = 300;
     c.verify.time_limit = 300;
-    c.verify.max_boxes = 5000000;
+    c.verify.max_boxes = 20000000;
     c.invariance.samples_per_face = 16384;
     c.invariance.max_boxes_per_face = 50000;
     c.invariance.time_limit = 60;

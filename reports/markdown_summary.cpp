@@ -42,12 +42,13 @@ std::string markdown_summary(const std::vector<AuditDocument>& docs, const Table
       << (d.gamma_u_proven ? "<= " + opt(d.gamma_u_proven) : "–") << " |\n";
     o << "| gamma_w | " << opt(d.gamma_w_sampled) << " | "
       << (d.gamma_w_proven ? "<= " + opt(d.gamma_w_proven) : "–") << " |\n";
-    o << "| contraction rate | <= " << opt(d.rate_sampled_min) << " | "
-      << (d.rate_proven_lower ? ">= " + opt(d.rate_proven_lower) : std::string("–"))
-      << (d.rate_proven_upper ? ", < " + opt(d.rate_proven_upper) : std::string()) << " |\n";
+    std::string rate;
+    if (d.rate_proven_lower) rate = ">= " + opt(d.rate_proven_lower);
+    if (d.rate_proven_upper) rate += (rate.empty() ? "< " : ", < ") + opt(d.rate_proven_upper);
+    o << "| contraction rate | <= " << opt(d.rate_sampled_min) << " | " << (rate.empty() ? "–" : rate) << " |\n";
     o << "| forward invariance of the box | | " << d.invariance << " |\n\n";
-    if (d.kappa_proven)
-      o << "Proven constants hold over the certified set only.\n\n";
+    if (d.kappa_proven && d.certified_fraction < 1)
+      o << "The proven constants hold over the certified set only.\n\n";
   }
   return o.str();
 }

@@ -2,11 +2,45 @@
 
 #include <algorithm>
 #include <limits>
+#include <tuple>
 
 #include "models/error.hpp"
 #include "models/residual.hpp"
 
 namespace asnde {
+
+// Joins rectangles of the same verdict that share a whole edge, until none do: the
+// same union with far fewer rectangles (the verifier's leaves come from bisection,
+// so neighbours' edges are the same floating-point numbers).
+void merge_slice_rects(std::vector<SliceRect>& rects) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int pass = 0; pass < 2; ++pass) {
+      // pass 0: neighbours along a (same b-range); pass 1: along b (same a-range).
+      auto key = [pass](const SliceRect& r) {
+        return pass == 0 ? std::make_tuple(r.verdict, r.b_lo, r.b_hi, r.a_lo)
+                         : std::make_tuple(r.verdict, r.a_lo, r.a_hi, r.b_lo);
+      };
+      std::sort(rects.begin(), rects.end(), [&](const auto& x, const auto& y) { return key(x) < key(y); });
+      std::vector<SliceRect> out;
+      for (const SliceRect& r : rects) {
+        if (!out.empty()) {
+          SliceRect& p = out.back();
+          const bool joins = p.verdict == r.verdict &&
+                             (pass == 0 ? p.b_lo == r.b_lo && p.b_hi == r.b_hi && p.a_hi == r.a_lo
+                                        : p.a_lo == r.a_lo && p.a_hi == r.a_hi && p.b_hi == r.b_lo);
+          if (joins) {
+            (pass == 0 ? p.a_hi : p.b_hi) = pass == 0 ? r.a_hi : r.b_hi;
+            changed = true;
+            continue;
+          }
+        }
+        out.push_back(r);
+      }
+      rects.swap(out);
+    }
+  }
+}
 
 std::string coordinate_name(const Model& model, int k) {
   const int n = model.n, m = model.m;
@@ -67,9 +101,12 @@ Slice compute_slice(const Model& model, const SliceConfig& config, const VerifyR
       if (b.verdict == Verdict::kUndecided) continue;
       bool meets = true;
       for (int k = 0; k < d && meets; ++k)
-        if (k != A && k != B) meets = b.lo[k] <= s.fixed[k] && s.fixed[k] <= b.hi[k];
+        // Half-open, so that a slice on a face two leaves share meets one of them only.
+        if (k != A && k != B)
+          meets = b.lo[k] <= s.fixed[k] && (s.fixed[k] < b.hi[k] || (b.hi[k] == dom.hi[k] && s.fixed[k] == b.hi[k]));
       if (meets) s.rects.push_back({b.lo[A], b.hi[A], b.lo[B], b.hi[B], b.verdict});
     }
+    merge_slice_rects(s.rects);
   }
   return s;
 }

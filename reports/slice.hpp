@@ -35,8 +35,12 @@ struct Slice {
   Eigen::VectorXd fixed;           ///< the full z of the slice (the axes' entries unused)
   /// r at the cell centres: r(i, j) at a = a_lo + (i + 1/2) da, b = b_lo + (j + 1/2) db.
   Eigen::MatrixXd r;
-  std::vector<SliceRect> rects;    ///< leaf boxes meeting the slice (certified and violated only)
+  std::vector<SliceRect> rects;    ///< leaf boxes meeting the slice (certified and violated only), merged
 };
+
+/// Joins rectangles of the same verdict that share a whole edge, until none do:
+/// the same union with far fewer rectangles.
+void merge_slice_rects(std::vector<SliceRect>& rects);
 
 /// "x1", "u2", "udot1" for a 0-based z coordinate.
 std::string coordinate_name(const Model& model, int k);

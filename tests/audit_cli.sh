@@ -15,7 +15,7 @@ check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; else echo "ok: $1"; fi; 
 py() { /usr/bin/python3 -c "$@"; }
 
 "$exe" audit "$demo" --quick --data "$ex/duffing-demo-data.csv" --verify-time 0 --verify-boxes 4000 \
-    --out "$work/audit" 2> "$work/audit.err"
+    --boxes --out "$work/audit" 2> "$work/audit.err"
 check "audit --quick exits 0" "[ $? -eq 0 ]"
 for f in audit.json sample.json worst.json cert.json; do
   check "audit writes $f" "[ -s '$work/audit/$f' ]"
