@@ -21,7 +21,8 @@ namespace {
 struct AuditArgs {
   std::string checkpoint, out, data, region = "box", slice, slice_at;
   bool quick = false, thorough = false, no_search = false, no_verify = false, no_invariance = false,
-       no_rate = false, no_slice = false, drop = false, print_json = false, boxes = false;
+       no_rate = false, no_slice = false, drop = false, print_json = false, boxes = false,
+       no_time_limits = false;
   int cells = 16, dilate = 1, threads = 0;
   std::uint64_t seed = 0;
   double verify_time = -1, search_time = -1;
@@ -92,6 +93,9 @@ void add_audit_command(CLI::App& app) {
                   "the verifier's box budget (default: the preset's, 2000000); with --verify-time 0 the result does "
                   "not depend on the machine's speed");
   sub->add_option("--search-time", a->search_time, "the search's time limit in seconds (default: the preset's, 30)");
+  sub->add_flag("--no-time-limits", a->no_time_limits,
+                "every part stops on its box / iteration budget only, so the results depend on the seed alone,\n"
+                "not on the machine's speed or load (the run may then take longer than the preset's times)");
   sub->add_flag("--boxes", a->boxes,
                 "list every leaf box in cert.json, for asnde-audit recheck (large: about 150 bytes a box)");
   sub->add_flag("--no-search", a->no_search, "skip the worst-case search");
@@ -120,6 +124,7 @@ void add_audit_command(CLI::App& app) {
     c.tube_dilate = a->dilate;
     if (a->samples) c.sample.count = a->samples;
     if (a->verify_time >= 0) c.verify.time_limit = a->verify_time;
+    if (a->no_time_limits) c.search.time_limit = c.verify.time_limit = c.rate.verify.time_limit = c.invariance.time_limit = 0;
     if (a->verify_boxes) c.verify.max_boxes = a->verify_boxes;
     if (a->search_time >= 0) c.search.time_limit = a->search_time;
     c.run_search = !a->no_search;

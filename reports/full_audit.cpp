@@ -45,6 +45,7 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
     c.invariance.time_limit = 3;
     c.rate.steps = 3;
     c.rate.verify.time_limit = 2;
+    c.rate.verify.max_boxes = 20000;
     c.slice.resolution = 32;
   } else if (name == "default") {
     c.sample.count = 65536;
@@ -54,6 +55,7 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
     c.invariance.time_limit = 10;
     c.rate.steps = 5;
     c.rate.verify.time_limit = 4;
+    c.rate.verify.max_boxes = 100000;
     c.slice.resolution = 64;
   } else if (name == "thorough") {
     c.sample.count = std::size_t(1) << 20;

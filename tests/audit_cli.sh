@@ -63,6 +63,21 @@ assert E.parse('$work/pass.xml').getroot().get('failures') == '0'
 "$exe" gate "$data/report/margin-audit.json" --require-theorem --min-certified-fraction 1 --max-kappa 2 > /dev/null
 check "the margin model passes --require-theorem" "[ $? -eq 0 ]"
 
+# Deterministic without time limits: the same numbers on 1 and 2 threads.
+"$exe" audit "$demo" --quick --no-time-limits --verify-boxes 4000 --samples 2048 --threads 1 --out "$work/t1" 2> /dev/null
+"$exe" audit "$demo" --quick --no-time-limits --verify-boxes 4000 --samples 2048 --threads 2 --out "$work/t2" 2> /dev/null
+check "audit --no-time-limits gives the same audit.json on 1 and 2 threads (times aside)" "py \"
+import json
+def strip(v):
+    if isinstance(v, dict):
+        return {k: strip(x) for k, x in v.items() if not (k in ('timings', 'threads', 'workers', 'path') or 'wall' in k)}
+    if isinstance(v, list):
+        return [strip(x) for x in v]
+    return v
+a, b = (strip(json.load(open('$work/%s/audit.json' % t))) for t in ('t1', 't2'))
+assert a == b
+\""
+
 # Bad input: exit 2, and no audit.json passed off as complete.
 "$exe" audit "$data/malformed/E_rows.json" --quick --out "$work/bad" 2> "$work/bad.err"
 check "audit of a malformed checkpoint exits 2 without audit.json" "[ $? -eq 2 ] && [ ! -e '$work/bad/audit.json' ]"
