@@ -82,5 +82,26 @@ TEST(Interval, DerivativeBoundsAreTightAtZero) {
   EXPECT_NEAR(d.lo(), 1 - std::tanh(0.2) * std::tanh(0.2), 1e-12);
 }
 
+TEST(Interval, NextUpAndDownAreNextafter) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double special[] = {0.0, -0.0, 1.0, -1.0, std::numeric_limits<double>::denorm_min(),
+                            -std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::min(),
+                            -std::numeric_limits<double>::min(), std::numeric_limits<double>::max(),
+                            -std::numeric_limits<double>::max(), inf, -inf, 0x1.fffffffffffffp-1, 1e-310, -1e-310};
+  for (double x : special) {
+    EXPECT_EQ(next_up(x), std::nextafter(x, inf)) << x;
+    EXPECT_EQ(next_down(x), std::nextafter(x, -inf)) << x;
+  }
+  EXPECT_TRUE(std::isnan(next_up(std::nan(""))));
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<int> e(-1074, 1023);
+  std::uniform_real_distribution<double> m(-2, 2);
+  for (int i = 0; i < 100000; ++i) {
+    const double x = std::ldexp(m(rng), e(rng));
+    ASSERT_EQ(next_up(x), std::nextafter(x, inf)) << x;
+    ASSERT_EQ(next_down(x), std::nextafter(x, -inf)) << x;
+  }
+}
+
 }  // namespace
 }  // namespace asnde

@@ -40,7 +40,7 @@ bool affine_supported(const Model& model) { return model.point_dim() <= kAffineS
 double sqrt_up(double v) {
   if (!(v > 0)) return v == 0 || v < 0 ? 0.0 : std::numeric_limits<double>::infinity();
   // sqrt is correctly rounded (IEEE 754): one ulp up bounds the exact root.
-  return std::nextafter(std::sqrt(v), std::numeric_limits<double>::infinity());
+  return next_up(std::sqrt(v));
 }
 
 namespace {

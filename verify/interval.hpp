@@ -14,10 +14,29 @@
 // no -ffast-math, so the compiler performs the operations as written.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 
 namespace asnde {
+
+/// The next double above x: std::nextafter(x, +inf), inline (the library call
+/// was an eighth of the verifier's time). NaN and +inf stay; -inf goes to -max;
+/// +-0 to the smallest subnormal. IEEE 754 doubles are ordered like their bit
+/// patterns read as sign-magnitude integers, so one step of the magnitude away
+/// from (x > 0) or towards (x < 0) zero is the neighbour.
+inline double next_up(double x) {
+  if (!(x < std::numeric_limits<double>::infinity())) return x;
+  if (x == 0) return std::numeric_limits<double>::denorm_min();
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  b = x > 0 ? b + 1 : b - 1;
+  std::memcpy(&x, &b, sizeof b);
+  return x;
+}
+/// The next double below x: std::nextafter(x, -inf).
+inline double next_down(double x) { return -next_up(-x); }
 
 class Interval {
  public:
@@ -43,8 +62,8 @@ class Interval {
   /// One ulp outward on each side.
   static Interval outward(double lo, double hi, int ulps = 1) {
     for (int i = 0; i < ulps; ++i) {
-      lo = std::nextafter(lo, -std::numeric_limits<double>::infinity());
-      hi = std::nextafter(hi, std::numeric_limits<double>::infinity());
+      lo = next_down(lo);
+      hi = next_up(hi);
     }
     return Interval(lo, hi);
   }

@@ -12,7 +12,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double gamma(double k) { return k * kU / (1 - k * kU); }
 
-double up(double v) { return std::nextafter(v, kInf); }
+double up(double v) { return next_up(v); }
 
 // An upper bound of a nonnegative quantity computed in round-to-nearest from a
 // k-term nonnegative dot product (and a few more roundings), plus underflow.
