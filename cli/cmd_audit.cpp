@@ -80,7 +80,7 @@ void add_audit_command(CLI::App& app) {
   auto* thorough = sub->add_flag("--thorough", a->thorough,
                                  "tens of minutes: 2^20 samples, 300-s verifier, 24+8 search starts");
   quick->excludes(thorough);
-  sub->add_option("--data", a->data,
+  sub->add_option("--data,--hull", a->data,
                   "CSV of observed points (x1..xn, u1..um[, udot..]): adds the data-hull sample region, and the "
                   "tube with --region tube");
   sub->add_option("--region", a->region, "what the verifier proves over: box (default) or tube (needs --data)")
