@@ -147,12 +147,18 @@ void add_audit_command(CLI::App& app) {
                        "choose a writable --out directory");
 
     const bool tty = ::isatty(STDERR_FILENO) == 1;
-    if (tty)
+    if (tty) {
       c.verify.progress = [](const VerifyProgress& p) {
         std::fprintf(stderr, "\rverify: %zu boxes: certified %.3f%%, violated %.3f%%, undecided %.3f%% (%.0f s)   ",
                      p.boxes, 100 * p.certified, 100 * p.violated, 100 * p.undecided, p.elapsed_s);
         std::fflush(stderr);
       };
+      c.rate.verify.progress = [](const VerifyProgress& p) {
+        std::fprintf(stderr, "\rrate bracket: %zu boxes: certified %.3f%% (%.0f s)   ", p.boxes, 100 * p.certified,
+                     p.elapsed_s);
+        std::fflush(stderr);
+      };
+    }
     const FullAudit audit = run_full_audit(model, c, [tty](const std::string& stage) {
       if (tty) std::fprintf(stderr, "\r\033[K%s ...", stage.c_str());
     });
