@@ -68,6 +68,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("--state-file", c.state_file, "write the frontier here (every --checkpoint-every s and at the end)");
   sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)");
   sub->add_option("--resume", a->resume, "continue the run whose --state-file this is (same checkpoint)");
+  sub->add_flag("--no-look-ahead", [a](std::int64_t) { a->config.look_ahead = false; },
+                "bound every box the splitter makes (by default a box whose centre value shows its bounds\n"
+                "cannot exclude 0 is split again first)");
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);

@@ -45,6 +45,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"max_boxes", c.max_boxes},
                      {"time_limit_s", c.time_limit},
                      {"min_width", c.min_width},
+                     {"look_ahead", c.look_ahead},
                      {"batch", c.batch},
                      {"threads", res.threads},
                      {"drop_dMdu_udot", c.drop_dMdu_udot},

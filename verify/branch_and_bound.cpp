@@ -83,6 +83,12 @@ struct Outcome {
   BoxBounds b;
   int decided_by = 0;
   Eigen::VectorXd score;
+  int axis = -1;  // the split axis of an undecided box (-1: a leaf)
+  struct Kid {
+    Eigen::VectorXd lo, hi;
+    double volume_share;  // of the box's volume
+  };
+  std::vector<Kid> kids;  // the boxes that go to the queue in its place (its halves, or with look-ahead finer)
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
@@ -278,6 +284,54 @@ BoxBounds empty_accumulator() {
   return b;
 }
 
+// The boxes that replace an undecided box b in the queue: its two halves along
+// `axis`, each split again (depth first, up to kDepth levels) while |r| at its
+// centre is below kFrac x 4 x the gap its bounds could at best have (the
+// parent's gap divided by 4 per level, quadratic convergence), so that bounding
+// it could not be expected to decide it. Point evaluations choose which boxes
+// are bounded; they never decide a verdict.
+void look_ahead_split(const Node& b, int axis, const BoxBounds& bounds, const Eigen::VectorXd& score,
+                      const Box& domain, const VerifyConfig& c, const ResidualEvaluator& evaluator,
+                      std::vector<Outcome::Kid>& kids) {
+  // Measured on the trained Duffing model (100000 boxes, 2 threads): without
+  // look-ahead 30.4% decided in 55 s; depth 1, |r| < gap / 8: 37.1% in 51 s;
+  // depth 2: 35.9% in 61 s; depth 3 with |r| < gap / 4: 37.8% in 58 s.
+  constexpr int kDepth = 1;
+  constexpr double kFrac = 0.125;  // |r(centre)| < kFrac x (the parent's gap)
+  const double gap = bounds.r_upper - bounds.r_lower;
+  struct Item {
+    Node node;
+    int axis, depth;
+    double share, gap;
+    Eigen::VectorXd score;
+  };
+  std::vector<Item> stack{{b, axis, 0, 1.0, gap, score}};
+  while (!stack.empty()) {
+    Item it = std::move(stack.back());
+    stack.pop_back();
+    const double mid = 0.5 * (it.node.lo[it.axis] + it.node.hi[it.axis]);
+    // Right half first on the stack, so the left half is emitted first.
+    for (int side = 1; side >= 0; --side) {
+      Node half = it.node;
+      (side == 0 ? half.hi : half.lo)[it.axis] = mid;
+      const double share = 0.5 * it.share;
+      const double g = it.gap / 4;
+      Eigen::VectorXd sc = it.score;
+      if (sc.size() == half.lo.size()) sc[it.axis] *= 0.5;
+      int a2 = -1;
+      if (c.look_ahead && it.depth < kDepth && std::isfinite(g)) {
+        const Eigen::VectorXd cc = 0.5 * (half.lo + half.hi);
+        const double r = evaluator.summarize(evaluator.detail(cc.data())).r;
+        if (std::isfinite(r) && std::fabs(r) < kFrac * 4 * g) a2 = split_axis(half, domain, sc, c.min_width);
+      }
+      if (a2 >= 0)
+        stack.push_back({std::move(half), a2, it.depth + 1, share, g, std::move(sc)});
+      else
+        kids.push_back({std::move(half.lo), std::move(half.hi), share});
+    }
+  }
+}
+
 VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
@@ -287,6 +341,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   res.threads = cfg.threads > 0 ? cfg.threads : omp_get_max_threads();
   res.stop_reason = "complete";
   double last_write = 0;
+  const ResidualEvaluator evaluator(model, opts);
 
   while (!s.queue.empty()) {
     if (res.boxes >= cfg.max_boxes) {
@@ -316,6 +371,8 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         const ResidualEnclosure e = enclose_residual(model, o.centre, o.centre, opts);
         o.centre_violates = e.r_lower > 0;
         o.centre_r_lower = e.r_lower;
+        o.axis = split_axis(b, s.res.region.domain, o.score, c.min_width);
+        if (o.axis >= 0) look_ahead_split(b, o.axis, o.b, o.score, s.res.region.domain, c, evaluator, o.kids);
       }
     }
     res.boxes += batch.size();
@@ -333,21 +390,18 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       else if (o.b.r_lower > 0)
         v = Verdict::kViolated;
       if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
-      const int axis = v == Verdict::kUndecided ? split_axis(b, res.region.domain, o.score, c.min_width) : -1;
+      const int axis = v == Verdict::kUndecided ? o.axis : -1;
       if (axis < 0) {
         res.leaves.push_back({b.lo, b.hi, v, o.b, b.volume});
         if (v == Verdict::kCertified) s.certified += b.volume;
         if (v == Verdict::kViolated) s.violated += b.volume;
         continue;
       }
-      const double mid = 0.5 * (b.lo[axis] + b.hi[axis]);
-      const double urgency = 0.5 * b.volume / closeness(o.b);
-      Node left{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b, urgency};
-      Node right{b.lo, b.hi, o.b.r_upper, s.next_id++, 0.5 * b.volume, o.b, urgency};
-      left.hi[axis] = mid;
-      right.lo[axis] = mid;
-      s.queue.push(left);
-      s.queue.push(right);
+      const double urgency_per_volume = 1 / closeness(o.b);
+      for (const Outcome::Kid& k : o.kids) {
+        const double vol = k.volume_share * b.volume;
+        s.queue.push(Node{k.lo, k.hi, o.b.r_upper, s.next_id++, vol, o.b, vol * urgency_per_volume});
+      }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
       write_state(s, model, c.state_file);
