@@ -371,6 +371,8 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         const ResidualEnclosure e = enclose_residual(model, o.centre, o.centre, opts);
         o.centre_violates = e.r_lower > 0;
         o.centre_r_lower = e.r_lower;
+      }
+      if (!decided(o.b)) {  // also NaN bounds: such a box is split, not kept as a leaf
         o.axis = split_axis(b, s.res.region.domain, o.score, c.min_width);
         if (o.axis >= 0) look_ahead_split(b, o.axis, o.b, o.score, s.res.region.domain, c, evaluator, o.kids);
       }
