@@ -96,11 +96,7 @@ void add_verify_command(CLI::App& app) {
         if (a->data.empty())
           throw InputError("--data", "", "--region tube needs the observed points", "add --data DATA.csv");
         TubeStats st;
-        region = tube_region(model, read_points_csv(a->data, model.n, model.m), a->cells, a->dilate, &st);
-        region.data_file = a->data;
-        if (region.cells.empty())
-          throw InputError(a->data, "", "no observed point lies in the domain box (" + std::to_string(st.outside) +
-                                            " outside)", "check the CSV's columns and the checkpoint's domain");
+        region = tube_region_from_csv(model, a->data, a->cells, a->dilate, &st);
         std::cerr << "tube: " << st.points << " points (" << st.outside << " outside the domain), " << st.marked_cells
                   << " cells visited, " << st.cells << " after dilation by " << a->dilate << " = "
                   << 100 * region.volume_fraction_of_domain << "% of the domain\n";

@@ -93,13 +93,7 @@ FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
   if (config.run_verify && config.tube) {
     if (config.tube_csv.empty())
       throw InputError("--region", "", "a tube needs the observed points", "add --data DATA.csv");
-    TubeStats st;
-    region = tube_region(model, read_points_csv(config.tube_csv, model.n, model.m), config.tube_cells,
-                         config.tube_dilate, &st);
-    region.data_file = config.tube_csv;
-    if (region.cells.empty())
-      throw InputError(config.tube_csv, "", "no observed point lies in the domain box", 
-                       "check the CSV's columns and the checkpoint's domain");
+    region = tube_region_from_csv(model, config.tube_csv, config.tube_cells, config.tube_dilate);
   }
 
   tell("sample");

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "models/error.hpp"
+#include "sampling/csv.hpp"
 
 namespace asnde {
 
@@ -84,6 +85,18 @@ Region tube_region(const Model& model, const PointTable& data, int K, int dilate
   (void)m;
   if (stats) *stats = st;
   return reg;
+}
+
+Region tube_region_from_csv(const Model& model, const std::string& csv, int cells_per_axis, int dilate,
+                            TubeStats* stats) {
+  TubeStats st;
+  Region region = tube_region(model, read_points_csv(csv, model.n, model.m), cells_per_axis, dilate, &st);
+  region.data_file = csv;
+  if (region.cells.empty())
+    throw InputError(csv, "", "no observed point lies in the domain box (" + std::to_string(st.outside) + " outside)",
+                     "check the CSV's columns and the checkpoint's domain");
+  if (stats) *stats = st;
+  return region;
 }
 
 }  // namespace asnde

@@ -19,4 +19,9 @@ struct TubeStats {
 /// The tube of the observed points (rows of data.z; only the x, u columns are read).
 Region tube_region(const Model& model, const PointTable& data, int cells_per_axis, int dilate, TubeStats* stats = nullptr);
 
+/// The tube of the points in a CSV file (sampling/csv.hpp), with `data_file` set;
+/// an InputError naming the file when no point lies in the domain box.
+Region tube_region_from_csv(const Model& model, const std::string& csv, int cells_per_axis, int dilate,
+                            TubeStats* stats = nullptr);
+
 }  // namespace asnde
