@@ -5,7 +5,9 @@
 // the box's relative half-width, over 200 random boxes each, and the bounder's
 // boxes per second on one thread; then the decided fraction of the region
 // against wall time for the branch and bound (best bounder, all threads), on the
-// domain box and, with --data, on the data's tube.
+// domain box and, with --data, on the data's tube. "affine/fresh-all" folds the
+// networks' fresh symbols into remainders at their outputs; "affine/carried" (the
+// verifier's default) carries them through the residual as long forms.
 //
 // usage: bench_verify CKPT [--data CSV] [--seconds S] [--orders decide,volume,worst]
 #include <algorithm>
@@ -89,14 +91,16 @@ int main(int argc, char** argv) {
   std::printf("\nmedian overestimate of lambda_max(S) (upper bound - sampled max) by relative box half-width,\n"
               "200 random boxes each; boxes/s on one thread\n");
   std::printf("  %-20s %12s %12s %12s %12s\n", "bounder", "3e-2", "3e-3", "3e-4", "boxes/s");
-  struct Row { const char* name; Bounder b; FreshSymbols f; };
-  const Row rows[] = {{"interval", Bounder::kInterval, FreshSymbols::kAll},
-                      {"affine/no-fresh", Bounder::kAffine, FreshSymbols::kNone},
-                      {"affine/fresh-values", Bounder::kAffine, FreshSymbols::kValues},
-                      {"affine/fresh-all", Bounder::kAffine, FreshSymbols::kAll}};
+  struct Row { const char* name; Bounder b; FreshSymbols f; bool carry; };
+  const Row rows[] = {{"interval", Bounder::kInterval, FreshSymbols::kAll, false},
+                      {"affine/no-fresh", Bounder::kAffine, FreshSymbols::kNone, false},
+                      {"affine/fresh-values", Bounder::kAffine, FreshSymbols::kValues, false},
+                      {"affine/fresh-all", Bounder::kAffine, FreshSymbols::kAll, false},
+                      {"affine/carried", Bounder::kAffine, FreshSymbols::kAll, true}};
   for (const Row& row : rows) {
     const Bounder bd = row.b;
     set_fresh_symbols(row.f);
+    set_carry_fresh_symbols(row.carry);
     std::printf("  %-20s", row.name);
     double total_boxes = 0, total_time = 0;
     for (double h : {3e-2, 3e-3, 3e-4}) {
@@ -128,6 +132,7 @@ int main(int argc, char** argv) {
     std::printf(" %12.0f\n", total_boxes / total_time);
   }
   set_fresh_symbols(FreshSymbols::kAll);
+  set_carry_fresh_symbols(true);
   for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
   if (!data.empty()) {
     TubeStats st;

@@ -23,7 +23,7 @@ struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "decide", resume;
   int cells = 16, dilate = 1, fresh_budget = 2048;
   std::string fresh = "all";
-  bool boxes = false;
+  bool boxes = false, fold = false;
   VerifyConfig config;
 };
 
@@ -59,6 +59,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("--fresh-budget", a->fresh_budget,
                   "affine bounder: fresh symbols kept per layer (order reduction; default 2048; lower it for wide networks)")
       ->check(CLI::PositiveNumber);
+  sub->add_flag("--fold-fresh-symbols", a->fold,
+                "affine bounder: fold each network's fresh symbols into remainders at its outputs (ablation;\n"
+                "by default they are carried through the rest of the residual: tighter, more volume decided per second)");
   sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
   sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)");
   sub->add_option("--time-limit", c.time_limit, "wall-clock limit in seconds, 0 = none (default 60)");
@@ -79,6 +82,7 @@ void add_verify_command(CLI::App& app) {
     set_fresh_symbols(a->fresh == "all" ? FreshSymbols::kAll : a->fresh == "values" ? FreshSymbols::kValues
                                                                                      : FreshSymbols::kNone);
     set_fresh_symbol_budget(a->fresh_budget);
+    set_carry_fresh_symbols(!a->fold);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     if (tty)

@@ -53,7 +53,8 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"fresh_symbols", fresh_symbols() == FreshSymbols::kAll      ? "all"
                                        : fresh_symbols() == FreshSymbols::kValues ? "values"
                                                                                   : "none"},
-                     {"fresh_symbol_budget", fresh_symbol_budget()}};
+                     {"fresh_symbol_budget", fresh_symbol_budget()},
+                     {"carry_fresh_symbols", carry_fresh_symbols()}};
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;

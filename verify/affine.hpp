@@ -188,12 +188,13 @@ inline Affine& operator*=(Affine& x, const Affine& y) { return x = x * y; }
 
 namespace affine_detail {
 /// g(x) for a function g with g' >= alpha on x's range: alpha from `slope_lo`
-/// (a lower bound of g' over [l, h]); g enclosed at the ends by `g_at`.
-template <class G>
-Affine min_range(const Affine& x, G g_at, double slope_lo, Interval fallback) {
+/// (a lower bound of g' over [l, h]); g enclosed at the ends by `g_at`. F is a
+/// form type (Affine, LongAffine) with c, e, range() and scaled().
+template <class F, class G>
+F min_range(const F& x, G g_at, double slope_lo, Interval fallback) {
   const Interval X = x.range();
   if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) {
-    Affine r(fallback.mid());
+    F r(fallback.mid());
     r.e = up(std::max(fallback.hi() - r.c, r.c - fallback.lo()));
     return r;
   }
@@ -203,30 +204,38 @@ Affine min_range(const Affine& x, G g_at, double slope_lo, Interval fallback) {
   const double upper = (g_at(Interval(X.hi())) - A * Interval(X.hi())).hi();
   const double zeta = 0.5 * lower + 0.5 * upper;
   const double delta = std::max((Interval(upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(lower)).hi());
-  Affine r = scaled(x, alpha);
+  F r = scaled(x, alpha);
   const double c = r.c;
   r.c = c + zeta;
   r.e = up(r.e + delta + kU * std::fabs(r.c));
   return r;
 }
-}  // namespace affine_detail
 
-inline Affine tanh(const Affine& x) {
+// The activations on any form type, by the min-range linearization.
+template <class F>
+F tanh_form(const F& x) {
   const Interval X = x.range();
   const double s = std::min(tanh_derivative(Interval(X.lo())).lo(), tanh_derivative(Interval(X.hi())).lo());
-  return affine_detail::min_range(x, [](const Interval& t) { return tanh(t); }, s, Interval(-1.0, 1.0));
+  return min_range(x, [](const Interval& t) { return tanh(t); }, s, Interval(-1.0, 1.0));
 }
-inline Affine sigmoid(const Affine& x) {
+template <class F>
+F sigmoid_form(const F& x) {
   const Interval X = x.range();
   const double s = std::min(sigmoid_derivative(Interval(X.lo())).lo(), sigmoid_derivative(Interval(X.hi())).lo());
-  return affine_detail::min_range(x, [](const Interval& t) { return sigmoid(t); }, s, Interval(0.0, 1.0));
+  return min_range(x, [](const Interval& t) { return sigmoid(t); }, s, Interval(0.0, 1.0));
 }
-inline Affine softplus(const Affine& x) {
+template <class F>
+F softplus_form(const F& x) {
   const Interval X = x.range();
   // softplus' = sigmoid, increasing: its least value on [l, h] is at l.
   const double s = sigmoid(Interval(X.lo())).lo();
-  return affine_detail::min_range(x, [](const Interval& t) { return softplus(t); }, s, Interval::entire());
+  return min_range(x, [](const Interval& t) { return softplus(t); }, s, Interval::entire());
 }
+}  // namespace affine_detail
+
+inline Affine tanh(const Affine& x) { return affine_detail::tanh_form(x); }
+inline Affine sigmoid(const Affine& x) { return affine_detail::sigmoid_form(x); }
+inline Affine softplus(const Affine& x) { return affine_detail::softplus_form(x); }
 
 /// An activation and its derivative, both as affine forms of the same symbols
 /// (the derivative from the value where that keeps the dependency: tanh' = 1 - t^2,

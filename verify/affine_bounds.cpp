@@ -1,6 +1,8 @@
 #include "verify/affine_bounds.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <queue>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -9,6 +11,7 @@
 #include "models/metric_impl.hpp"
 #include "models/network_impl.hpp"
 #include "models/residual_impl.hpp"
+#include "verify/long_affine.hpp"
 #include "verify/residual_bounds.hpp"
 
 namespace asnde {
@@ -18,6 +21,15 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 template void assemble_residual<Affine>(const Model&, const EvalOptions&, const Vec<Affine>&, const Vec<Affine>&,
                                         const Vec<Affine>&, ResidualParts<Affine>&);
+template void assemble_residual<LongAffine>(const Model&, const EvalOptions&, const Vec<LongAffine>&,
+                                            const Vec<LongAffine>&, const Vec<LongAffine>&, ResidualParts<LongAffine>&);
+
+namespace {
+std::atomic<bool> g_carry{true};
+}  // namespace
+
+void set_carry_fresh_symbols(bool carry) { g_carry.store(carry); }
+bool carry_fresh_symbols() { return g_carry.load(); }
 
 ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                       EvalOptions options) {
@@ -183,6 +195,278 @@ BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>
     const Mat<Affine> EtME = E.transpose() * p.M * E;
     double l = 0, h = kInf;
     affine_lambda_max_bounds(EtME, l, h);
+    b.b_w_upper = sqrt_up(h);
+  } else {
+    b.b_w_upper = 0;
+  }
+  return b;
+}
+
+
+// ---------------------------------------------------------------------------
+// Long forms: the residual with the networks' fresh symbols carried through.
+
+ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                               EvalOptions options) {
+  if (!affine_supported(model))
+    throw InternalError("long_affine_residual: more coordinates than affine symbols (" +
+                        std::to_string(kAffineSymbols) + ")");
+  const int n = model.n, m = model.m;
+  auto coordinate = [&](int k) {
+    return lo[k] == hi[k] ? LongAffine(lo[k]) : LongAffine(Affine::symbol(lo[k], hi[k], k));
+  };
+  Vec<LongAffine> x(n), u(m), udot(m);
+  for (int i = 0; i < n; ++i) x[i] = coordinate(i);
+  for (int j = 0; j < m; ++j) u[j] = coordinate(n + j), udot[j] = coordinate(n + m + j);
+  set_next_long_symbol(static_cast<std::size_t>(n + 2 * m));
+  ResidualParts<LongAffine> parts;
+  assemble_residual<LongAffine>(model, options, x, u, udot, parts);
+  return parts;
+}
+
+namespace {
+
+using affine_detail::kU;
+using affine_detail::up;
+
+double gamma_k(double k) { return k * kU / (1 - k * kU); }
+
+// A symmetric matrix of long forms (upper triangle), laid out for quadratic
+// forms w^T S w: one column of coefficients per entry (i <= j), zero-padded.
+struct QuadForms {
+  Eigen::Index n = 0, K = 0;
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> entries;
+  Eigen::MatrixXd coef;      // K x P
+  Eigen::VectorXd centre, rem, absum;  // per entry: c, e, sum_k |a_k| (rounded)
+  bool finite = true;
+  double norm_bound = 0;     // >= ||S||_2 for every matrix of the set
+  double deviation_bound = 0;  // n = 2: >= sqrt(((S00 - S11) / 2)^2 + S01^2) over the set
+  double spread = 0;           // sum over the entries of their radii (coefficients and remainder)
+
+  explicit QuadForms(const Mat<LongAffine>& S, double sign = 1.0) : n(S.rows()) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i; j < n; ++j) {
+        entries.emplace_back(i, j);
+        K = std::max<Eigen::Index>(K, static_cast<Eigen::Index>(S(i, j).a.size()));
+        finite = finite && S(i, j).is_finite();
+      }
+    const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+    coef = Eigen::MatrixXd::Zero(K, P);
+    centre.resize(P);
+    rem.resize(P);
+    absum.resize(P);
+    double norm = 0;
+    for (Eigen::Index p = 0; p < P; ++p) {
+      const LongAffine& s = S(entries[static_cast<std::size_t>(p)].first, entries[static_cast<std::size_t>(p)].second);
+      for (std::size_t k = 0; k < s.a.size(); ++k) coef(static_cast<Eigen::Index>(k), p) = sign * s.a[k];
+      centre[p] = sign * s.c;
+      rem[p] = s.e;
+      absum[p] = up(s.linear_radius() * (1 + gamma_k(static_cast<double>(K + 1))));
+      spread += absum[p] + s.e;
+      const double entry = up(std::fabs(s.c) + absum[p] + s.e);
+      norm += entries[static_cast<std::size_t>(p)].first == entries[static_cast<std::size_t>(p)].second ? entry
+                                                                                                        : 2 * entry;
+    }
+    // ||X||_2 <= ||X||_F <= sum_ab |X_ab| for every X of the set.
+    norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
+    if (n == 2) {
+      // sqrt(((X00 - X11) / 2)^2 + X01^2) <= |X00 - X11| / 2 + |X01| for every X of
+      // the set (entries 0: (0, 0), 1: (0, 1), 2: (1, 1)).
+      const double dev = 0.5 * (std::fabs(centre[0] - centre[2]) + absum[0] + absum[2] + rem[0] + rem[2]) +
+                         std::fabs(centre[1]) + absum[1] + rem[1];
+      deviation_bound = up(dev * (1 + gamma_k(8)));
+    }
+  }
+
+  // Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
+  // remainders exactly; rounding bounded, see below).
+  void range(const double* w, double& lo, double& hi) const {
+    const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+    Eigen::VectorXd alpha(P);
+    Interval qc(0.0), er(0.0);
+    double alpha_abs = 0;
+    for (Eigen::Index p = 0; p < P; ++p) {
+      const auto [i, j] = entries[static_cast<std::size_t>(p)];
+      const double f = i == j ? 1.0 : 2.0;  // the off-diagonal entry counts twice
+      alpha[p] = f * (w[i] * w[j]);         // the doubling is exact
+      const Interval ww = Interval(f) * Interval(w[i]) * Interval(w[j]);
+      qc += ww * Interval(centre[p]);
+      er += abs(ww) * Interval(rem[p]);
+      alpha_abs += std::fabs(alpha[p]) * absum[p];
+    }
+    // The symbols' part: max over eps in [-1, 1]^K of sum_k t_k eps_k with
+    // t_k = sum_p alpha_p a_pk (alpha exact) is sum_k |t_k|. Computed: each alpha_p
+    // errs by u |alpha_p|, each t_k by gamma_P sum_p |alpha_p| |a_pk|, and the sum of
+    // the K magnitudes by a factor 1 + gamma_K; so the exact value is below
+    // (s + (u + gamma_P) sum_p |alpha_p| A_p)(1 + gamma_K), A_p >= sum_k |a_pk|.
+    const double s = K > 0 ? (coef * alpha).cwiseAbs().sum() : 0.0;
+    const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
+    const double lin = up((s + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
+    const Interval extra = Interval(lin) + Interval(er.hi());
+    hi = (qc + extra).hi();
+    lo = (qc - extra).lo();
+  }
+  // The same divided by ||w||^2: bounds of the Rayleigh quotient.
+  void rayleigh(const double* w, double& lo, double& hi) const {
+    double l = 0, h = 0;
+    range(w, l, h);
+    Interval nw(0.0);
+    for (Eigen::Index i = 0; i < n; ++i) nw += Interval(w[i]) * Interval(w[i]);
+    hi = (Interval(h) / nw).hi();
+    lo = (Interval(l) / nw).lo();
+  }
+};
+
+// An upper bound of lambda_max over the set for n = 2: lambda_max(S) is the
+// largest Rayleigh quotient over the unit directions v = (cos t, sin t), t in
+// [0, pi) (v and -v give the same). For a computed direction w_i and every unit v
+// within angle h of it, v^T S v <= w_i^T S w_i + |(v - w_i)^T S (v + w_i)|
+// <= q(w_i) + 2 h ||S||_2 (chord <= angle). The half circle is cut into arcs
+// whose ends are evaluated; an arc of angle b - a is within (b - a) / 2 of one of
+// its ends, so it is bounded by max(q_a, q_b) + (b - a) ||S||_2. Tighter for short
+// arcs: for each matrix X of the set, g(t) = v(t)^T X v(t) = tr/2 + d cos 2t + b sin 2t
+// (d = (X00 - X11)/2, b = X01) has |g''| <= 4 sqrt(d^2 + b^2) <= 4 R, so on an arc
+// of angle h it lies below the chord between its end values plus h^2 R / 2, and
+// the chord lies below max(q_a, q_b). Arcs are refined,
+// the worst first, until the worst arc is within a small tolerance of the best
+// end value. q(w) is the exact maximum over the symbols' cube (range() above),
+// so the only loss against the exact maximum of lambda_max over the set is this
+// tolerance: the symbols' vertex enumeration is not needed.
+double lambda_max_upper_2(const QuadForms& Q) {
+  const double kPi = 3.14159265358979311600;  // fl(pi) < pi: the arcs end at -w_0 exactly
+  const int kStart = 16, kMaxEvals = 320;
+  const double L = Q.norm_bound;
+  const double R = Q.deviation_bound;
+  struct Arc {
+    double a, b, qa, qb, ub;
+    bool operator<(const Arc& o) const { return ub < o.ub; }
+  };
+  auto q_at = [&](double t) {
+    const double w[2] = {std::cos(t), std::sin(t)};
+    double lo = 0, hi = 0;
+    Q.rayleigh(w, lo, hi);
+    return hi;
+  };
+  // Angle between the computed directions at a and b: b - a, up to the libm and
+  // subtraction errors (well below 1e-15).
+  auto arc_bound = [&](double a, double b, double qa, double qb) {
+    const Interval h(up((b - a) * (1 + 1e-12) + 1e-15));
+    // The computed end directions are within 1e-15 of unit vectors at the ends'
+    // angles: their quotients are within 2e-15 ||S||_2 of the exact ones.
+    const Interval ends = Interval(std::max(qa, qb)) + Interval(2e-15) * Interval(L);
+    const Interval first = h * Interval(L), second = sqr(h) * Interval(R) * Interval(0.5);
+    return (ends + Interval(std::min(first.hi(), second.hi()))).hi();
+  };
+  std::priority_queue<Arc> arcs;
+  std::vector<double> q(kStart + 1);
+  for (int i = 0; i < kStart; ++i) q[static_cast<std::size_t>(i)] = q_at(kPi * i / kStart);
+  // The last arc ends at direction -w_0 = (-1, -0), the same quadratic form as w_0 = (1, 0).
+  q[kStart] = q[0];
+  double best = -std::numeric_limits<double>::infinity();
+  for (double v : q) best = std::max(best, v);
+  for (int i = 0; i < kStart; ++i) {
+    const double a = kPi * i / kStart, b = i + 1 == kStart ? 3.14159265358979356 : kPi * (i + 1) / kStart;
+    arcs.push({a, b, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i + 1)],
+               arc_bound(a, b, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i + 1)])});
+  }
+  int evals = kStart;
+  while (true) {
+    const Arc top = arcs.top();
+    // Within 0.1% of the bound, and a small part of the forms' own spread (so the
+    // refinement never dominates the overestimate on small boxes).
+    const double tol = std::max(std::min(1e-3 * std::fabs(best), 0.02 * Q.spread), 1e-9 * L);
+    if (!std::isfinite(top.ub) || top.ub - best <= tol || evals >= kMaxEvals) return top.ub;
+    arcs.pop();
+    const double mid = 0.5 * (top.a + top.b);
+    const double qm = q_at(mid);
+    ++evals;
+    best = std::max(best, qm);
+    arcs.push({top.a, mid, top.qa, qm, arc_bound(top.a, mid, top.qa, qm)});
+    arcs.push({mid, top.b, qm, top.qb, arc_bound(mid, top.b, qm, top.qb)});
+  }
+}
+
+// A lower bound of lambda_max over the set: the Rayleigh quotient at the centre
+// matrix's top eigenvector, at its least over the set.
+double lambda_max_lower_long(const QuadForms& Q) {
+  const Eigen::Index n = Q.n;
+  Eigen::MatrixXd C(n, n);
+  for (std::size_t p = 0; p < Q.entries.size(); ++p) {
+    const auto [i, j] = Q.entries[p];
+    C(i, j) = C(j, i) = Q.centre[static_cast<Eigen::Index>(p)];
+  }
+  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
+  if (n > 1) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
+  }
+  double lo = 0, hi = 0;
+  Q.rayleigh(w.data(), lo, hi);
+  return lo;
+}
+
+Mat<LongAffine> negated(const Mat<LongAffine>& S) {
+  Mat<LongAffine> N(S.rows(), S.cols());
+  for (Eigen::Index i = 0; i < S.size(); ++i) N(i) = -S(i);
+  return N;
+}
+
+Mat<Affine> folded(const Mat<LongAffine>& S, int d) {
+  Mat<Affine> F(S.rows(), S.cols());
+  for (Eigen::Index i = 0; i < S.size(); ++i) F(i) = fold_to_affine(S(i), d);
+  return F;
+}
+
+}  // namespace
+
+void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper) {
+  const Eigen::Index n = S.rows();
+  lower = -kInf;
+  upper = kInf;
+  if (n == 0) return;
+  const QuadForms Q(S);
+  if (!Q.finite) return;
+  lower = lambda_max_lower_long(Q);
+  if (n == 1) {
+    upper = S(0, 0).range().hi();
+  } else if (n == 2) {
+    upper = lambda_max_upper_2(Q);
+  } else {
+    double lo_unused = 0;
+    affine_lambda_max_bounds(folded(S, short_symbols), lo_unused, upper);
+  }
+}
+
+double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols) {
+  const Eigen::Index n = S.rows();
+  if (n == 0) return -kInf;
+  if (n > 2) return affine_lambda_min_lower(folded(S, short_symbols));
+  double lo_unused = 0, hi = kInf;
+  long_lambda_max_bounds(negated(S), short_symbols, lo_unused, hi);
+  return -hi;
+}
+
+BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<LongAffine>& p) {
+  const int d = model.n + 2 * model.m;
+  BoxBounds b;
+  long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
+  b.metric_eig_min_lower = long_lambda_min_lower(p.M, d);
+  double lo_unused = 0, hi_m = kInf;
+  long_lambda_max_bounds(p.M, d, lo_unused, hi_m);
+  b.metric_eig_max_upper = hi_m;
+  if (model.m > 0) {
+    const Mat<LongAffine> BtMB = p.B.transpose() * p.M * p.B;
+    double l = 0, h = kInf;
+    long_lambda_max_bounds(BtMB, d, l, h);
+    b.b_u_upper = sqrt_up(h);
+  } else {
+    b.b_u_upper = 0;
+  }
+  if (model.E.cols() > 0) {
+    const Mat<LongAffine> E = model.E.cast<LongAffine>();
+    const Mat<LongAffine> EtME = E.transpose() * p.M * E;
+    double l = 0, h = kInf;
+    long_lambda_max_bounds(EtME, d, l, h);
     b.b_w_upper = sqrt_up(h);
   } else {
     b.b_w_upper = 0;

@@ -45,6 +45,12 @@ FreshSymbols fresh_symbols();
 void set_fresh_symbol_budget(int budget);
 int fresh_symbol_budget();
 
+/// Whether the bounder carries the networks' fresh symbols through the rest of
+/// the residual as long forms (verify/long_affine.hpp) instead of folding them
+/// into remainders at the networks' outputs. Default: true. Process-wide.
+void set_carry_fresh_symbols(bool carry);
+bool carry_fresh_symbols();
+
 /// Vertex enumeration is used up to this many active symbols (2^10 vertices).
 constexpr int kMaxVertexSymbols = 10;
 
@@ -63,5 +69,19 @@ BoxBounds affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const
                             EvalOptions options = {});
 /// The same from the residual's forms.
 BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>& parts);
+
+class LongAffine;
+/// The residual's long forms over the box [lo, hi] (fresh symbols carried).
+ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo,
+                                               const Eigen::VectorXd& hi, EvalOptions options = {});
+/// Bounds of lambda_max over the set of a symmetric matrix of long forms: the
+/// lower bound from the Rayleigh quotient at the centre's top eigenvector; the
+/// upper bound for n <= 2 exact over the symbols' cube up to a small tolerance
+/// (angle refinement), for n > 2 from the short forms over the first
+/// `short_symbols` symbols.
+void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper);
+double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols);
+/// Everything the branch and bound needs, from the long forms.
+BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<LongAffine>& parts);
 
 }  // namespace asnde

@@ -26,7 +26,9 @@
 #include <vector>
 
 #include "verify/affine.hpp"
+#include "models/error.hpp"
 #include "verify/affine_bounds.hpp"
+#include "verify/long_affine.hpp"
 
 namespace asnde {
 
@@ -269,10 +271,19 @@ void set_fresh_symbol_budget(int budget) { g_budget.store(std::max(0, budget)); 
 int fresh_symbol_budget() { return g_budget.load(); }
 FreshSymbols fresh_symbols() { return g_fresh.load(); }
 
-template <>
-void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
+namespace {
+
+// The zonotope pass itself, on the inputs' short forms: leaves the outputs' long
+// forms (before output scaling) in w.V (values) and w.T[q] (tangent q), with
+// their row counts.
+struct PassShape {
+  int d = 0;                        // input symbols in use (rows 1..d)
+  Eigen::Index D0 = 1, Ds = 1, Do = 0;  // rows: input block, shared block end, own rows per tangent group
+};
+
+PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affine>& dv, Workspace& w) {
   const FreshSymbols mode = g_fresh.load();
-  const Eigen::Index k0 = input_width(), p = dv.cols();
+  const Eigen::Index k0 = net.input_width(), p = dv.cols();
   int d = 0;
   for (Eigen::Index i = 0; i < v.size(); ++i) d = std::max(d, active_symbols(v[i]));
   for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
@@ -281,14 +292,13 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
   // Row capacities: shared rows (D0 and the activations' fresh symbols), own rows
   // of each tangent group (its products' fresh symbols).
   Eigen::Index Smax = D0, Omax = 0, kmax = k0;
-  for (const Layer& layer : layers) {
+  for (const Layer& layer : net.layers) {
     const Eigen::Index k = layer.weight.rows();
     kmax = std::max(kmax, k);
     if (layer.activation == Activation::kIdentity) continue;
     if (mode != FreshSymbols::kNone) Smax += k;
     if (mode == FreshSymbols::kAll) Omax += k;
   }
-  thread_local Workspace w;
   const std::size_t P = static_cast<std::size_t>(p);
   w.T.resize(P);
   w.Tn.resize(P);
@@ -308,15 +318,15 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
     f.e[col] = a.e;
   };
   for (Eigen::Index i = 0; i < k0; ++i) {
-    put(divided(v[i] - Affine(input_mean[i]), input_std[i]), w.V, i);
-    for (Eigen::Index q = 0; q < p; ++q) put(divided(dv(i, q), input_std[i]), w.T[static_cast<std::size_t>(q)].S, i);
+    put(divided(v[i] - Affine(net.input_mean[i]), net.input_std[i]), w.V, i);
+    for (Eigen::Index q = 0; q < p; ++q) put(divided(dv(i, q), net.input_std[i]), w.T[static_cast<std::size_t>(q)].S, i);
   }
 
   Eigen::Index Ds = D0, Do = 0;
   const Eigen::Index budget = g_budget.load();
   std::vector<Forms*> shared_groups;
   std::vector<Eigen::VectorXd*> shared_rems;
-  for (const Layer& layer : layers) {
+  for (const Layer& layer : net.layers) {
     const Eigen::MatrixXd Wabs = layer.weight.cwiseAbs();
     const Eigen::Index k = layer.weight.rows();
     const bool nonlinear = layer.activation != Activation::kIdentity;
@@ -391,6 +401,27 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
     for (std::size_t q = 0; q < P; ++q) own = reduce_rows(w, {&w.T[q].O}, {&w.T[q].S.e}, 0, Don, k, budget);
     Do = own;
   }
+  PassShape shape;
+  shape.d = d;
+  shape.D0 = D0;
+  shape.Ds = Ds;
+  shape.Do = Do;
+  return shape;
+}
+
+thread_local std::size_t t_next_long_symbol = 0;
+
+}  // namespace
+
+void set_next_long_symbol(std::size_t next) { t_next_long_symbol = next; }
+std::size_t next_long_symbol() { return t_next_long_symbol; }
+
+template <>
+void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
+  thread_local Workspace w;
+  const PassShape sh = forward_pass(*this, v, dv, w);
+  const int d = sh.d;
+  const Eigen::Index Ds = sh.Ds, Do = sh.Do, p = dv.cols();
   const Eigen::Index out = output_width();
   y.resize(out);
   dy.resize(out, p);
@@ -401,6 +432,52 @@ void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<A
       double own = 0;
       for (Eigen::Index j = 0; j < Do; ++j) own += std::fabs(t.O.C(j, i));
       dy(i, q) = fold(t.S.C.col(i).data(), Ds, d, up(t.S.e[i] + own), output_scale[i], 0.0);
+    }
+  }
+}
+
+
+template <>
+void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine>& dv, Vec<LongAffine>& y,
+                                  Mat<LongAffine>& dy) const {
+  // The inputs as short forms (their symbols beyond the short range, if any, are
+  // folded into their remainders).
+  Vec<Affine> vs(v.size());
+  Mat<Affine> dvs(dv.rows(), dv.cols());
+  for (Eigen::Index i = 0; i < v.size(); ++i) vs[i] = fold_to_affine(v[i], kAffineSymbols);
+  for (Eigen::Index i = 0; i < dv.size(); ++i) dvs(i) = fold_to_affine(dv(i), kAffineSymbols);
+  thread_local Workspace w;
+  const PassShape sh = forward_pass(*this, vs, dvs, w);
+  const Eigen::Index p = dv.cols(), shared = sh.Ds - sh.D0;
+  // The global symbol numbers: inputs 0..d-1, then this pass's shared fresh
+  // symbols, then each tangent group's own.
+  const std::size_t base = t_next_long_symbol;
+  if (static_cast<std::size_t>(sh.d) > base)
+    throw InternalError("Network::forward<LongAffine>: set_next_long_symbol below the input symbols");
+  t_next_long_symbol = base + static_cast<std::size_t>(shared + p * sh.Do);
+  auto shared_part = [&](const double* col, std::size_t len, LongAffine& out) {
+    out.c = col[0];
+    out.a.assign(len, 0.0);
+    for (int j = 0; j < sh.d; ++j) out.a[static_cast<std::size_t>(j)] = col[1 + j];
+    for (Eigen::Index r = 0; r < shared; ++r) out.a[base + static_cast<std::size_t>(r)] = col[sh.D0 + r];
+  };
+  const Eigen::Index out = output_width();
+  y.resize(out);
+  dy.resize(out, p);
+  for (Eigen::Index i = 0; i < out; ++i) {
+    LongAffine t;
+    shared_part(w.V.C.col(i).data(), base + static_cast<std::size_t>(shared), t);
+    t.e = w.V.e[i];
+    t = scaled(t, output_scale[i]);
+    y[i] = output_offset[i] != 0 ? t + LongAffine(output_offset[i]) : t;
+    for (Eigen::Index q = 0; q < p; ++q) {
+      const Split& g = w.T[static_cast<std::size_t>(q)];
+      const std::size_t own = base + static_cast<std::size_t>(shared + q * sh.Do);
+      LongAffine dt;
+      shared_part(g.S.C.col(i).data(), own + static_cast<std::size_t>(sh.Do), dt);
+      for (Eigen::Index j = 0; j < sh.Do; ++j) dt.a[own + static_cast<std::size_t>(j)] = g.O.C(j, i);
+      dt.e = g.S.e[i];
+      dy(i, q) = scaled(dt, output_scale[i]);
     }
   }
 }

@@ -1,0 +1,286 @@
+// Soundness of the long-form affine bounder (fresh symbols carried through the
+// residual): the scalar operations contain their real results; at sampled points
+// every form of the residual, and every random linear combination of them built
+// with the forms' own arithmetic, contains the exact value for some value of the
+// fresh symbols (a combination would exclude it if two quantities had wrongly
+// been given one symbol); the eigenvalue, metric and gain bounds hold at every
+// sampled point; the 2 x 2 eigenvalue bound equals the maximum over the symbols'
+// vertices to within its tolerance.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "tests/random_model.hpp"
+#include "verify/affine_bounds.hpp"
+#include "verify/long_affine.hpp"
+
+namespace asnde {
+namespace {
+
+std::vector<double> symbols_at(const Eigen::VectorXd& z, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  std::vector<double> eps(static_cast<std::size_t>(z.size()), 0.0);
+  for (Eigen::Index k = 0; k < z.size(); ++k) {
+    if (lo[k] == hi[k]) continue;
+    const Affine s = Affine::symbol(lo[k], hi[k], static_cast<int>(k));
+    eps[static_cast<std::size_t>(k)] = (z[k] - s.c) / s.a[k];
+  }
+  return eps;
+}
+
+// The value lies in the form for the given input symbols (eps_0..eps_{d-1}) and
+// some value of the others: |value - c - sum_{k<d} a_k eps_k| <= e + sum_{k>=d} |a_k|.
+void expect_contains(const LongAffine& form, const std::vector<double>& eps, double value, const char* what) {
+  const std::size_t d = eps.size();
+  double lin = form.c, mag = std::fabs(form.c);
+  for (std::size_t k = 0; k < d; ++k) lin += form.coef(k) * eps[k], mag += std::fabs(form.coef(k));
+  const double free = form.linear_radius_from(d);
+  const double tol = 1e-12 * (1 + mag + free + std::fabs(value));
+  EXPECT_LE(std::fabs(value - lin), form.e + free + tol)
+      << what << ": value " << value << " form " << lin << " +- " << form.e << " + " << free;
+}
+
+TEST(LongAffineScalar, OperationsContainTheirRealResults) {
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  auto random_form = [&](double scale, std::size_t len) {
+    LongAffine x(scale * g(rng));
+    x.a.resize(len);
+    for (double& v : x.a) v = 0.1 * scale * g(rng);
+    x.e = 0.01 * std::fabs(g(rng));
+    return x;
+  };
+  auto at = [](const LongAffine& x, const std::vector<double>& eps, double rem) {
+    double v = x.c;
+    for (std::size_t k = 0; k < x.a.size(); ++k) v += x.a[k] * eps[k];
+    return v + rem * x.e;
+  };
+  for (int t = 0; t < 2000; ++t) {
+    // Mismatched lengths: symbols beyond a form's stored ones are 0 in it.
+    const LongAffine x = random_form(t % 3 == 0 ? 5.0 : 1.0, 40), y = random_form(1.0, t % 2 ? 7 : 60);
+    std::vector<double> eps(60);
+    for (double& v : eps) v = w(rng);
+    const double vx = at(x, eps, w(rng)), vy = at(y, eps, w(rng));
+    // Every symbol is known here: check against the full form.
+    auto check = [&](const LongAffine& f, double value, const char* what) {
+      double lin = f.c, mag = std::fabs(f.c);
+      for (std::size_t k = 0; k < f.a.size(); ++k) lin += f.a[k] * eps[k], mag += std::fabs(f.a[k]);
+      EXPECT_LE(std::fabs(value - lin), f.e + 1e-12 * (1 + mag + std::fabs(value))) << what;
+    };
+    check(x + y, vx + vy, "x + y");
+    check(x - y, vx - vy, "x - y");
+    check(x * y, vx * vy, "x * y");
+    check(scaled(x, 0.7), 0.7 * vx, "0.7 x");
+    check(divided(x, 3.0), vx / 3.0, "x / 3");
+    check(tanh(x), std::tanh(vx), "tanh");
+    check(sigmoid(x), 1 / (1 + std::exp(-vx)), "sigmoid");
+    check(softplus(x), std::log1p(std::exp(-std::fabs(vx))) + std::max(vx, 0.0), "softplus");
+    check(LongAffine(2.0) * y, 2.0 * vy, "constant * y");
+  }
+}
+
+class LongBounds : public ::testing::TestWithParam<int> {
+ protected:
+  void TearDown() override {
+    set_fresh_symbols(FreshSymbols::kAll);
+    set_fresh_symbol_budget(2048);
+  }
+};
+
+TEST_P(LongBounds, FormsAndTheirCombinationsContainSampledResiduals) {
+  const FreshSymbols modes[] = {FreshSymbols::kNone, FreshSymbols::kValues, FreshSymbols::kAll, FreshSymbols::kAll};
+  const int mode_index = GetParam() % 4;
+  set_fresh_symbols(modes[mode_index]);
+  set_fresh_symbol_budget(mode_index == 3 ? 5 : 2048);
+  const auto spec = testing::all_specs()[static_cast<std::size_t>(GetParam())];
+  const Model model = testing::random_model(spec, 9300 + GetParam());
+  const ResidualEvaluator eval(model);
+  const Box dom = model.domain.joint();
+  std::mt19937_64 rng(100 + GetParam());
+  std::uniform_real_distribution<double> w(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  for (double frac : {1e-5, 1e-3, 0.05, 0.5}) {
+    Eigen::VectorXd c(dom.size());
+    for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+    const Eigen::VectorXd lo = c - frac * dom.width(), hi = c + frac * dom.width();
+    const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi);
+    const BoxBounds b = long_affine_box_bounds_from(model, p);
+    ASSERT_LE(b.r_lower, b.r_upper);
+    // Random combinations: fixed per box, applied to the forms and to each point's values.
+    std::vector<const LongAffine*> forms;
+    auto add = [&](const Mat<LongAffine>& X) {
+      for (Eigen::Index i = 0; i < X.size(); ++i) forms.push_back(&X(i));
+    };
+    for (Eigen::Index i = 0; i < p.f.size(); ++i) forms.push_back(&p.f[i]);
+    add(p.A), add(p.B), add(p.M), add(p.Mdot), add(p.S);
+    for (const auto& X : p.dM_dx) add(X);
+    for (const auto& X : p.dM_du) add(X);
+    std::vector<std::vector<double>> lambdas(6, std::vector<double>(forms.size()));
+    std::vector<LongAffine> combos;
+    for (auto& l : lambdas) {
+      LongAffine sum(0.0);
+      for (std::size_t j = 0; j < forms.size(); ++j) sum += scaled(*forms[j], l[j] = g(rng));
+      combos.push_back(sum);
+    }
+    for (int s = 0; s < 30; ++s) {
+      Eigen::VectorXd z(c.size());
+      for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
+      if (s == 0) z = lo;
+      const auto eps = symbols_at(z, lo, hi);
+      const PointDetail d = eval.detail(z.data());
+      const PointSummary ps = eval.summarize(d);
+      std::vector<double> values;
+      for (Eigen::Index i = 0; i < d.f.size(); ++i) values.push_back(d.f[i]);
+      auto vals = [&](const Eigen::MatrixXd& X) {
+        for (Eigen::Index i = 0; i < X.size(); ++i) values.push_back(X(i));
+      };
+      vals(d.A), vals(d.B), vals(d.M), vals(d.Mdot), vals(d.S);
+      for (const auto& X : d.dM_dx) vals(X);
+      for (const auto& X : d.dM_du) vals(X);
+      ASSERT_EQ(values.size(), forms.size());
+      for (std::size_t j = 0; j < forms.size(); ++j) expect_contains(*forms[j], eps, values[j], "entry");
+      for (std::size_t q = 0; q < combos.size(); ++q) {
+        double v = 0;
+        for (std::size_t j = 0; j < forms.size(); ++j) v += lambdas[q][j] * values[j];
+        expect_contains(combos[q], eps, v, "combination");
+      }
+      const double tol = 1e-12 * (1 + d.S.cwiseAbs().maxCoeff() + d.M.cwiseAbs().maxCoeff());
+      EXPECT_LE(ps.r, b.r_upper + tol) << "frac " << frac;
+      EXPECT_GE(ps.r, b.r_lower - tol) << "frac " << frac;
+      EXPECT_GE(ps.metric_eig_min, b.metric_eig_min_lower - tol);
+      EXPECT_LE(ps.metric_eig_max, b.metric_eig_max_upper + tol);
+      EXPECT_LE(ps.b_u, b.b_u_upper + 1e-9 * (1 + ps.b_u));
+      EXPECT_LE(ps.b_w, b.b_w_upper + 1e-9 * (1 + ps.b_w));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryKind, LongBounds, ::testing::Range(0, static_cast<int>(testing::all_specs().size())));
+
+TEST(LongBounds, EachPassAndEachTangentGroupHasSymbolsOfItsOwn) {
+  // The layout the consistency of the symbols rests on: inputs first; each
+  // network pass's fresh symbols after the previous pass's; within a pass, the
+  // activations' symbols (shared by the values and every tangent), then each
+  // tangent group's own. Two tangents may share only inputs and activations.
+  testing::RandomModelSpec spec;
+  spec.hidden = 5;
+  const Model model = testing::random_model(spec, 4);
+  const Network& net = model.f.net;
+  const Eigen::Index k = net.input_width();
+  Vec<LongAffine> v(k);
+  for (Eigen::Index i = 0; i < k; ++i) v[i] = LongAffine(Affine::symbol(-0.5, 0.7, static_cast<int>(i)));
+  const Mat<LongAffine> dv = Mat<LongAffine>::Identity(k, k);
+  const std::size_t first = 6;
+  set_next_long_symbol(first);
+  Vec<LongAffine> y1, y2;
+  Mat<LongAffine> d1, d2;
+  net.forward<LongAffine>(v, dv, y1, d1);
+  const std::size_t mid = next_long_symbol();
+  net.forward<LongAffine>(v, dv, y2, d2);
+  const std::size_t end = next_long_symbol();
+  const std::size_t per_pass = mid - first;
+  ASSERT_EQ(end - mid, per_pass);
+  // Fresh-all with 2 tanh layers of 5: 10 activation symbols and 10 per tangent.
+  ASSERT_EQ(per_pass, 10 + static_cast<std::size_t>(k) * 10);
+  auto used = [](const LongAffine& x, std::size_t from, std::size_t to) {
+    for (std::size_t j = from; j < to; ++j)
+      if (x.coef(j) != 0) return true;
+    return false;
+  };
+  for (Eigen::Index o = 0; o < y1.size(); ++o) {
+    EXPECT_FALSE(used(y1[o], static_cast<std::size_t>(k), first));
+    EXPECT_FALSE(used(y1[o], first + 10, end));
+    EXPECT_TRUE(used(y1[o], first, first + 10));
+    EXPECT_FALSE(used(y2[o], first, mid));
+    EXPECT_TRUE(used(y2[o], mid, mid + 10));
+    for (Eigen::Index q = 0; q < k; ++q) {
+      const std::size_t own = first + 10 + static_cast<std::size_t>(q) * 10;
+      EXPECT_TRUE(used(d1(o, q), own, own + 10)) << q;
+      EXPECT_FALSE(used(d1(o, q), first + 10, own)) << q;
+      EXPECT_FALSE(used(d1(o, q), own + 10, end)) << q;
+      EXPECT_FALSE(used(d2(o, q), first, mid)) << q;
+    }
+  }
+}
+
+TEST(LongBounds, TwoByTwoUpperBoundIsTheVertexMaximumToItsTolerance) {
+  // S = S_c + sum_k a_k eps_k + D, |D_ab| <= e_ab: lambda_max is convex in (eps, D),
+  // so its maximum over the set is at a vertex; enumerate them all.
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0, 1);
+  for (int t = 0; t < 300; ++t) {
+    const int K = 1 + t % 7;
+    Mat<LongAffine> S(2, 2);
+    for (int p = 0; p < 3; ++p) {
+      LongAffine x(g(rng));
+      x.a.resize(static_cast<std::size_t>(K));
+      for (double& v : x.a) v = 0.3 * g(rng);
+      x.e = t % 4 == 0 ? 0.0 : 0.05 * std::fabs(g(rng));
+      (p == 0 ? S(0, 0) : p == 1 ? S(0, 1) : S(1, 1)) = x;
+    }
+    S(1, 0) = S(0, 1);
+    double lower = 0, upper = 0;
+    long_lambda_max_bounds(S, 0, lower, upper);
+    double worst = -1e300, least = 1e300;
+    for (int mask = 0; mask < (1 << (K + 3)); ++mask) {
+      Eigen::Matrix2d X;
+      auto val = [&](const LongAffine& x, int dbit) {
+        double v = x.c;
+        for (int k = 0; k < K; ++k) v += ((mask >> k) & 1 ? 1 : -1) * x.a[static_cast<std::size_t>(k)];
+        return v + ((mask >> (K + dbit)) & 1 ? 1 : -1) * x.e;
+      };
+      X(0, 0) = val(S(0, 0), 0);
+      X(0, 1) = X(1, 0) = val(S(0, 1), 1);
+      X(1, 1) = val(S(1, 1), 2);
+      const double lm = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(X).eigenvalues()[1];
+      worst = std::max(worst, lm);
+      least = std::min(least, lm);
+    }
+    EXPECT_GE(upper, worst - 1e-12 * (1 + std::fabs(worst))) << t;
+    EXPECT_LE(upper, worst + 1.1e-3 * std::fabs(worst) + 1e-6) << t;
+    EXPECT_LE(lower, least + 1e-12 * (1 + std::fabs(least))) << t;
+  }
+}
+
+TEST(LongBounds, LinearCaseEqualsTheClosedFormToRounding) {
+  testing::RandomModelSpec spec;
+  spec.metric = MetricKind::kConstant;
+  Model model = testing::random_model(spec, 3);
+  model.f.net.layers.clear();
+  model.f.A0 << -1, 2, 0, -3;
+  model.metric.constant << 0.5, 0.25, 0.25, 1.0 / 3.0;
+  model.lambda = 0.4;
+  const Eigen::Matrix2d S = -Eigen::Matrix2d::Identity() + 0.8 * model.metric.constant;
+  const double r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S).eigenvalues()[1];
+  const Box dom = model.domain.joint();
+  const BoxBounds b = long_affine_box_bounds_from(model, long_affine_residual(model, dom.lo, dom.hi));
+  EXPECT_LE(b.r_lower, r);
+  EXPECT_GE(b.r_upper, r);
+  EXPECT_LT(b.r_upper - b.r_lower, 1e-8 * (1 + std::fabs(r)));
+  const Eigen::Vector2d em = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(model.metric.constant).eigenvalues();
+  EXPECT_LE(b.metric_eig_min_lower, em[0]);
+  EXPECT_GT(b.metric_eig_min_lower, em[0] - 1e-8);
+  EXPECT_GE(b.metric_eig_max_upper, em[1]);
+  EXPECT_LT(b.metric_eig_max_upper, em[1] + 1e-8);
+}
+
+TEST(LongBounds, CarryingIsTighterThanFoldingOnATrainedSizeNetwork) {
+  // The point of carrying the fresh symbols: on a box of a wide network the
+  // upper bound of r is well below the folded one.
+  testing::RandomModelSpec spec;
+  spec.hidden = 32;
+  spec.depth = 3;
+  const Model model = testing::random_model(spec, 12);
+  const Box dom = model.domain.joint();
+  const Eigen::VectorXd c = 0.5 * (dom.lo + dom.hi);
+  const Eigen::VectorXd lo = c - 0.01 * dom.width(), hi = c + 0.01 * dom.width();
+  const BoxBounds folded = affine_box_bounds(model, lo, hi);
+  const BoxBounds carried = long_affine_box_bounds_from(model, long_affine_residual(model, lo, hi));
+  const ResidualEvaluator eval(model);
+  const double rc = eval.summarize(eval.detail(c.data())).r;
+  EXPECT_LT(carried.r_upper - rc, 0.8 * (folded.r_upper - rc));
+  EXPECT_GT(carried.r_lower, folded.r_lower - 1e-12);
+}
+
+}  // namespace
+}  // namespace asnde

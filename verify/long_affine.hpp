@@ -1,0 +1,182 @@
+#pragma once
+// Long affine forms: the scalar of the affine bounder when the networks' fresh
+// symbols are carried through the rest of the residual instead of being folded
+// into remainders at the networks' outputs.
+//
+// A value is  c + sum_k a_k eps_k + [-e, e]  as in Affine (verify/affine.hpp), but
+// over a symbol space of any size: the box's n + 2m input symbols first, then,
+// for each network evaluated on the box, the fresh symbols it made (one per
+// nonlinear error of its neurons, verify/affine_network.cpp). A symbol beyond a
+// form's stored coefficients has coefficient 0. Carried on, a fresh symbol keeps
+// its sign through M A, A^T M, dM f and the rest, so that errors of one neuron
+// that enter f, A and dM together can cancel in S, and the eigenvalue bound
+// (affine_bounds.hpp) can weigh each symbol along the direction that matters.
+//
+// The soundness argument is Affine's: every coefficient is rounded to nearest
+// and each operation adds u times the magnitude of what it computed to the
+// remainder; remainders are stepped up by up(); a nonlinear function uses the
+// min-range linearization. Symbols are consistent because every form that
+// carries symbol k got it from the same network evaluation of the same box.
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "models/network.hpp"
+#include "verify/affine.hpp"
+
+namespace asnde {
+
+class LongAffine {
+ public:
+  double c = 0;           ///< centre
+  std::vector<double> a;  ///< coefficients of symbols 0, 1, ... (the rest are 0)
+  double e = 0;           ///< remainder radius, >= 0
+
+  LongAffine() = default;
+  LongAffine(double v) : c(v) {}  // NOLINT: a constant, exactly
+
+  /// The short form with the same first kAffineSymbols symbols (the rest folded in).
+  explicit LongAffine(const Affine& x) : c(x.c), a(x.a, x.a + kAffineSymbols), e(x.e) {}
+
+  /// sum_k |a_k| (rounded; an upper bound after up()).
+  double linear_radius() const {
+    double s = 0;
+    for (double v : a) s += std::fabs(v);
+    return s;
+  }
+  /// sum_{k >= from} |a_k|.
+  double linear_radius_from(std::size_t from) const {
+    double s = 0;
+    for (std::size_t k = from; k < a.size(); ++k) s += std::fabs(a[k]);
+    return s;
+  }
+  Interval range() const {
+    const double R = affine_detail::up(linear_radius() + e);
+    return Interval::outward(c - R, c + R);
+  }
+  bool is_finite() const {
+    double s = c + e;
+    for (double v : a) s += v;
+    return std::isfinite(s);
+  }
+  double magnitude() const { return std::fabs(c) + linear_radius(); }
+  /// Coefficient k (0 beyond the stored ones).
+  double coef(std::size_t k) const { return k < a.size() ? a[k] : 0.0; }
+};
+
+/// The short form keeping symbols [0, d) and folding the rest into the remainder.
+inline Affine fold_to_affine(const LongAffine& x, int d) {
+  Affine r;
+  r.c = x.c;
+  const std::size_t keep = std::min<std::size_t>(static_cast<std::size_t>(d), x.a.size());
+  for (std::size_t k = 0; k < keep; ++k) r.a[k] = x.a[k];
+  r.e = affine_detail::up(x.e + x.linear_radius_from(keep));
+  return r;
+}
+
+inline LongAffine operator-(const LongAffine& x) {
+  LongAffine r;
+  r.c = -x.c;
+  r.a.resize(x.a.size());
+  for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = -x.a[i];
+  r.e = x.e;
+  return r;
+}
+
+inline LongAffine operator+(const LongAffine& x, const LongAffine& y) {
+  LongAffine r;
+  r.c = x.c + y.c;
+  const LongAffine& lng = x.a.size() >= y.a.size() ? x : y;
+  const LongAffine& sht = x.a.size() >= y.a.size() ? y : x;
+  r.a = lng.a;
+  for (std::size_t i = 0; i < sht.a.size(); ++i) r.a[i] += sht.a[i];
+  r.e = affine_detail::up(x.e + y.e + affine_detail::kU * r.magnitude());
+  return r;
+}
+
+inline LongAffine operator-(const LongAffine& x, const LongAffine& y) { return x + (-y); }
+
+inline LongAffine scaled(const LongAffine& x, double s) {
+  LongAffine r;
+  r.c = x.c * s;
+  r.a.resize(x.a.size());
+  for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = x.a[i] * s;
+  r.e = affine_detail::up(x.e * std::fabs(s) + affine_detail::kU * r.magnitude());
+  return r;
+}
+
+inline LongAffine divided(const LongAffine& x, double s) {
+  LongAffine r;
+  r.c = x.c / s;
+  r.a.resize(x.a.size());
+  for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = x.a[i] / s;
+  r.e = affine_detail::up(x.e / std::fabs(s) + affine_detail::kU * r.magnitude());
+  return r;
+}
+
+inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
+  using affine_detail::kU;
+  // A constant factor: a scaling (tighter, and cheaper).
+  if (x.a.empty() && x.e == 0) return scaled(y, x.c);
+  if (y.a.empty() && y.e == 0) return scaled(x, y.c);
+  LongAffine r;
+  r.c = x.c * y.c;
+  const std::size_t len = std::max(x.a.size(), y.a.size());
+  r.a.assign(len, 0.0);
+  double acc = std::fabs(r.c);
+  const double sx = x.linear_radius(), sy = y.linear_radius();
+  for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = y.c * x.a[i];
+  for (std::size_t i = 0; i < y.a.size(); ++i) r.a[i] += x.c * y.a[i];
+  // |fl(p)| <= (1 + u) |p| for each product; the sums' own rounding is kU |r.a_i|.
+  acc += (std::fabs(x.c) * sy + std::fabs(y.c) * sx) * (1.0 + 0x1p-50);
+  for (double v : r.a) acc += std::fabs(v);
+  // (x_c + lx + ex)(y_c + ly + ey) - x_c y_c - x_c ly - y_c lx
+  //   = x_c ey + y_c ex + (lx + ex)(ly + ey).
+  const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + (sx + x.e) * (sy + y.e);
+  r.e = affine_detail::up(rem + kU * acc);
+  return r;
+}
+
+inline bool operator==(const LongAffine& x, const LongAffine& y) {
+  if (x.c != y.c || x.e != y.e) return false;
+  const std::size_t len = std::max(x.a.size(), y.a.size());
+  for (std::size_t i = 0; i < len; ++i)
+    if (x.coef(i) != y.coef(i)) return false;
+  return true;
+}
+inline bool operator!=(const LongAffine& x, const LongAffine& y) { return !(x == y); }
+
+inline LongAffine& operator+=(LongAffine& x, const LongAffine& y) { return x = x + y; }
+inline LongAffine& operator-=(LongAffine& x, const LongAffine& y) { return x = x - y; }
+inline LongAffine& operator*=(LongAffine& x, const LongAffine& y) { return x = x * y; }
+
+inline LongAffine tanh(const LongAffine& x) { return affine_detail::tanh_form(x); }
+inline LongAffine sigmoid(const LongAffine& x) { return affine_detail::sigmoid_form(x); }
+inline LongAffine softplus(const LongAffine& x) { return affine_detail::softplus_form(x); }
+
+/// Where a network evaluated on long forms puts its fresh symbols: from `next`
+/// on, which it then advances. Per thread; long_affine_residual sets it to the
+/// box's symbol count before the residual is assembled.
+void set_next_long_symbol(std::size_t next);
+std::size_t next_long_symbol();
+
+// The network's forward pass on long forms (verify/affine_network.cpp): the same
+// zonotope pass as for Affine, with the fresh symbols handed out instead of folded.
+template <>
+void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine>& dv, Vec<LongAffine>& y,
+                                  Mat<LongAffine>& dy) const;
+
+}  // namespace asnde
+
+namespace Eigen {
+template <>
+struct NumTraits<asnde::LongAffine> : NumTraits<double> {
+  using Real = asnde::LongAffine;
+  using NonInteger = asnde::LongAffine;
+  using Nested = asnde::LongAffine;
+  using Literal = asnde::LongAffine;
+  enum { IsComplex = 0, IsInteger = 0, IsSigned = 1, RequireInitialization = 1, ReadCost = 50, AddCost = 200, MulCost = 400 };
+};
+}  // namespace Eigen
