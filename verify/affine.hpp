@@ -20,12 +20,12 @@
 //    whose computed value is below the exact one by at most a factor 1 - gamma_400
 //    (gamma_k = k u / (1 - k u) < 5e-14); up() multiplies it by 1 + 2^-40 (9.1e-13)
 //    and adds 2^-1000, far more than all underflow terms (eta per operation).
-//  * Nonlinear functions g (tanh, sigmoid, softplus) use the min-range
-//    linearization (as DeepZ does): over the input's range [l, h],
-//    alpha = min g' (at an end: g' is unimodal with its maximum at 0 for tanh and
-//    sigmoid, increasing for softplus), so g(t) - alpha t is nondecreasing and lies
-//    between its values at l and h, which interval.hpp encloses with the libm
-//    error widening. Then g(x) = alpha x + zeta +- delta.
+//  * Nonlinear functions g (tanh, sigmoid, softplus) are linearized over the
+//    input's range [l, h] by the better of the min-range linearization (as DeepZ
+//    does: alpha = min g', so g(t) - alpha t is nondecreasing and lies between its
+//    values at l and h) and a centred Taylor form with an interval enclosure of
+//    g'' (affine_detail::linearize); interval.hpp encloses g, g' and g'' with the
+//    libm error widening. Then g(x) = alpha x + zeta +- delta.
 //  * NaN anywhere (from inf - inf) makes the consumer give up on the box
 //    (is_finite() false), which is sound: the box stays undecided.
 #include <Eigen/Core>
@@ -187,50 +187,104 @@ inline Affine& operator-=(Affine& x, const Affine& y) { return x = x - y; }
 inline Affine& operator*=(Affine& x, const Affine& y) { return x = x * y; }
 
 namespace affine_detail {
-/// g(x) for a function g with g' >= alpha on x's range: alpha from `slope_lo`
-/// (a lower bound of g' over [l, h]); g enclosed at the ends by `g_at`. F is a
-/// form type (Affine, LongAffine) with c, e, range() and scaled().
-template <class F, class G>
-F min_range(const F& x, G g_at, double slope_lo, Interval fallback) {
+
+/// g(t) - alpha t lies in [lower, upper] for every t of the interval it was made for.
+struct Linearization {
+  double alpha = 0, lower = 0, upper = 0;
+};
+
+// The activations as interval functions: g, g', g'' and a lower bound of g' over
+// an interval (g' is unimodal with its maximum at 0 for tanh and sigmoid, and
+// increasing for softplus, so the least value is at an end).
+struct TanhFns {
+  static Interval g(const Interval& t) { return tanh(t); }
+  static Interval g1(const Interval& t) { return tanh_derivative(t); }
+  // tanh'' = -2 tanh (1 - tanh^2).
+  static Interval g2(const Interval& t) {
+    const Interval T = tanh(t);
+    return Interval(-2.0) * T * (Interval(1.0) - sqr(T));
+  }
+  static double slope_lo(const Interval& X) {
+    return std::min(g1(Interval(X.lo())).lo(), g1(Interval(X.hi())).lo());
+  }
+  static Interval range() { return Interval(-1.0, 1.0); }
+};
+struct SigmoidFns {
+  static Interval g(const Interval& t) { return sigmoid(t); }
+  static Interval g1(const Interval& t) { return sigmoid_derivative(t); }
+  // sigmoid'' = s (1 - s) (1 - 2 s).
+  static Interval g2(const Interval& t) { return sigmoid_derivative(t) * (Interval(1.0) - Interval(2.0) * sigmoid(t)); }
+  static double slope_lo(const Interval& X) {
+    return std::min(g1(Interval(X.lo())).lo(), g1(Interval(X.hi())).lo());
+  }
+  static Interval range() { return Interval(0.0, 1.0); }
+};
+struct SoftplusFns {
+  static Interval g(const Interval& t) { return softplus(t); }
+  static Interval g1(const Interval& t) { return sigmoid(t); }
+  static Interval g2(const Interval& t) { return sigmoid_derivative(t); }
+  static double slope_lo(const Interval& X) { return sigmoid(Interval(X.lo())).lo(); }
+  static Interval range() { return Interval::entire(); }
+};
+
+/// The better of two sound linearizations of g over the finite interval X = [l, h]:
+///  * min-range (as DeepZ): alpha = a lower bound of g' over X, so g(t) - alpha t is
+///    nondecreasing and lies between its values at l and h;
+///  * centred Taylor: alpha ~ g'(c) at the centre c, r >= max(h - c, c - l):
+///    g(t) - alpha t = g(c) - alpha c + (g'(c) - alpha)(t - c) + g''(xi) (t - c)^2 / 2
+///    for some xi in X, so it lies in
+///    G(c) - alpha c + (G'(c) - alpha) [-r, r] + G''(X) [0, r^2] / 2.
+/// On a short range where g'' keeps its sign the second is about 4 times narrower
+/// (|g''| r^2 / 4 against |g''| r^2); the first wins on long ranges and around
+/// g'' = 0. Every enclosure is outward-rounded with the libm error widening
+/// (interval.hpp).
+template <class Fns>
+Linearization linearize(const Interval& X) {
+  Linearization m;
+  m.alpha = std::max(0.0, Fns::slope_lo(X));
+  const Interval A(m.alpha);
+  m.lower = (Fns::g(Interval(X.lo())) - A * Interval(X.lo())).lo();
+  m.upper = (Fns::g(Interval(X.hi())) - A * Interval(X.hi())).hi();
+
+  const double c = 0.5 * X.lo() + 0.5 * X.hi();
+  const double r = std::max((Interval(X.hi()) - Interval(c)).hi(), (Interval(c) - Interval(X.lo())).hi());
+  const Interval C(c), G1c = Fns::g1(C);
+  Linearization t;
+  t.alpha = G1c.mid();
+  const Interval T = Fns::g(C) - Interval(t.alpha) * C + (G1c - Interval(t.alpha)) * Interval(-r, r) +
+                     Interval(0.5) * Fns::g2(X) * Interval(0.0, (Interval(r) * Interval(r)).hi());
+  t.lower = T.lo();
+  t.upper = T.hi();
+  const bool taylor = std::isfinite(t.lower) && std::isfinite(t.upper) && t.upper - t.lower < m.upper - m.lower;
+  return taylor ? t : m;
+}
+
+/// g(x) for the activation Fns on a form x (Affine, LongAffine: a type with c, e,
+/// range() and scaled()): alpha x + zeta +- delta from linearize().
+template <class Fns, class F>
+F activation_form(const F& x) {
   const Interval X = x.range();
   if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) {
+    const Interval fallback = Fns::range();
     F r(fallback.mid());
     r.e = up(std::max(fallback.hi() - r.c, r.c - fallback.lo()));
     return r;
   }
-  const double alpha = std::max(0.0, slope_lo);
-  const Interval A(alpha);
-  const double lower = (g_at(Interval(X.lo())) - A * Interval(X.lo())).lo();
-  const double upper = (g_at(Interval(X.hi())) - A * Interval(X.hi())).hi();
-  const double zeta = 0.5 * lower + 0.5 * upper;
-  const double delta = std::max((Interval(upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(lower)).hi());
-  F r = scaled(x, alpha);
+  const Linearization L = linearize<Fns>(X);
+  const double zeta = 0.5 * L.lower + 0.5 * L.upper;
+  const double delta = std::max((Interval(L.upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(L.lower)).hi());
+  F r = scaled(x, L.alpha);
   const double c = r.c;
   r.c = c + zeta;
   r.e = up(r.e + delta + kU * std::fabs(r.c));
   return r;
 }
-
-// The activations on any form type, by the min-range linearization.
 template <class F>
-F tanh_form(const F& x) {
-  const Interval X = x.range();
-  const double s = std::min(tanh_derivative(Interval(X.lo())).lo(), tanh_derivative(Interval(X.hi())).lo());
-  return min_range(x, [](const Interval& t) { return tanh(t); }, s, Interval(-1.0, 1.0));
-}
+F tanh_form(const F& x) { return activation_form<TanhFns>(x); }
 template <class F>
-F sigmoid_form(const F& x) {
-  const Interval X = x.range();
-  const double s = std::min(sigmoid_derivative(Interval(X.lo())).lo(), sigmoid_derivative(Interval(X.hi())).lo());
-  return min_range(x, [](const Interval& t) { return sigmoid(t); }, s, Interval(0.0, 1.0));
-}
+F sigmoid_form(const F& x) { return activation_form<SigmoidFns>(x); }
 template <class F>
-F softplus_form(const F& x) {
-  const Interval X = x.range();
-  // softplus' = sigmoid, increasing: its least value on [l, h] is at l.
-  const double s = sigmoid(Interval(X.lo())).lo();
-  return min_range(x, [](const Interval& t) { return softplus(t); }, s, Interval::entire());
-}
+F softplus_form(const F& x) { return activation_form<SoftplusFns>(x); }
 }  // namespace affine_detail
 
 inline Affine tanh(const Affine& x) { return affine_detail::tanh_form(x); }

@@ -160,26 +160,23 @@ double affine_map(const Long& x, double alpha, double zeta, double* out) {
   return kU * acc;
 }
 
-// The min-range linearization of g over the range of x: out = alpha x + zeta and
-// the remainder alpha e_x + delta (+ rounding) returned.
-template <class G>
-double min_range_long(const Long& x, G g_at, double (*slope_lo)(const Interval&, const Interval&), double* out,
-                      Interval fallback) {
+// The activation Fns over the range of x, linearized (affine_detail::linearize):
+// out = alpha x + zeta and the remainder alpha e_x + delta (+ rounding) returned.
+template <class Fns>
+double activation_long(const Long& x, double* out) {
   const double R = up(x.radius() + x.e);
   const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
   if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) {
+    const Interval fallback = Fns::range();
     std::fill(out, out + x.D, 0.0);
     out[0] = fallback.mid();
     return up(std::max(fallback.hi() - out[0], out[0] - fallback.lo()));
   }
-  const double alpha = std::max(0.0, slope_lo(Interval(X.lo()), Interval(X.hi())));
-  const Interval A(alpha);
-  const double lower = (g_at(Interval(X.lo())) - A * Interval(X.lo())).lo();
-  const double upper = (g_at(Interval(X.hi())) - A * Interval(X.hi())).hi();
-  const double zeta = 0.5 * lower + 0.5 * upper;
-  const double delta = std::max((Interval(upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(lower)).hi());
-  const double rnd = affine_map(x, alpha, zeta, out);
-  return up(alpha * x.e + delta + rnd);
+  const affine_detail::Linearization L = affine_detail::linearize<Fns>(X);
+  const double zeta = 0.5 * L.lower + 0.5 * L.upper;
+  const double delta = std::max((Interval(L.upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(L.lower)).hi());
+  const double rnd = affine_map(x, L.alpha, zeta, out);
+  return up(L.alpha * x.e + delta + rnd);
 }
 
 // out = 1 - x^2 (tanh') or x - x^2 (sigmoid'), keeping sum a_j^2 eps_j^2 centred;
@@ -237,14 +234,6 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
   const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + (ss + s.e) * (syS + syO + ye);
   return up(rem + kU * acc);
 }
-
-double tanh_slope_lo(const Interval& l, const Interval& h) {
-  return std::min(tanh_derivative(l).lo(), tanh_derivative(h).lo());
-}
-double sigmoid_slope_lo(const Interval& l, const Interval& h) {
-  return std::min(sigmoid_derivative(l).lo(), sigmoid_derivative(h).lo());
-}
-double softplus_slope_lo(const Interval& l, const Interval&) { return sigmoid(l).lo(); }
 
 // A short form from a long one: the first d symbols kept, the rest folded in.
 Affine fold(const double* a, Eigen::Index D, int d, double e, double scale, double offset) {
@@ -357,20 +346,16 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         case Activation::kTanh:
         case Activation::kSigmoid: {
           const bool sg = layer.activation == Activation::kSigmoid;
-          const double rem = sg ? min_range_long(pre, [](const Interval& t) { return sigmoid(t); }, sigmoid_slope_lo, out,
-                                                 Interval(0.0, 1.0))
-                                : min_range_long(pre, [](const Interval& t) { return tanh(t); }, tanh_slope_lo, out,
-                                                 Interval(-1.0, 1.0));
+          const double rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
+                                : activation_long<affine_detail::TanhFns>(pre, out);
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
           break;
         }
         case Activation::kSoftplus: {
-          const double rem = min_range_long(pre, [](const Interval& t) { return softplus(t); }, softplus_slope_lo, out,
-                                            Interval::entire());
+          const double rem = activation_long<affine_detail::SoftplusFns>(pre, out);
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
-          slope_e = min_range_long(pre, [](const Interval& t) { return sigmoid(t); }, sigmoid_slope_lo, slope,
-                                   Interval(0.0, 1.0));
+          slope_e = activation_long<affine_detail::SigmoidFns>(pre, slope);
           break;
         }
       }
