@@ -4,7 +4,8 @@
 // with the forms' own arithmetic, contains the exact value for some value of the
 // fresh symbols (a combination would exclude it if two quantities had wrongly
 // been given one symbol); the eigenvalue, metric and gain bounds hold at every
-// sampled point; the 2 x 2 eigenvalue bound equals the maximum over the symbols'
+// sampled point, with udot a symbol and with udot at the vertices; the 2 x 2
+// eigenvalue bound equals the maximum over the symbols'
 // vertices to within its tolerance.
 #include <gtest/gtest.h>
 
@@ -106,6 +107,11 @@ TEST_P(LongBounds, FormsAndTheirCombinationsContainSampledResiduals) {
     const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi);
     const BoxBounds b = long_affine_box_bounds_from(model, p);
     ASSERT_LE(b.r_lower, b.r_upper);
+    // udot at the vertices (the branch and bound's bounder), with the splitter's score.
+    Eigen::VectorXd score;
+    const BoxBounds bv = long_affine_box_bounds(model, lo, hi, {}, &score);
+    ASSERT_LE(bv.r_lower, bv.r_upper);
+    ASSERT_EQ(score.size(), lo.size());
     // Random combinations: fixed per box, applied to the forms and to each point's values.
     std::vector<const LongAffine*> forms;
     auto add = [&](const Mat<LongAffine>& X) {
@@ -147,6 +153,11 @@ TEST_P(LongBounds, FormsAndTheirCombinationsContainSampledResiduals) {
       const double tol = 1e-12 * (1 + d.S.cwiseAbs().maxCoeff() + d.M.cwiseAbs().maxCoeff());
       EXPECT_LE(ps.r, b.r_upper + tol) << "frac " << frac;
       EXPECT_GE(ps.r, b.r_lower - tol) << "frac " << frac;
+      EXPECT_LE(ps.r, bv.r_upper + tol) << "frac " << frac;
+      EXPECT_GE(ps.r, bv.r_lower - tol) << "frac " << frac;
+      EXPECT_GE(ps.metric_eig_min, bv.metric_eig_min_lower - tol);
+      EXPECT_LE(ps.metric_eig_max, bv.metric_eig_max_upper + tol);
+      EXPECT_LE(ps.b_u, bv.b_u_upper + 1e-9 * (1 + ps.b_u));
       EXPECT_GE(ps.metric_eig_min, b.metric_eig_min_lower - tol);
       EXPECT_LE(ps.metric_eig_max, b.metric_eig_max_upper + tol);
       EXPECT_LE(ps.b_u, b.b_u_upper + 1e-9 * (1 + ps.b_u));

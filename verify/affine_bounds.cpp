@@ -446,10 +446,10 @@ double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols) {
   return -hi;
 }
 
-BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<LongAffine>& p) {
+namespace {
+// The metric's and the gains' bounds (everything but r) from the long forms.
+void long_metric_bounds(const Model& model, const ResidualParts<LongAffine>& p, BoxBounds& b) {
   const int d = model.n + 2 * model.m;
-  BoxBounds b;
-  long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
   b.metric_eig_min_lower = long_lambda_min_lower(p.M, d);
   double lo_unused = 0, hi_m = kInf;
   long_lambda_max_bounds(p.M, d, lo_unused, hi_m);
@@ -470,6 +470,103 @@ BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<Lo
     b.b_w_upper = sqrt_up(h);
   } else {
     b.b_w_upper = 0;
+  }
+}
+}  // namespace
+
+BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<LongAffine>& p) {
+  BoxBounds b;
+  long_lambda_max_bounds(p.S, model.n + 2 * model.m, b.r_lower, b.r_upper);
+  long_metric_bounds(model, p, b);
+  return b;
+}
+
+// S is affine in udot: S(x, u, udot) = S_0(x, u) + sum_j udot_j dM/du_j(x, u). With
+// (x, u) fixed, lambda_max(S) is convex in udot and largest at a vertex of the
+// udot box, so the upper bound over the box is the largest over the 2^m vertices
+// of the (x, u) bound with udot fixed there; and for a fixed w, w^T S w is affine
+// in udot, so the Rayleigh lower bound at w over the box is the least over the
+// vertices. The networks are evaluated once; only S changes per vertex. Against
+// carrying udot as a symbol, the products of udot with dM/du's own radius (linear
+// in the (x, u) width, times the whole udot range) no longer go to remainders.
+BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                 EvalOptions options, Eigen::VectorXd* split_score) {
+  const int n = model.n, m = model.m, d = n + 2 * m;
+  const bool vertices = m > 0 && m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
+  EvalOptions without = options;
+  if (vertices) without.drop_dMdu_udot = true;
+  const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi, without);
+  BoxBounds b;
+  if (vertices)
+    long_metric_bounds(model, p, b);
+  else
+    b = long_affine_box_bounds_from(model, p);
+  std::vector<Mat<LongAffine>> S_at;  // S at each udot vertex (bit j: udot_j at its upper end)
+  if (vertices) {
+    const std::size_t count = std::size_t{1} << m;
+    for (std::size_t mask = 0; mask < count; ++mask) {
+      Mat<LongAffine> S = p.S;
+      for (int j = 0; j < m; ++j) {
+        const double v = (mask >> j) & 1 ? hi[n + m + j] : lo[n + m + j];
+        for (Eigen::Index i = 0; i < S.size(); ++i) S(i) += scaled(p.dM_du[static_cast<std::size_t>(j)](i), v);
+      }
+      S_at.push_back(std::move(S));
+    }
+    double upper = -kInf;
+    for (const Mat<LongAffine>& S : S_at) {
+      double l = 0, h = kInf;
+      long_lambda_max_bounds(S, d, l, h);
+      upper = std::max(upper, h);  // NaN-free: h is +inf when anything is not finite
+      if (!(h < kInf)) upper = kInf;
+    }
+    // One direction for every vertex: the top eigenvector at the udot centre.
+    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < n; ++j) {
+        double c = p.S(i, j).c;
+        for (int k = 0; k < m; ++k) c += p.dM_du[static_cast<std::size_t>(k)](i, j).c * 0.5 * (lo[n + m + k] + hi[n + m + k]);
+        C(i, j) = c;
+      }
+    Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
+    if (n > 1) {
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (C + C.transpose()));
+      if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
+    }
+    double lower = kInf;
+    for (const Mat<LongAffine>& S : S_at) {
+      const QuadForms Q(S);
+      double l = -kInf, h = kInf;
+      if (Q.finite) Q.rayleigh(w.data(), l, h);
+      lower = std::min(lower, l);
+    }
+    b.r_upper = upper;
+    b.r_lower = std::isnan(lower) ? -kInf : lower;
+  }
+  if (split_score) {
+    // width x sensitivity: |coefficient| of each input symbol in S, plus the
+    // nonlinear part (remainder and fresh symbols) shared among the (x, u)
+    // coordinates by relative width (it shrinks when they are split, not when udot
+    // is); for udot_j, |dM/du_j| times its half-width.
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+    double rem = 0;
+    const Mat<LongAffine>& S = vertices ? S_at.front() : p.S;
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i; j < n; ++j) {
+        for (int k = 0; k < n + m; ++k) s[k] += std::fabs(S(i, j).coef(static_cast<std::size_t>(k)));
+        if (!vertices)
+          for (int k = n + m; k < d; ++k) s[k] += std::fabs(S(i, j).coef(static_cast<std::size_t>(k)));
+        rem += S(i, j).e + S(i, j).linear_radius_from(static_cast<std::size_t>(d));
+        if (vertices)
+          for (int k = 0; k < m; ++k) {
+            const LongAffine& D = p.dM_du[static_cast<std::size_t>(k)](i, j);
+            s[n + m + k] += (std::fabs(D.c) + D.linear_radius() + D.e) * 0.5 * (hi[n + m + k] - lo[n + m + k]);
+          }
+      }
+    double wsum = 0;
+    for (int k = 0; k < n + m; ++k) wsum += hi[k] - lo[k];
+    if (wsum > 0)
+      for (int k = 0; k < n + m; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
+    *split_score = std::isfinite(s.sum()) ? s : Eigen::VectorXd();
   }
   return b;
 }

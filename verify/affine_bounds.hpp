@@ -81,7 +81,14 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
 /// `short_symbols` symbols.
 void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper);
 double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols);
-/// Everything the branch and bound needs, from the long forms.
+/// Everything the branch and bound needs, from the long forms (udot carried as a symbol).
 BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<LongAffine>& parts);
+/// Up to this many inputs, udot is not a symbol: S is bounded at each of the 2^m
+/// vertices of the udot box (S is affine in udot) from one evaluation of the networks.
+constexpr int kMaxUdotVertexInputs = 4;
+/// The branch and bound's bounder on long forms, with udot at the vertices; also the
+/// splitter's score per coordinate (width x sensitivity) if asked.
+BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                 EvalOptions options = {}, Eigen::VectorXd* split_score = nullptr);
 
 }  // namespace asnde

@@ -451,35 +451,25 @@ BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::
   int by = 0;
   BoxBounds b;
   const bool use_affine = bounder != Bounder::kInterval && affine_supported(model);
-  if (use_affine) {
-    // width x sensitivity: |coefficient| of each input symbol in S, plus the
-    // nonlinear part (remainder and fresh symbols) shared among the (x, u)
-    // coordinates by relative width (it shrinks when they are split, not when
-    // udot is).
-    const Eigen::Index d = lo.size();
-    Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
-    double rem = 0;
-    auto score = [&](const auto& S, auto coef, auto nonlinear) {
-      for (Eigen::Index i = 0; i < S.rows(); ++i)
-        for (Eigen::Index j = i; j < S.cols(); ++j) {
-          for (Eigen::Index k = 0; k < d; ++k) s[k] += std::fabs(coef(S(i, j), k));
-          rem += nonlinear(S(i, j));
-        }
-    };
-    if (carry_fresh_symbols()) {
-      const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi, options);
-      b = long_affine_box_bounds_from(model, p);
-      if (split_score)
-        score(p.S, [](const LongAffine& x, Eigen::Index k) { return x.coef(static_cast<std::size_t>(k)); },
-              [d](const LongAffine& x) { return x.e + x.linear_radius_from(static_cast<std::size_t>(d)); });
-    } else {
-      const ResidualParts<Affine> p = affine_residual(model, lo, hi, options);
-      b = affine_box_bounds_from(model, p);
-      if (split_score)
-        score(p.S, [](const Affine& x, Eigen::Index k) { return x.a[k]; }, [](const Affine& x) { return x.e; });
-    }
+  if (use_affine && carry_fresh_symbols()) {
+    b = long_affine_box_bounds(model, lo, hi, options, split_score);
+    if (decided(b)) by = 1;
+  } else if (use_affine) {
+    const ResidualParts<Affine> p = affine_residual(model, lo, hi, options);
+    b = affine_box_bounds_from(model, p);
     if (decided(b)) by = 1;
     if (split_score) {
+      // width x sensitivity: |coefficient| of each symbol in S, plus the remainder
+      // shared among the (x, u) coordinates by relative width (it shrinks when they
+      // are split, not when udot is).
+      const Eigen::Index d = lo.size();
+      Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+      double rem = 0;
+      for (Eigen::Index i = 0; i < p.S.rows(); ++i)
+        for (Eigen::Index j = i; j < p.S.cols(); ++j) {
+          for (Eigen::Index k = 0; k < d; ++k) s[k] += std::fabs(p.S(i, j).a[k]);
+          rem += p.S(i, j).e;
+        }
       const Eigen::Index nu = model.n + model.m;
       double wsum = 0;
       for (Eigen::Index k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
