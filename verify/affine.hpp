@@ -193,43 +193,52 @@ struct Linearization {
   double alpha = 0, lower = 0, upper = 0;
 };
 
-// The activations as interval functions: g, g', g'' and a lower bound of g' over
-// an interval (g' is unimodal with its maximum at 0 for tanh and sigmoid, and
-// increasing for softplus, so the least value is at an end).
+// The activations as interval functions. eval(t) gives g, g' and g'' on t from
+// one library call (tanh or sigmoid; softplus adds its own); over_x(at_lo, at_hi)
+// encloses g'' over [lo, hi] from the evaluations at the ends (tanh and sigmoid
+// are increasing, so their values over [lo, hi] are the hull of the ends'); g'
+// is unimodal with its maximum at 0 for tanh and sigmoid and increasing for
+// softplus, so its least value over [lo, hi] is at an end.
+struct Derivatives {
+  Interval g, g1, g2;
+};
 struct TanhFns {
-  static Interval g(const Interval& t) { return tanh(t); }
-  static Interval g1(const Interval& t) { return tanh_derivative(t); }
-  // tanh'' = -2 tanh (1 - tanh^2).
-  static Interval g2(const Interval& t) {
+  // tanh' = 1 - T^2, tanh'' = -2 T (1 - T^2), T = tanh.
+  static Interval second(const Interval& T) { return Interval(-2.0) * T * (Interval(1.0) - sqr(T)); }
+  static Derivatives eval(const Interval& t) {
     const Interval T = tanh(t);
-    return Interval(-2.0) * T * (Interval(1.0) - sqr(T));
+    return {T, Interval(1.0) - sqr(T), second(T)};
   }
-  static double slope_lo(const Interval& X) {
-    return std::min(g1(Interval(X.lo())).lo(), g1(Interval(X.hi())).lo());
-  }
+  static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   static Interval range() { return Interval(-1.0, 1.0); }
 };
 struct SigmoidFns {
-  static Interval g(const Interval& t) { return sigmoid(t); }
-  static Interval g1(const Interval& t) { return sigmoid_derivative(t); }
-  // sigmoid'' = s (1 - s) (1 - 2 s).
-  static Interval g2(const Interval& t) { return sigmoid_derivative(t) * (Interval(1.0) - Interval(2.0) * sigmoid(t)); }
-  static double slope_lo(const Interval& X) {
-    return std::min(g1(Interval(X.lo())).lo(), g1(Interval(X.hi())).lo());
+  // sigmoid' = s (1 - s) = 1/4 - (s - 1/2)^2, sigmoid'' = s (1 - s) (1 - 2 s).
+  static Interval first(const Interval& s) { return Interval(0.25) - sqr(s - Interval(0.5)); }
+  static Interval second(const Interval& s) { return first(s) * (Interval(1.0) - Interval(2.0) * s); }
+  static Derivatives eval(const Interval& t) {
+    const Interval s = sigmoid(t);
+    return {s, first(s), second(s)};
   }
+  static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   static Interval range() { return Interval(0.0, 1.0); }
 };
 struct SoftplusFns {
-  static Interval g(const Interval& t) { return softplus(t); }
-  static Interval g1(const Interval& t) { return sigmoid(t); }
-  static Interval g2(const Interval& t) { return sigmoid_derivative(t); }
-  static double slope_lo(const Interval& X) { return sigmoid(Interval(X.lo())).lo(); }
+  // softplus' = sigmoid, softplus'' = sigmoid'.
+  static Derivatives eval(const Interval& t) {
+    const Interval s = sigmoid(t);
+    return {softplus(t), s, SigmoidFns::first(s)};
+  }
+  static Interval g2_over(const Derivatives& lo, const Derivatives& hi) {
+    return SigmoidFns::first(join(lo.g1, hi.g1));
+  }
   static Interval range() { return Interval::entire(); }
 };
 
 /// The better of two sound linearizations of g over the finite interval X = [l, h]:
-///  * min-range (as DeepZ): alpha = a lower bound of g' over X, so g(t) - alpha t is
-///    nondecreasing and lies between its values at l and h;
+///  * min-range (as DeepZ): alpha = a lower bound of g' over X (here g' > 0, least
+///    at an end), so g(t) - alpha t is nondecreasing and lies between its values
+///    at l and h;
 ///  * centred Taylor: alpha ~ g'(c) at the centre c, r >= max(h - c, c - l):
 ///    g(t) - alpha t = g(c) - alpha c + (g'(c) - alpha)(t - c) + g''(xi) (t - c)^2 / 2
 ///    for some xi in X, so it lies in
@@ -240,19 +249,21 @@ struct SoftplusFns {
 /// (interval.hpp).
 template <class Fns>
 Linearization linearize(const Interval& X) {
+  const Derivatives L = Fns::eval(Interval(X.lo())), H = Fns::eval(Interval(X.hi()));
   Linearization m;
-  m.alpha = std::max(0.0, Fns::slope_lo(X));
+  m.alpha = std::max(0.0, std::min(L.g1.lo(), H.g1.lo()));
   const Interval A(m.alpha);
-  m.lower = (Fns::g(Interval(X.lo())) - A * Interval(X.lo())).lo();
-  m.upper = (Fns::g(Interval(X.hi())) - A * Interval(X.hi())).hi();
+  m.lower = (L.g - A * Interval(X.lo())).lo();
+  m.upper = (H.g - A * Interval(X.hi())).hi();
 
   const double c = 0.5 * X.lo() + 0.5 * X.hi();
   const double r = std::max((Interval(X.hi()) - Interval(c)).hi(), (Interval(c) - Interval(X.lo())).hi());
-  const Interval C(c), G1c = Fns::g1(C);
+  const Interval C(c);
+  const Derivatives E = Fns::eval(C);
   Linearization t;
-  t.alpha = G1c.mid();
-  const Interval T = Fns::g(C) - Interval(t.alpha) * C + (G1c - Interval(t.alpha)) * Interval(-r, r) +
-                     Interval(0.5) * Fns::g2(X) * Interval(0.0, (Interval(r) * Interval(r)).hi());
+  t.alpha = E.g1.mid();
+  const Interval T = E.g - Interval(t.alpha) * C + (E.g1 - Interval(t.alpha)) * Interval(-r, r) +
+                     Interval(0.5) * Fns::g2_over(L, H) * Interval(0.0, (Interval(r) * Interval(r)).hi());
   t.lower = T.lo();
   t.upper = T.hi();
   const bool taylor = std::isfinite(t.lower) && std::isfinite(t.upper) && t.upper - t.lower < m.upper - m.lower;
