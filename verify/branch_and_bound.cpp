@@ -294,11 +294,14 @@ BoxBounds empty_accumulator() {
 void look_ahead_split(const Node& b, int axis, const BoxBounds& bounds, const Eigen::VectorXd& score,
                       const Box& domain, const VerifyConfig& c, const ResidualEvaluator& evaluator,
                       std::vector<Outcome::Kid>& kids) {
-  // Measured on the trained Duffing model (100000 boxes, 2 threads): without
-  // look-ahead 30.4% decided in 55 s; depth 1, |r| < gap / 8: 37.1% in 51 s;
-  // depth 2: 35.9% in 61 s; depth 3 with |r| < gap / 4: 37.8% in 58 s.
-  constexpr int kDepth = 1;
-  constexpr double kFrac = 0.125;  // |r(centre)| < kFrac x (the parent's gap)
+  // Measured on the trained Duffing model, 2 threads. With the folded affine
+  // bounder (100000 boxes): without look-ahead 30.4% decided in 55 s; depth 1,
+  // |r| < gap / 8: 37.1% in 51 s; depth 2: 35.9% in 61 s. With fresh symbols
+  // carried (20000 boxes): depth 1, gap / 8: 34.0% in 17.7 s; gap / 4: 36.2% in
+  // 15.4 s; gap / 2: 33.2% in 16.7 s; depth 2, gap / 4: 37.0% in 17.1 s, and at
+  // 60000 boxes 65.2% in 51 s against depth 1's 63.9% in 52 s.
+  constexpr int kDepth = 2;
+  constexpr double kFrac = 0.25;  // |r(centre)| < kFrac x (the parent's gap)
   const double gap = bounds.r_upper - bounds.r_lower;
   struct Item {
     Node node;

@@ -88,11 +88,12 @@ struct VerifyConfig {
   /// volume: the largest box; worst: the largest upper bound (r_upper_bound drops
   /// fastest). bench_verify measures them.
   QueueOrder order = QueueOrder::kDecide;
-  /// Look-ahead splitting: a child whose centre value |r(c)| is below an eighth
+  /// Look-ahead splitting: a child whose centre value |r(c)| is below a quarter
   /// of its parent's bound gap (r_upper - r_lower) is split again at once instead
   /// of being bounded, since bounds over it cannot be expected to exclude 0
-  /// (the gap shrinks at best quadratically, by 4, per split). Only which boxes
-  /// are bounded changes; every verdict still rests on a box's own bounds.
+  /// (the gap shrinks at best quadratically, by 4, per split); its halves are
+  /// checked the same way against a quarter of that (two levels). Only which
+  /// boxes are bounded changes; every verdict still rests on a box's own bounds.
   /// Default: true (bench_verify measures it).
   bool look_ahead = true;
   /// Write the state to this file every `checkpoint_every` seconds ("" = never).
