@@ -19,6 +19,9 @@ check "verify --boxes writes a certificate" "[ -s '$work/cert.json' ]"
 "$exe" recheck "$demo" "$work/cert.json" --out "$work/recheck.json" > "$work/recheck.txt"
 check "recheck confirms an honest certificate (exit 0)" "[ $? -eq 0 ] && grep -q ': confirmed' '$work/recheck.txt'"
 check "recheck finds certified boxes" "[ \$(/usr/bin/python3 -c \"import json; print(json.load(open('$work/recheck.json'))['certified']['confirmed'] > 0)\") = True ]"
+"$exe" verify "$demo" --out "$work/folded.json" --fold-fresh-symbols --max-boxes 3000 --time-limit 0 --boxes > /dev/null 2>&1
+"$exe" recheck "$demo" "$work/folded.json" > "$work/folded.txt"
+check "recheck confirms a certificate made with --fold-fresh-symbols (exit 0)" "[ $? -eq 0 ] && grep -q ': confirmed' '$work/folded.txt'"
 
 /usr/bin/python3 - "$work/cert.json" "$work/tampered.json" <<'PY'
 import json, sys

@@ -1,5 +1,7 @@
 #include "verify/recheck.hpp"
 
+#include "verify/affine_bounds.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -119,7 +121,13 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
 #pragma omp parallel for schedule(dynamic, 16)
   for (long i = 0; i < static_cast<long>(N); ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    if (claim[k] != 0) bounds[k] = bound_box(model, lo[k], hi[k], Bounder::kBest, opts);
+    if (claim[k] == 0) continue;
+    bounds[k] = bound_box(model, lo[k], hi[k], Bounder::kBest, opts);
+    // A certificate from a run with the folded bounder (--fold-fresh-symbols, or
+    // an older version) may hold a box only that bounder decides: try it too.
+    const bool confirmed = claim[k] == 1 ? bounds[k].r_upper <= 0 : bounds[k].r_lower > 0;
+    if (!confirmed && affine_supported(model))
+      bounds[k] = tightest(bounds[k], affine_box_bounds(model, lo[k], hi[k], opts));
   }
   double dom_vol = 1;
   for (int k = 0; k < dim; ++k) dom_vol *= dom.hi[k] - dom.lo[k];
