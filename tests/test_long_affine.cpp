@@ -77,6 +77,9 @@ TEST(LongAffineScalar, OperationsContainTheirRealResults) {
     check(sigmoid(x), 1 / (1 + std::exp(-vx)), "sigmoid");
     check(softplus(x), std::log1p(std::exp(-std::fabs(vx))) + std::max(vx, 0.0), "softplus");
     check(LongAffine(2.0) * y, 2.0 * vy, "constant * y");
+    const double th = std::tanh(vx), sg = 1 / (1 + std::exp(-vx));
+    check(affine_detail::activation_form<affine_detail::TanhSlopeFns>(x), 1 - th * th, "tanh' directly");
+    check(affine_detail::activation_form<affine_detail::SigmoidSlopeFns>(x), sg * (1 - sg), "sigmoid' directly");
   }
 }
 

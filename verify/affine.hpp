@@ -203,6 +203,7 @@ struct Derivatives {
   Interval g, g1, g2;
 };
 struct TanhFns {
+  static constexpr bool kMonotone = true;
   // tanh' = 1 - T^2, tanh'' = -2 T (1 - T^2), T = tanh.
   static Interval second(const Interval& T) { return Interval(-2.0) * T * (Interval(1.0) - sqr(T)); }
   static Derivatives eval(const Interval& t) {
@@ -213,6 +214,7 @@ struct TanhFns {
   static Interval range() { return Interval(-1.0, 1.0); }
 };
 struct SigmoidFns {
+  static constexpr bool kMonotone = true;
   // sigmoid' = s (1 - s) = 1/4 - (s - 1/2)^2, sigmoid'' = s (1 - s) (1 - 2 s).
   static Interval first(const Interval& s) { return Interval(0.25) - sqr(s - Interval(0.5)); }
   static Interval second(const Interval& s) { return first(s) * (Interval(1.0) - Interval(2.0) * s); }
@@ -223,7 +225,38 @@ struct SigmoidFns {
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   static Interval range() { return Interval(0.0, 1.0); }
 };
+/// tanh' = 1 - tanh^2 itself, for the slope of a tanh neuron: g = 1 - T^2,
+/// g' = -2 T (1 - T^2), g'' = (1 - T^2)(6 T^2 - 2). Not monotone: linearized by the
+/// centred Taylor form only.
+struct TanhSlopeFns {
+  static constexpr bool kMonotone = false;
+  static Interval second(const Interval& T) {
+    const Interval T2 = sqr(T);
+    return (Interval(1.0) - T2) * (Interval(6.0) * T2 - Interval(2.0));
+  }
+  static Derivatives eval(const Interval& t) {
+    const Interval T = tanh(t);
+    return {Interval(1.0) - sqr(T), TanhFns::second(T), second(T)};
+  }
+  static Interval g2_over_x(const Interval& X) { return second(tanh(X)); }
+  static Interval range() { return Interval(0.0, 1.0); }
+};
+/// sigmoid' = s (1 - s) itself, for the slope of a sigmoid neuron: g = s (1 - s),
+/// g' = s (1 - s)(1 - 2 s), g'' = s (1 - s)(1 - 6 s + 6 s^2). Taylor form only.
+struct SigmoidSlopeFns {
+  static constexpr bool kMonotone = false;
+  static Interval second(const Interval& s) {
+    return SigmoidFns::first(s) * (Interval(1.0) - Interval(6.0) * s + Interval(6.0) * sqr(s));
+  }
+  static Derivatives eval(const Interval& t) {
+    const Interval s = sigmoid(t);
+    return {SigmoidFns::first(s), SigmoidFns::second(s), second(s)};
+  }
+  static Interval g2_over_x(const Interval& X) { return second(sigmoid(X)); }
+  static Interval range() { return Interval(0.0, 0.25); }
+};
 struct SoftplusFns {
+  static constexpr bool kMonotone = true;
   // softplus' = sigmoid, softplus'' = sigmoid'.
   static Derivatives eval(const Interval& t) {
     const Interval s = sigmoid(t);
@@ -247,14 +280,23 @@ struct SoftplusFns {
 /// (|g''| r^2 / 4 against |g''| r^2); the first wins on long ranges and around
 /// g'' = 0. Every enclosure is outward-rounded with the libm error widening
 /// (interval.hpp).
+/// (For a function that is not increasing, Fns::kMonotone false, only the second.)
 template <class Fns>
 Linearization linearize(const Interval& X) {
-  const Derivatives L = Fns::eval(Interval(X.lo())), H = Fns::eval(Interval(X.hi()));
   Linearization m;
-  m.alpha = std::max(0.0, std::min(L.g1.lo(), H.g1.lo()));
-  const Interval A(m.alpha);
-  m.lower = (L.g - A * Interval(X.lo())).lo();
-  m.upper = (H.g - A * Interval(X.hi())).hi();
+  Interval G2;
+  if constexpr (Fns::kMonotone) {
+    const Derivatives L = Fns::eval(Interval(X.lo())), H = Fns::eval(Interval(X.hi()));
+    m.alpha = std::max(0.0, std::min(L.g1.lo(), H.g1.lo()));
+    const Interval A(m.alpha);
+    m.lower = (L.g - A * Interval(X.lo())).lo();
+    m.upper = (H.g - A * Interval(X.hi())).hi();
+    G2 = Fns::g2_over(L, H);
+  } else {
+    m.lower = -std::numeric_limits<double>::infinity();
+    m.upper = std::numeric_limits<double>::infinity();
+    G2 = Fns::g2_over_x(X);
+  }
 
   const double c = 0.5 * X.lo() + 0.5 * X.hi();
   const double r = std::max((Interval(X.hi()) - Interval(c)).hi(), (Interval(c) - Interval(X.lo())).hi());
@@ -263,10 +305,11 @@ Linearization linearize(const Interval& X) {
   Linearization t;
   t.alpha = E.g1.mid();
   const Interval T = E.g - Interval(t.alpha) * C + (E.g1 - Interval(t.alpha)) * Interval(-r, r) +
-                     Interval(0.5) * Fns::g2_over(L, H) * Interval(0.0, (Interval(r) * Interval(r)).hi());
+                     Interval(0.5) * G2 * Interval(0.0, (Interval(r) * Interval(r)).hi());
   t.lower = T.lo();
   t.upper = T.hi();
-  const bool taylor = std::isfinite(t.lower) && std::isfinite(t.upper) && t.upper - t.lower < m.upper - m.lower;
+  const bool taylor = std::isfinite(t.lower) && std::isfinite(t.upper) &&
+                      (!Fns::kMonotone || t.upper - t.lower < m.upper - m.lower);
   return taylor ? t : m;
 }
 

@@ -96,7 +96,7 @@ void multiply_split(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const
 struct Workspace {
   Forms V, Vn, P;
   std::vector<Split> T, Tn, dP;
-  std::vector<double> slope, score;
+  std::vector<double> slope, score, alt;
   std::vector<Eigen::Index> order;
   std::vector<char> keep;
 };
@@ -176,7 +176,7 @@ double activation_long(const Long& x, double* out) {
   const double zeta = 0.5 * L.lower + 0.5 * L.upper;
   const double delta = std::max((Interval(L.upper) - Interval(zeta)).hi(), (Interval(zeta) - Interval(L.lower)).hi());
   const double rnd = affine_map(x, L.alpha, zeta, out);
-  return up(L.alpha * x.e + delta + rnd);
+  return up(std::fabs(L.alpha) * x.e + delta + rnd);
 }
 
 // out = 1 - x^2 (tanh') or x - x^2 (sigmoid'), keeping sum a_j^2 eps_j^2 centred;
@@ -350,6 +350,18 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
                                 : activation_long<affine_detail::TanhFns>(pre, out);
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
+          {
+            // The slope linearized directly over the pre-activation's range: a
+            // smaller remainder where the centre is moderate (for tanh about 0.3 to
+            // 1), where 1 - t^2 from the value form pays the value's radius squared.
+            w.alt.resize(static_cast<std::size_t>(Smax));
+            const double alt_e = sg ? activation_long<affine_detail::SigmoidSlopeFns>(pre, w.alt.data())
+                                    : activation_long<affine_detail::TanhSlopeFns>(pre, w.alt.data());
+            if (alt_e < slope_e) {
+              std::copy(w.alt.data(), w.alt.data() + Dsn, slope);
+              slope_e = alt_e;
+            }
+          }
           break;
         }
         case Activation::kSoftplus: {
