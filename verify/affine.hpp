@@ -143,31 +143,25 @@ inline Affine operator*(const Affine& x, const Affine& y) {
   return r;
 }
 
-/// x^2, keeping sum a_i^2 eps_i^2 in [0, sum a_i^2] centred (tighter than x * x).
+/// x^2, with (sum a_i eps_i)^2 in [0, (sum |a_i|)^2] centred (tighter than x * x,
+/// whose bilinear remainder allows negative squares).
 inline Affine sqr(const Affine& x) {
   using affine_detail::kU;
   Affine r;
-  double sq = 0, cross = 0, suffix = 0, sx = 0;
-  for (int i = kAffineSymbols - 1; i >= 0; --i) {
-    const double ai = std::fabs(x.a[i]);
-    sq += ai * ai;
-    cross += ai * suffix;  // sum over j > i of |a_i| |a_j|
-    suffix += ai;
-  }
-  sx = suffix;
-  const double half_sq = 0.5 * sq, cc = x.c * x.c;
-  r.c = cc + half_sq;
-  double acc = sq + cc + std::fabs(r.c);
+  double sx = 0;
+  for (int i = 0; i < kAffineSymbols; ++i) sx += std::fabs(x.a[i]);
+  // sum |a_i| of kAffineSymbols terms: the exact value is below sx / (1 - gamma_17).
+  const double SAu = (Interval(sx) / Interval(1.0 - 17.0 * kU / (1.0 - 17.0 * kU))).hi();
+  const double h = 0.5 * (SAu * SAu), cc = x.c * x.c;
+  r.c = cc + h;
+  double acc = cc + h + std::fabs(r.c);
   for (int i = 0; i < kAffineSymbols; ++i) {
     r.a[i] = 2.0 * x.c * x.a[i];  // 2 * (c a_i): the doubling is exact
     acc += std::fabs(r.a[i]);
   }
-  // (c + l + e)^2 - c^2 - 2 c l = l^2 + 2 (c + l) e + e^2 with
-  // l^2 = sum a_i^2 eps_i^2 + 2 sum_{i<j} a_i a_j eps_i eps_j.
-  // The centre holds sum a_i^2 / 2 as computed (kAffineSymbols rounded squares
-  // and sums): its error, at most gamma_{17} sq / 2, goes into the remainder.
-  const double sum_error = 17.0 * kU / (1.0 - 17.0 * kU) * sq;
-  const double rem = half_sq + 2.0 * cross + 2.0 * (std::fabs(x.c) + sx) * x.e + x.e * x.e + sum_error;
+  // (c + l + e)^2 - c^2 - 2 c l = l^2 + 2 (c + l) e + e^2, l^2 in [0, SAu^2] = h +- quad.
+  const double quad = std::max(h, ((Interval(SAu) * Interval(SAu)) - Interval(h)).hi());
+  const double rem = quad + 2.0 * (std::fabs(x.c) + sx) * x.e + x.e * x.e;
   r.e = affine_detail::up(rem + kU * acc);
   return r;
 }

@@ -185,18 +185,18 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
   const Eigen::Index n = t.D - 1;
   const CMap lin(t.a + 1, n);
   const double c = t.a[0];
-  const double SA = lin.cwiseAbs().sum(), sq = lin.squaredNorm();
-  // x^2 = (c^2 + sq/2) + sum 2 c a_j eps_j + [rem],
-  // rem = (sum a_j eps_j)^2 - sq/2 +- ... <= SA^2 - sq/2, plus 2 (|c| + SA) e + e^2.
-  // SA and sq are sums of n nonnegative terms (sq of rounded squares): the exact
-  // values lie within a factor 1 +- gamma_{n+1} of the computed ones.
+  const double SA = lin.cwiseAbs().sum();
+  // x^2 = c^2 + sum 2 c a_j eps_j + (sum a_j eps_j)^2 + [rem], and the square lies
+  // in [0, SAu^2] (SAu >= sum |a_j|): centre h = SAu^2 / 2, radius max(h, SAu^2 - h);
+  // rem = 2 (|c| + SA) e + e^2. SA is a sum of n nonnegative terms: the exact value
+  // lies below SA / (1 - gamma_{n+1}).
   const double g = gamma(static_cast<double>(n + 2));
-  const Interval SAu = Interval(SA) / Interval(1.0 - g);
-  const Interval sql = Interval(sq) / Interval(1.0 + g);
-  const double quad = std::max(0.0, (SAu * SAu - Interval(0.5) * sql).hi());
-  const double cc = c * c, half = 0.5 * sq;
-  const double sq_c = cc + half;
-  double acc = cc + half + std::fabs(sq_c);
+  const double SAu = (Interval(SA) / Interval(1.0 - g)).hi();
+  const double h = 0.5 * (SAu * SAu);
+  const double quad = std::max(h, ((Interval(SAu) * Interval(SAu)) - Interval(h)).hi());
+  const double cc = c * c;
+  const double sq_c = cc + h;
+  double acc = cc + h + std::fabs(sq_c);
   if (sigmoid_form) {
     out[0] = c - sq_c;
     VMap(out + 1, n) = lin - (2.0 * c) * lin;
@@ -206,9 +206,7 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
     VMap(out + 1, n) = (-2.0 * c) * lin;
   }
   acc += std::fabs(out[0]) + VMap(out + 1, n).cwiseAbs().sum();
-  // The centre holds sq / 2 as computed: its error, at most gamma_{n+1} sq / 2, goes
-  // into the remainder (g sq covers it).
-  const double rem = quad + 2.0 * (std::fabs(c) + SA) * t.e + t.e * t.e + g * sq;
+  const double rem = quad + 2.0 * (std::fabs(c) + SA) * t.e + t.e * t.e;
   return up(rem + (sigmoid_form ? t.e : 0.0) + kU * acc);
 }
 
