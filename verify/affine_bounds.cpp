@@ -372,9 +372,9 @@ double lambda_max_upper_2(const QuadForms& Q) {
   int evals = kStart;
   while (true) {
     const Arc top = arcs.top();
-    // Within 0.1% of the bound, and a small part of the forms' own spread (so the
+    // Within 0.01% of the bound, and 0.1% of the forms' own spread (so the
     // refinement never dominates the overestimate on small boxes).
-    const double tol = std::max(std::min(1e-3 * std::fabs(best), 0.02 * Q.spread), 1e-9 * L);
+    const double tol = std::max(std::min(1e-4 * std::fabs(best), 1e-3 * Q.spread), 1e-9 * L);
     if (!std::isfinite(top.ub) || top.ub - best <= tol || evals >= kMaxEvals) return top.ub;
     arcs.pop();
     const double mid = 0.5 * (top.a + top.b);
