@@ -11,6 +11,7 @@
 
 #include <random>
 
+#include "tests/bound_checks.hpp"
 #include "tests/random_model.hpp"
 #include "verify/affine_bounds.hpp"
 #include "verify/long_affine.hpp"
@@ -153,18 +154,9 @@ TEST_P(LongBounds, FormsAndTheirCombinationsContainSampledResiduals) {
         for (std::size_t j = 0; j < forms.size(); ++j) v += lambdas[q][j] * values[j];
         expect_contains(combos[q], eps, v, "combination");
       }
-      const double tol = 1e-12 * (1 + d.S.cwiseAbs().maxCoeff() + d.M.cwiseAbs().maxCoeff());
-      EXPECT_LE(ps.r, b.r_upper + tol) << "frac " << frac;
-      EXPECT_GE(ps.r, b.r_lower - tol) << "frac " << frac;
-      EXPECT_LE(ps.r, bv.r_upper + tol) << "frac " << frac;
-      EXPECT_GE(ps.r, bv.r_lower - tol) << "frac " << frac;
-      EXPECT_GE(ps.metric_eig_min, bv.metric_eig_min_lower - tol);
-      EXPECT_LE(ps.metric_eig_max, bv.metric_eig_max_upper + tol);
-      EXPECT_LE(ps.b_u, bv.b_u_upper + 1e-9 * (1 + ps.b_u));
-      EXPECT_GE(ps.metric_eig_min, b.metric_eig_min_lower - tol);
-      EXPECT_LE(ps.metric_eig_max, b.metric_eig_max_upper + tol);
-      EXPECT_LE(ps.b_u, b.b_u_upper + 1e-9 * (1 + ps.b_u));
-      EXPECT_LE(ps.b_w, b.b_w_upper + 1e-9 * (1 + ps.b_w));
+      const std::string where = "frac " + std::to_string(frac);
+      testing::expect_bounds_hold_at(d, ps, b, where + ", udot a symbol");
+      testing::expect_bounds_hold_at(d, ps, bv, where + ", udot at the vertices");
     }
   }
 }
@@ -257,21 +249,15 @@ TEST(LongBounds, TwoByTwoUpperBoundIsTheVertexMaximumToItsTolerance) {
 }
 
 TEST(LongBounds, LinearCaseEqualsTheClosedFormToRounding) {
-  testing::RandomModelSpec spec;
-  spec.metric = MetricKind::kConstant;
-  Model model = testing::random_model(spec, 3);
-  model.f.net.layers.clear();
-  model.f.A0 << -1, 2, 0, -3;
-  model.metric.constant << 0.5, 0.25, 0.25, 1.0 / 3.0;
-  model.lambda = 0.4;
-  const Eigen::Matrix2d S = -Eigen::Matrix2d::Identity() + 0.8 * model.metric.constant;
-  const double r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S).eigenvalues()[1];
+  const testing::LinearCase lc = testing::linear_case();
+  const Model& model = lc.model;
+  const double r = lc.r;
+  const Eigen::Vector2d em = lc.metric_eigs;
   const Box dom = model.domain.joint();
   const BoxBounds b = long_affine_box_bounds_from(model, long_affine_residual(model, dom.lo, dom.hi));
   EXPECT_LE(b.r_lower, r);
   EXPECT_GE(b.r_upper, r);
   EXPECT_LT(b.r_upper - b.r_lower, 1e-8 * (1 + std::fabs(r)));
-  const Eigen::Vector2d em = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(model.metric.constant).eigenvalues();
   EXPECT_LE(b.metric_eig_min_lower, em[0]);
   EXPECT_GT(b.metric_eig_min_lower, em[0] - 1e-8);
   EXPECT_GE(b.metric_eig_max_upper, em[1]);

@@ -5,6 +5,7 @@
 
 #include <random>
 
+#include "tests/bound_checks.hpp"
 #include "tests/random_model.hpp"
 #include "verify/residual_bounds.hpp"
 
@@ -49,15 +50,9 @@ TEST_P(ResidualBounds, ContainSampledResiduals) {
 INSTANTIATE_TEST_SUITE_P(EveryKind, ResidualBounds, ::testing::Range(0, static_cast<int>(testing::all_specs().size())));
 
 TEST(ResidualBounds, LinearCaseEqualsTheClosedFormToRounding) {
-  testing::RandomModelSpec spec;
-  spec.metric = MetricKind::kConstant;
-  Model model = testing::random_model(spec, 3);
-  model.f.net.layers.clear();
-  model.f.A0 << -1, 2, 0, -3;
-  model.metric.constant << 0.5, 0.25, 0.25, 1.0 / 3.0;
-  model.lambda = 0.4;
-  const Eigen::Matrix2d S = -Eigen::Matrix2d::Identity() + 0.8 * model.metric.constant;
-  const double r = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S).eigenvalues()[1];
+  const testing::LinearCase lc = testing::linear_case();
+  const Model& model = lc.model;
+  const double r = lc.r;
   const Box dom = model.domain.joint();
   const ResidualEnclosure e = enclose_residual(model, dom.lo, dom.hi);
   EXPECT_LE(e.r_lower, r);
