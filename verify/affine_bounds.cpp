@@ -48,6 +48,18 @@ ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd&
 
 namespace {
 
+// The top eigenvector of a symmetric matrix (e_0 when n = 1 or the solver fails):
+// the direction of the Rayleigh lower bounds. Any vector gives a sound bound.
+Eigen::VectorXd top_eigenvector(const Eigen::MatrixXd& C) {
+  const Eigen::Index n = C.rows();
+  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
+  if (n > 1) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
+  }
+  return w;
+}
+
 // The symbols any entry of the upper triangle uses.
 std::vector<int> symbols_of(const Mat<Affine>& S) {
   std::vector<int> used;
@@ -130,11 +142,7 @@ void affine_lambda_max_bounds(const Mat<Affine>& S, double& lower, double& upper
   Eigen::MatrixXd C(n, n);
   for (Eigen::Index i = 0; i < n; ++i)
     for (Eigen::Index j = i; j < n; ++j) C(i, j) = C(j, i) = S(i, j).c;
-  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
-  if (n > 1) {
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
-    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
-  }
+  const Eigen::VectorXd w = top_eigenvector(C);
   Interval q0(0.0), rem(0.0), den(0.0);
   Interval q[kAffineSymbols];
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -243,7 +251,7 @@ struct QuadForms {
   double deviation_bound = 0;  // n = 2: >= sqrt(((S00 - S11) / 2)^2 + S01^2) over the set
   double spread = 0;           // sum over the entries of their radii (coefficients and remainder)
 
-  explicit QuadForms(const Mat<LongAffine>& S, double sign = 1.0) : n(S.rows()) {
+  explicit QuadForms(const Mat<LongAffine>& S) : n(S.rows()) {
     for (Eigen::Index i = 0; i < n; ++i)
       for (Eigen::Index j = i; j < n; ++j) {
         entries.emplace_back(i, j);
@@ -258,8 +266,8 @@ struct QuadForms {
     double norm = 0;
     for (Eigen::Index p = 0; p < P; ++p) {
       const LongAffine& s = S(entries[static_cast<std::size_t>(p)].first, entries[static_cast<std::size_t>(p)].second);
-      for (std::size_t k = 0; k < s.a.size(); ++k) coef(static_cast<Eigen::Index>(k), p) = sign * s.a[k];
-      centre[p] = sign * s.c;
+      for (std::size_t k = 0; k < s.a.size(); ++k) coef(static_cast<Eigen::Index>(k), p) = s.a[k];
+      centre[p] = s.c;
       rem[p] = s.e;
       absum[p] = up(s.linear_radius() * (1 + gamma_k(static_cast<double>(K + 1))));
       spread += absum[p] + s.e;
@@ -395,11 +403,7 @@ double lambda_max_lower_long(const QuadForms& Q) {
     const auto [i, j] = Q.entries[p];
     C(i, j) = C(j, i) = Q.centre[static_cast<Eigen::Index>(p)];
   }
-  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
-  if (n > 1) {
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
-    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
-  }
+  const Eigen::VectorXd w = top_eigenvector(C);
   double lo = 0, hi = 0;
   Q.rayleigh(w.data(), lo, hi);
   return lo;
@@ -419,22 +423,26 @@ Mat<Affine> folded(const Mat<LongAffine>& S, int d) {
 
 }  // namespace
 
+namespace {
+// The upper bound of lambda_max over the set of S, whose quadratic-form layout Q is.
+double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols) {
+  if (!Q.finite) return kInf;
+  if (S.rows() == 1) return S(0, 0).range().hi();
+  if (S.rows() == 2) return lambda_max_upper_2(Q);
+  double lo_unused = 0, upper = kInf;
+  affine_lambda_max_bounds(folded(S, short_symbols), lo_unused, upper);
+  return upper;
+}
+}  // namespace
+
 void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper) {
-  const Eigen::Index n = S.rows();
   lower = -kInf;
   upper = kInf;
-  if (n == 0) return;
+  if (S.rows() == 0) return;
   const QuadForms Q(S);
   if (!Q.finite) return;
   lower = lambda_max_lower_long(Q);
-  if (n == 1) {
-    upper = S(0, 0).range().hi();
-  } else if (n == 2) {
-    upper = lambda_max_upper_2(Q);
-  } else {
-    double lo_unused = 0;
-    affine_lambda_max_bounds(folded(S, short_symbols), lo_unused, upper);
-  }
+  upper = long_lambda_max_upper(S, Q, short_symbols);
 }
 
 double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols) {
@@ -512,13 +520,6 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
       }
       S_at.push_back(std::move(S));
     }
-    double upper = -kInf;
-    for (const Mat<LongAffine>& S : S_at) {
-      double l = 0, h = kInf;
-      long_lambda_max_bounds(S, d, l, h);
-      upper = std::max(upper, h);  // NaN-free: h is +inf when anything is not finite
-      if (!(h < kInf)) upper = kInf;
-    }
     // One direction for every vertex: the top eigenvector at the udot centre.
     Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
     for (Eigen::Index i = 0; i < n; ++i)
@@ -527,16 +528,15 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
         for (int k = 0; k < m; ++k) c += p.dM_du[static_cast<std::size_t>(k)](i, j).c * 0.5 * (lo[n + m + k] + hi[n + m + k]);
         C(i, j) = c;
       }
-    Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
-    if (n > 1) {
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (C + C.transpose()));
-      if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
-    }
-    double lower = kInf;
+    const Eigen::VectorXd w = top_eigenvector(0.5 * (C + C.transpose()));
+    double upper = -kInf, lower = kInf;
     for (const Mat<LongAffine>& S : S_at) {
       const QuadForms Q(S);
-      double l = -kInf, h = kInf;
-      if (Q.finite) Q.rayleigh(w.data(), l, h);
+      const double h = long_lambda_max_upper(S, Q, d);
+      upper = std::max(upper, h);
+      if (!(h < kInf)) upper = kInf;  // also NaN
+      double l = -kInf, h_unused = kInf;
+      if (Q.finite) Q.rayleigh(w.data(), l, h_unused);
       lower = std::min(lower, l);
     }
     b.r_upper = upper;
@@ -562,13 +562,18 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
             s[n + m + k] += (std::fabs(D.c) + D.linear_radius() + D.e) * 0.5 * (hi[n + m + k] - lo[n + m + k]);
           }
       }
-    double wsum = 0;
-    for (int k = 0; k < n + m; ++k) wsum += hi[k] - lo[k];
-    if (wsum > 0)
-      for (int k = 0; k < n + m; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
-    *split_score = std::isfinite(s.sum()) ? s : Eigen::VectorXd();
+    *split_score = finish_split_score(s, rem, lo, hi, n + m);
   }
   return b;
+}
+
+Eigen::VectorXd finish_split_score(Eigen::VectorXd s, double rem, const Eigen::VectorXd& lo,
+                                   const Eigen::VectorXd& hi, Eigen::Index nu) {
+  double wsum = 0;
+  for (Eigen::Index k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
+  if (wsum > 0)
+    for (Eigen::Index k = 0; k < nu; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
+  return std::isfinite(s.sum()) ? s : Eigen::VectorXd();
 }
 
 }  // namespace asnde

@@ -90,5 +90,10 @@ constexpr int kMaxUdotVertexInputs = 4;
 /// splitter's score per coordinate (width x sensitivity) if asked.
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                  EvalOptions options = {}, Eigen::VectorXd* split_score = nullptr);
+/// The splitter's score from per-coordinate sensitivities s and the nonlinear
+/// part rem of S: rem is shared among the first nu coordinates (x, u) by their
+/// widths (it shrinks when they are split, not when udot is). Empty when not finite.
+Eigen::VectorXd finish_split_score(Eigen::VectorXd s, double rem, const Eigen::VectorXd& lo,
+                                   const Eigen::VectorXd& hi, Eigen::Index nu);
 
 }  // namespace asnde

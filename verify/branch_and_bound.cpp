@@ -473,12 +473,7 @@ BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::
           for (Eigen::Index k = 0; k < d; ++k) s[k] += std::fabs(p.S(i, j).a[k]);
           rem += p.S(i, j).e;
         }
-      const Eigen::Index nu = model.n + model.m;
-      double wsum = 0;
-      for (Eigen::Index k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
-      if (wsum > 0)
-        for (Eigen::Index k = 0; k < nu; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
-      *split_score = std::isfinite(s.sum()) ? s : Eigen::VectorXd();
+      *split_score = finish_split_score(s, rem, lo, hi, model.n + model.m);
     }
   }
   if (!use_affine || (bounder == Bounder::kBest && by == 0)) {
