@@ -74,6 +74,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_flag("--no-look-ahead", [a](std::int64_t) { a->config.look_ahead = false; },
                 "bound every box the splitter makes (by default a box whose centre value shows its bounds\n"
                 "cannot exclude 0 is split again first)");
+  sub->add_flag("--no-udot-pieces", [a](std::int64_t) { a->config.udot_pieces = false; },
+                "bound an undecided box only as a whole (by default it is also bounded on pieces of its udot\n"
+                "range from the same network evaluation, and its decided pieces become leaves)");
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);

@@ -46,6 +46,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"time_limit_s", c.time_limit},
                      {"min_width", c.min_width},
                      {"look_ahead", c.look_ahead},
+                     {"udot_pieces", c.udot_pieces},
                      {"batch", c.batch},
                      {"threads", res.threads},
                      {"drop_dMdu_udot", c.drop_dMdu_udot},

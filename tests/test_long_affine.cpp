@@ -284,3 +284,90 @@ TEST(LongBounds, CarryingIsTighterThanFoldingOnATrainedSizeNetwork) {
 
 }  // namespace
 }  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// udot pieces (long_affine_box_bounds with a piece request): on boxes where r
+// changes sign across the udot range (lambda shifted so that it does at the box's
+// centre), the pieces partition the udot range in order, at least one is decided,
+// every piece's bounds hold at points sampled in it, and each decided piece is
+// decided again when it is bounded as a box of its own (what recheck does).
+TEST(UdotPieces, PartitionTheRangeHoldAtSamplesAndDecideAgainAsBoxes) {
+  int boxes_with_pieces = 0, decided_pieces = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    const auto& spec = specs[si];
+    if (spec.metric_inputs != NetworkInputs::kXU ||
+        !(spec.metric == MetricKind::kNetwork || spec.metric == MetricKind::kNetworkFull))
+      continue;
+    Model model = testing::random_model(spec, 5100 + static_cast<int>(si));
+    const Box dom = model.domain.joint();
+    const int n = model.n, m = model.m;
+    std::mt19937_64 rng(700 + si);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (double frac : {0.002, 0.02, 0.1})
+      for (int rep = 0; rep < 4; ++rep) {
+        Eigen::VectorXd c(dom.size());
+        for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+        Eigen::VectorXd lo = c - frac * dom.width(), hi = c + frac * dom.width();
+        for (int j = 0; j < m; ++j) lo[n + m + j] = dom.lo[n + m + j], hi[n + m + j] = dom.hi[n + m + j];
+        // Shift lambda so that r at the centre is about 0 halfway along udot_0.
+        {
+          const ResidualEvaluator eval(model);
+          Eigen::VectorXd za = c, zb = c;
+          za[n + m] = lo[n + m];
+          zb[n + m] = hi[n + m];
+          const PointSummary a = eval.summarize(eval.detail(za.data())), b = eval.summarize(eval.detail(zb.data()));
+          model.lambda -= 0.25 * (a.r + b.r) / a.metric_eig_max;
+        }
+        const ResidualEvaluator eval(model);
+        std::vector<UdotPiece> pieces;
+        const Eigen::VectorXd min_width = 1e-9 * dom.width();
+        const BoxBounds box = long_affine_box_bounds(model, lo, hi, {}, nullptr, {&pieces, min_width});
+        if (pieces.empty()) continue;
+        ++boxes_with_pieces;
+        EXPECT_FALSE(box.r_upper <= 0 || box.r_lower > 0) << "pieces of a decided box";
+        const int axis = pieces.front().axis;
+        const Eigen::Index k = n + m + axis;
+        EXPECT_EQ(pieces.front().lo, lo[k]);
+        EXPECT_EQ(pieces.back().hi, hi[k]);
+        bool any = false;
+        for (std::size_t q = 0; q < pieces.size(); ++q) {
+          const UdotPiece& p = pieces[q];
+          EXPECT_EQ(p.axis, axis);
+          EXPECT_LT(p.lo, p.hi);
+          if (q > 0) EXPECT_EQ(p.lo, pieces[q - 1].hi);
+          Eigen::VectorXd plo = lo, phi = hi;
+          plo[k] = p.lo;
+          phi[k] = p.hi;
+          const BoxBounds again = long_affine_box_bounds(model, plo, phi);
+          if (p.bounds.r_upper <= 0) {
+            any = true;
+            ++decided_pieces;
+            EXPECT_LE(again.r_upper, 0) << "a certified piece is not certified as a box";
+          }
+          if (p.bounds.r_lower > 0) {
+            any = true;
+            ++decided_pieces;
+            EXPECT_GT(again.r_lower, 0) << "a violated piece is not violated as a box";
+          }
+          for (int s = 0; s < 24; ++s) {
+            Eigen::VectorXd z(c.size());
+            for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = plo[i] + w(rng) * (phi[i] - plo[i]);
+            if (s < 2) z[k] = s == 0 ? plo[k] : phi[k];
+            const PointDetail d = eval.detail(z.data());
+            testing::expect_bounds_hold_at(d, eval.summarize(d), p.bounds,
+                                           "spec " + std::to_string(si) + " frac " + std::to_string(frac));
+          }
+        }
+        EXPECT_TRUE(any) << "pieces without a decided one";
+      }
+  }
+  // The test means something only if pieces were made.
+  EXPECT_GE(boxes_with_pieces, 10);
+  EXPECT_GE(decided_pieces, 10);
+}
+
+}  // namespace
+}  // namespace asnde

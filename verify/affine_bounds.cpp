@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <atomic>
-#include <queue>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <map>
+#include <optional>
+#include <queue>
 #include <vector>
 
 #include "models/error.hpp"
@@ -489,6 +492,8 @@ BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<Lo
   return b;
 }
 
+namespace {
+
 // S is affine in udot: S(x, u, udot) = S_0(x, u) + sum_j udot_j dM/du_j(x, u). With
 // (x, u) fixed, lambda_max(S) is convex in udot and largest at a vertex of the
 // udot box, so the upper bound over the box is the largest over the 2^m vertices
@@ -497,8 +502,224 @@ BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<Lo
 // vertices. The networks are evaluated once; only S changes per vertex. Against
 // carrying udot as a symbol, the products of udot with dM/du's own radius (linear
 // in the (x, u) width, times the whole udot range) no longer go to remainders.
+//
+// The same parts bound any udot sub-box of the box; the upper bound at a udot
+// point is kept, so sub-boxes that share vertices pay for each vertex once.
+class UdotVertexBounder {
+ public:
+  UdotVertexBounder(const ResidualParts<LongAffine>& p, int n, int m) : p_(p), n_(n), m_(m) {}
+
+  // r_lower and r_upper over the (x, u) box times the udot box [ulo, uhi].
+  void bounds(const std::vector<double>& ulo, const std::vector<double>& uhi, double& lower, double& upper) {
+    lower = this->lower(ulo, uhi);
+    upper = this->upper(ulo, uhi);
+  }
+
+  // The upper bound: the largest over the udot box's vertices.
+  double upper(const std::vector<double>& ulo, const std::vector<double>& uhi) {
+    double upper = -kInf;
+    for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
+      const auto hit = upper_at_.find(v);
+      double h = 0;
+      if (hit != upper_at_.end()) {
+        h = hit->second;
+      } else {
+        const Mat<LongAffine> S = at(v);
+        h = upper_at_[v] = long_lambda_max_upper(S, QuadForms(S), n_ + 2 * m_);
+      }
+      upper = std::max(upper, h);
+      if (!(h < kInf)) upper = kInf;  // also NaN
+    });
+    return upper;
+  }
+
+  // The lower bound: the Rayleigh quotient at one direction for every vertex, the
+  // top eigenvector at the udot box's centre.
+  double lower(const std::vector<double>& ulo, const std::vector<double>& uhi) const {
+    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n_, n_);
+    for (Eigen::Index i = 0; i < n_; ++i)
+      for (Eigen::Index j = 0; j < n_; ++j) {
+        double c = p_.S(i, j).c;
+        for (int k = 0; k < m_; ++k) {
+          const std::size_t q = static_cast<std::size_t>(k);
+          c += p_.dM_du[q](i, j).c * 0.5 * (ulo[q] + uhi[q]);
+        }
+        C(i, j) = c;
+      }
+    const Eigen::VectorXd w = top_eigenvector(0.5 * (C + C.transpose()));
+    double lower = kInf;
+    for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
+      const Mat<LongAffine> S = at(v);
+      const QuadForms Q(S);
+      double l = -kInf, h_unused = kInf;
+      if (Q.finite) Q.rayleigh(w.data(), l, h_unused);
+      lower = std::min(lower, l);
+    });
+    return std::isnan(lower) ? -kInf : lower;
+  }
+
+  // S at the udot point v.
+  Mat<LongAffine> at(const std::vector<double>& v) const {
+    Mat<LongAffine> S = p_.S;
+    for (int j = 0; j < m_; ++j)
+      for (Eigen::Index i = 0; i < S.size(); ++i)
+        S(i) += scaled(p_.dM_du[static_cast<std::size_t>(j)](i), v[static_cast<std::size_t>(j)]);
+    return S;
+  }
+
+ private:
+  // Calls visit at each vertex of [ulo, uhi] (a coordinate with ulo = uhi has one).
+  template <class Visit>
+  void for_each_vertex(const std::vector<double>& ulo, const std::vector<double>& uhi, Visit visit) const {
+    const std::size_t count = std::size_t{1} << m_;
+    std::vector<double> v(static_cast<std::size_t>(m_));
+    for (std::size_t mask = 0; mask < count; ++mask) {
+      bool repeat = false;
+      for (int j = 0; j < m_; ++j) {
+        const std::size_t k = static_cast<std::size_t>(j);
+        const bool top = (mask >> j) & 1;
+        repeat = repeat || (top && ulo[k] == uhi[k]);
+        v[k] = top ? uhi[k] : ulo[k];
+      }
+      if (!repeat) visit(v);
+    }
+  }
+
+  const ResidualParts<LongAffine>& p_;
+  int n_, m_;
+  std::map<std::vector<double>, double> upper_at_;  // the upper bound at a udot point, once computed
+};
+
+bool undecided(double lower, double upper) { return !(upper <= 0) && !(lower > 0); }
+
+// The udot pieces of an undecided box along udot coordinate `axis`, the others
+// kept at their whole range. The upper bound at a fixed udot_axis = t, U(t) (the
+// largest over the other coordinates' vertices), is convex in t up to the
+// direction search's tolerance (a maximum of sums of |affine in t|), so the
+// certified set is an interval: U is evaluated at the quarter points, and from the
+// longest run with U <= 0 each end is bisected kBisections times towards the
+// nearest point with U > 0. Certified at both ends is certified between (S is
+// affine in udot). Then each remaining end piece is tested for the violated
+// verdict, whole, then its outer half, then its outer quarter (the Rayleigh
+// bound is cheap). Pieces are never narrower than min_width. Empty when no piece
+// is decided.
+std::vector<UdotPiece> udot_pieces(UdotVertexBounder& V, const std::vector<double>& ulo,
+                                   const std::vector<double>& uhi, int axis, double min_width,
+                                   const BoxBounds& box) {
+  // Measured on the trained Duffing AS-NDE model: see the README's verifier section.
+  constexpr int kGrid = 2, kBisections = 5;
+  const std::size_t a = static_cast<std::size_t>(axis);
+  const double l = ulo[a], h = uhi[a];
+  auto with = [&](double t0, double t1, std::vector<double>& lo, std::vector<double>& hi) {
+    lo = ulo;
+    hi = uhi;
+    lo[a] = t0;
+    hi[a] = t1;
+  };
+  auto U = [&](double t) {
+    std::vector<double> lo, hi;
+    with(t, t, lo, hi);
+    return V.upper(lo, hi);
+  };
+  auto lower = [&](double t0, double t1) {
+    std::vector<double> lo, hi;
+    with(t0, t1, lo, hi);
+    return V.lower(lo, hi);
+  };
+  auto piece = [&](double t0, double t1, double r_lower, double r_upper) {
+    UdotPiece p{axis, t0, t1, box};
+    p.bounds.r_lower = std::max(r_lower, box.r_lower);
+    p.bounds.r_upper = std::min(r_upper, box.r_upper);
+    return p;
+  };
+  std::vector<UdotPiece> pieces;
+  if (!((h - l) / kGrid > min_width)) return pieces;
+  std::vector<double> t(kGrid + 1), u(kGrid + 1);
+  for (int i = 0; i <= kGrid; ++i) {
+    t[static_cast<std::size_t>(i)] = i == kGrid ? h : l + (h - l) * i / kGrid;
+    u[static_cast<std::size_t>(i)] = U(t[static_cast<std::size_t>(i)]);
+  }
+  int best = -1, best_len = 0;
+  for (int i = 0; i <= kGrid;) {
+    int j = i;
+    while (j <= kGrid && u[static_cast<std::size_t>(j)] <= 0) ++j;
+    if (j - i > best_len) best = i, best_len = j - i;
+    i = j + 1;
+  }
+  // Bisects between a point `bad` with U > 0 and `good` with U <= 0; returns the
+  // good end.
+  auto approach = [&](double bad, double good) {
+    for (int k = 0; k < kBisections && std::fabs(good - bad) > 2 * min_width; ++k) {
+      const double mid = 0.5 * (bad + good);
+      (U(mid) <= 0 ? good : bad) = mid;
+    }
+    return good;
+  };
+  double c0 = h, c1 = h;  // the certified piece [c0, c1], if any
+  if (best >= 0) {
+    const std::size_t i0 = static_cast<std::size_t>(best), i1 = static_cast<std::size_t>(best + best_len - 1);
+    c0 = i0 == 0 ? l : approach(t[i0 - 1], t[i0]);
+    c1 = i1 == kGrid ? h : approach(t[i1 + 1], t[i1]);
+    if (!(c1 > c0)) c0 = c1 = h;  // a single point: no piece
+  }
+  // An end piece [t0, t1] (outer end at `outer`): violated whole, or on its outer
+  // half or quarter; the rest undecided.
+  auto end_piece = [&](double t0, double t1, bool outer_is_lo, std::vector<UdotPiece>& out) {
+    if (!(t1 > t0)) return;
+    for (double frac : {1.0, 0.5, 0.25}) {
+      const double cut = outer_is_lo ? (frac == 1.0 ? t1 : t0 + (t1 - t0) * frac)
+                                     : (frac == 1.0 ? t0 : t1 - (t1 - t0) * frac);
+      if (frac < 1.0 && !((t1 - t0) * frac > min_width)) break;
+      const double v0 = outer_is_lo ? t0 : cut, v1 = outer_is_lo ? cut : t1;
+      const double lw = lower(v0, v1);
+      if (lw > 0) {
+        const double rest_u = box.r_upper;
+        if (outer_is_lo) {
+          out.push_back(piece(v0, v1, lw, rest_u));
+          if (v1 < t1) out.push_back(piece(v1, t1, lower(v1, t1), rest_u));
+        } else {
+          if (v0 > t0) out.push_back(piece(t0, v0, lower(t0, v0), rest_u));
+          out.push_back(piece(v0, v1, lw, rest_u));
+        }
+        return;
+      }
+    }
+    out.push_back(piece(t0, t1, lower(t0, t1), box.r_upper));
+  };
+  if (c1 > c0) {
+    end_piece(l, c0, true, pieces);
+    std::vector<double> lo, hi;
+    with(c0, c1, lo, hi);
+    double pl = 0, pu = 0;
+    V.bounds(lo, hi, pl, pu);  // the vertices c0, c1 are known: U <= 0 there
+    pieces.push_back(piece(c0, c1, pl, pu));
+    end_piece(c1, h, false, pieces);
+  } else {
+    // No certified piece: the ends may be violated.
+    std::vector<UdotPiece> left, right;
+    end_piece(l, 0.5 * (l + h), true, left);
+    end_piece(0.5 * (l + h), h, false, right);
+    for (const std::vector<UdotPiece>* side : {&left, &right})
+      for (const UdotPiece& p : *side) {
+        // Adjacent undecided pieces are one piece (one box to split, not two).
+        if (!pieces.empty() && undecided(p.bounds.r_lower, p.bounds.r_upper) &&
+            undecided(pieces.back().bounds.r_lower, pieces.back().bounds.r_upper)) {
+          pieces.back() = piece(pieces.back().lo, p.hi, lower(pieces.back().lo, p.hi), box.r_upper);
+          continue;
+        }
+        pieces.push_back(p);
+      }
+  }
+  bool any_decided = false;
+  for (const UdotPiece& p : pieces) any_decided = any_decided || !undecided(p.bounds.r_lower, p.bounds.r_upper);
+  if (!any_decided) pieces.clear();
+  return pieces;
+}
+
+}  // namespace
+
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                                 EvalOptions options, Eigen::VectorXd* split_score) {
+                                 EvalOptions options, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
   const int n = model.n, m = model.m, d = n + 2 * m;
   const bool vertices = m > 0 && m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
   EvalOptions without = options;
@@ -509,47 +730,21 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
     long_metric_bounds(model, p, b);
   else
     b = long_affine_box_bounds_from(model, p);
-  std::vector<Mat<LongAffine>> S_at;  // S at each udot vertex (bit j: udot_j at its upper end)
+  std::optional<UdotVertexBounder> V;
+  std::vector<double> ulo, uhi;
   if (vertices) {
-    const std::size_t count = std::size_t{1} << m;
-    for (std::size_t mask = 0; mask < count; ++mask) {
-      Mat<LongAffine> S = p.S;
-      for (int j = 0; j < m; ++j) {
-        const double v = (mask >> j) & 1 ? hi[n + m + j] : lo[n + m + j];
-        for (Eigen::Index i = 0; i < S.size(); ++i) S(i) += scaled(p.dM_du[static_cast<std::size_t>(j)](i), v);
-      }
-      S_at.push_back(std::move(S));
-    }
-    // One direction for every vertex: the top eigenvector at the udot centre.
-    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < n; ++j) {
-        double c = p.S(i, j).c;
-        for (int k = 0; k < m; ++k) c += p.dM_du[static_cast<std::size_t>(k)](i, j).c * 0.5 * (lo[n + m + k] + hi[n + m + k]);
-        C(i, j) = c;
-      }
-    const Eigen::VectorXd w = top_eigenvector(0.5 * (C + C.transpose()));
-    double upper = -kInf, lower = kInf;
-    for (const Mat<LongAffine>& S : S_at) {
-      const QuadForms Q(S);
-      const double h = long_lambda_max_upper(S, Q, d);
-      upper = std::max(upper, h);
-      if (!(h < kInf)) upper = kInf;  // also NaN
-      double l = -kInf, h_unused = kInf;
-      if (Q.finite) Q.rayleigh(w.data(), l, h_unused);
-      lower = std::min(lower, l);
-    }
-    b.r_upper = upper;
-    b.r_lower = std::isnan(lower) ? -kInf : lower;
+    V.emplace(p, n, m);
+    for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
+    V->bounds(ulo, uhi, b.r_lower, b.r_upper);
   }
-  if (split_score) {
-    // width x sensitivity: |coefficient| of each input symbol in S, plus the
-    // nonlinear part (remainder and fresh symbols) shared among the (x, u)
-    // coordinates by relative width (it shrinks when they are split, not when udot
-    // is); for udot_j, |dM/du_j| times its half-width.
-    Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
-    double rem = 0;
-    const Mat<LongAffine>& S = vertices ? S_at.front() : p.S;
+  // width x sensitivity: |coefficient| of each input symbol in S, plus the
+  // nonlinear part (remainder and fresh symbols) shared among the (x, u)
+  // coordinates by relative width (it shrinks when they are split, not when udot
+  // is); for udot_j, |dM/du_j| times its half-width.
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+  double rem = 0;
+  if (split_score || (pieces.out && vertices)) {
+    const Mat<LongAffine> S = vertices ? V->at(ulo) : p.S;
     for (Eigen::Index i = 0; i < n; ++i)
       for (Eigen::Index j = i; j < n; ++j) {
         for (int k = 0; k < n + m; ++k) s[k] += std::fabs(S(i, j).coef(static_cast<std::size_t>(k)));
@@ -562,7 +757,17 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
             s[n + m + k] += (std::fabs(D.c) + D.linear_radius() + D.e) * 0.5 * (hi[n + m + k] - lo[n + m + k]);
           }
       }
-    *split_score = finish_split_score(s, rem, lo, hi, n + m);
+  }
+  if (split_score) *split_score = finish_split_score(s, rem, lo, hi, n + m);
+  if (pieces.out) {
+    pieces.out->clear();
+    if (vertices && undecided(b.r_lower, b.r_upper)) {
+      int axis = 0;  // the udot coordinate S is most sensitive to
+      for (int k = 1; k < m; ++k)
+        if (s[n + m + k] > s[n + m + axis]) axis = k;
+      const double w = pieces.min_width.size() == d ? pieces.min_width[n + m + axis] : 0.0;
+      *pieces.out = udot_pieces(*V, ulo, uhi, axis, w, b);
+    }
   }
   return b;
 }

@@ -88,8 +88,17 @@ BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<Lo
 constexpr int kMaxUdotVertexInputs = 4;
 /// The branch and bound's bounder on long forms, with udot at the vertices; also the
 /// splitter's score per coordinate (width x sensitivity) if asked.
+///
+/// With pieces.out, an undecided box is also cut along one udot coordinate (the
+/// one S is most sensitive to) into consecutive pieces, each with its own bounds
+/// from the same evaluation of the networks: S is affine in udot, so a piece is
+/// bounded at its own vertices, exactly as this function bounds the piece as a
+/// box. Bisection to an eighth of the range where undecided, no piece narrower
+/// than pieces.min_width (per coordinate of z). Left empty when the box is decided
+/// or no piece is.
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                                 EvalOptions options = {}, Eigen::VectorXd* split_score = nullptr);
+                                 EvalOptions options = {}, Eigen::VectorXd* split_score = nullptr,
+                                 UdotPieceRequest pieces = {});
 /// The splitter's score from per-coordinate sensitivities s and the nonlinear
 /// part rem of S: rem is shared among the first nu coordinates (x, u) by their
 /// widths (it shrinks when they are split, not when udot is). Empty when not finite.

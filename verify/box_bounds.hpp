@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "models/checkpoint.hpp"
 #include "models/residual.hpp"
@@ -20,6 +21,19 @@ struct BoxBounds {
   double metric_eig_max_upper = std::numeric_limits<double>::infinity();  ///< lambda_max(M) <= this
   double b_u_upper = std::numeric_limits<double>::infinity();  ///< ||M^{1/2} B||_2 <= this
   double b_w_upper = std::numeric_limits<double>::infinity();  ///< ||M^{1/2} E||_2 <= this
+};
+
+/// A piece of a box: the box with udot coordinate `axis` (0-based among the m
+/// udot coordinates) restricted to [lo, hi], and its bounds.
+struct UdotPiece {
+  int axis = 0;
+  double lo = 0, hi = 0;
+  BoxBounds bounds;
+};
+/// Where a bounder writes udot pieces (affine_bounds.hpp, long_affine_box_bounds).
+struct UdotPieceRequest {
+  std::vector<UdotPiece>* out = nullptr;
+  Eigen::VectorXd min_width;  ///< absolute, per coordinate of z
 };
 
 /// The tightest of two sets of proven bounds over the same box (both hold).

@@ -88,8 +88,16 @@ struct Outcome {
   struct Kid {
     Eigen::VectorXd lo, hi;
     double volume_share;  // of the box's volume
+    BoxBounds bounds;     // proven over the kid (its parent's, or its udot piece's)
   };
   std::vector<Kid> kids;  // the boxes that go to the queue in its place (its halves, or with look-ahead finer)
+  struct Piece {
+    Eigen::VectorXd lo, hi;
+    double volume_share;
+    Verdict verdict;
+    BoxBounds bounds;
+  };
+  std::vector<Piece> decided_pieces;  // udot pieces that are leaves (the undecided ones are among the kids)
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
@@ -331,7 +339,7 @@ void look_ahead_split(const Node& b, int axis, const BoxBounds& bounds, const Ei
       if (a2 >= 0)
         stack.push_back({std::move(half), a2, it.depth + 1, share, g, std::move(sc)});
       else
-        kids.push_back({std::move(half.lo), std::move(half.hi), share});
+        kids.push_back({std::move(half.lo), std::move(half.hi), share, bounds});
     }
   }
 }
@@ -368,7 +376,10 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
     for (long i = 0; i < static_cast<long>(batch.size()); ++i) {
       const Node& b = batch[static_cast<std::size_t>(i)];
       Outcome& o = out[static_cast<std::size_t>(i)];
-      o.b = tightest(bound_box(model, b.lo, b.hi, c.bounder, opts, &o.decided_by, &o.score), b.parent);
+      std::vector<UdotPiece> pieces;
+      UdotPieceRequest request;
+      if (c.udot_pieces) request = {&pieces, c.min_width * (s.res.region.domain.hi - s.res.region.domain.lo)};
+      o.b = tightest(bound_box(model, b.lo, b.hi, c.bounder, opts, &o.decided_by, &o.score, request), b.parent);
       if (o.b.r_upper > 0 && o.b.r_lower <= 0) {
         // A counterexample, proven at one point: the centre as a degenerate box.
         o.centre = 0.5 * (b.lo + b.hi);
@@ -376,7 +387,36 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         o.centre_violates = e.r_lower > 0;
         o.centre_r_lower = e.r_lower;
       }
-      if (!decided(o.b)) {  // also NaN bounds: such a box is split, not kept as a leaf
+      if (!decided(o.b) && !pieces.empty()) {
+        // Decided udot pieces are leaves; the undecided ones are split along (x, u)
+        // (their udot range was just refined as far as this box's forms allow).
+        const Eigen::Index k = model.n + model.m + pieces.front().axis;
+        const double range = b.hi[k] - b.lo[k];
+        for (const UdotPiece& p : pieces) {
+          Node piece = b;
+          piece.lo[k] = p.lo;
+          piece.hi[k] = p.hi;
+          const double share = (p.hi - p.lo) / range;
+          const BoxBounds pb = tightest(p.bounds, b.parent);
+          if (decided(pb)) {
+            o.decided_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, pb});
+            continue;
+          }
+          Eigen::VectorXd sc = o.score;
+          if (sc.size() == b.lo.size()) sc[k] = 0;
+          const int axis = split_axis(piece, s.res.region.domain, sc, c.min_width);
+          if (axis < 0) {
+            o.decided_pieces.push_back({piece.lo, piece.hi, share, Verdict::kUndecided, pb});
+            continue;
+          }
+          std::vector<Outcome::Kid> kids;
+          look_ahead_split(piece, axis, pb, sc, s.res.region.domain, c, evaluator, kids);
+          for (Outcome::Kid& kid : kids) {
+            kid.volume_share *= share;
+            o.kids.push_back(std::move(kid));
+          }
+        }
+      } else if (!decided(o.b)) {  // also NaN bounds: such a box is split, not kept as a leaf
         o.axis = split_axis(b, s.res.region.domain, o.score, c.min_width);
         if (o.axis >= 0) look_ahead_split(b, o.axis, o.b, o.score, s.res.region.domain, c, evaluator, o.kids);
       }
@@ -396,6 +436,20 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       else if (o.b.r_lower > 0)
         v = Verdict::kViolated;
       if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
+      if (v == Verdict::kUndecided && !o.decided_pieces.empty()) {
+        for (const Outcome::Piece& p : o.decided_pieces) {
+          const double vol = p.volume_share * b.volume;
+          res.leaves.push_back({p.lo, p.hi, p.verdict, p.bounds, vol});
+          if (p.verdict == Verdict::kCertified) s.certified += vol;
+          if (p.verdict == Verdict::kViolated) s.violated += vol;
+        }
+        res.decided_by_affine += 1;
+        for (const Outcome::Kid& k : o.kids) {
+          const double vol = k.volume_share * b.volume;
+          s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol / closeness(k.bounds)});
+        }
+        continue;
+      }
       const int axis = v == Verdict::kUndecided ? o.axis : -1;
       if (axis < 0) {
         res.leaves.push_back({b.lo, b.hi, v, o.b, b.volume});
@@ -450,12 +504,13 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
 }  // namespace
 
 BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Bounder bounder,
-                    EvalOptions options, int* decided_by, Eigen::VectorXd* split_score) {
+                    EvalOptions options, int* decided_by, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
   int by = 0;
   BoxBounds b;
   const bool use_affine = bounder != Bounder::kInterval && affine_supported(model);
+  if (pieces.out) pieces.out->clear();
   if (use_affine && carry_fresh_symbols()) {
-    b = long_affine_box_bounds(model, lo, hi, options, split_score);
+    b = long_affine_box_bounds(model, lo, hi, options, split_score, pieces);
     if (decided(b)) by = 1;
   } else if (use_affine) {
     const ResidualParts<Affine> p = affine_residual(model, lo, hi, options);

@@ -96,6 +96,12 @@ struct VerifyConfig {
   /// boxes are bounded changes; every verdict still rests on a box's own bounds.
   /// Default: true (bench_verify measures it).
   bool look_ahead = true;
+  /// udot pieces: an undecided box is also bounded on pieces of its udot range
+  /// from the same evaluation of the networks (S is affine in udot); decided
+  /// pieces become leaves, the undecided ones are split along (x, u). Only with
+  /// the carried affine bounder and m <= 4. Default: true (measured against
+  /// --no-udot-pieces in the README).
+  bool udot_pieces = true;
   /// Write the state to this file every `checkpoint_every` seconds ("" = never).
   std::string state_file;
   double checkpoint_every = 0;
@@ -144,8 +150,10 @@ VerifyResult verify_region(const Model& model, const Box& box, const VerifyConfi
 
 /// The bounds of one box with the chosen bounder; `decided_by` is set to 1 when the
 /// affine bounder decides it, 2 when only the interval bounder does, 0 otherwise.
-/// `split_score` (if given) receives the splitter's score per coordinate.
+/// `split_score` (if given) receives the splitter's score per coordinate; `pieces`
+/// (if asked, and the carried affine bounder runs) the udot pieces of an undecided box.
 BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Bounder bounder,
-                    EvalOptions options, int* decided_by = nullptr, Eigen::VectorXd* split_score = nullptr);
+                    EvalOptions options, int* decided_by = nullptr, Eigen::VectorXd* split_score = nullptr,
+                    UdotPieceRequest pieces = {});
 
 }  // namespace asnde
