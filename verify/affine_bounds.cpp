@@ -519,23 +519,17 @@ class UdotVertexBounder {
   double upper(const std::vector<double>& ulo, const std::vector<double>& uhi) {
     double upper = -kInf;
     for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
-      const auto hit = upper_at_.find(v);
-      double h = 0;
-      if (hit != upper_at_.end()) {
-        h = hit->second;
-      } else {
-        const Mat<LongAffine> S = at(v);
-        h = upper_at_[v] = long_lambda_max_upper(S, QuadForms(S), n_ + 2 * m_);
-      }
-      upper = std::max(upper, h);
-      if (!(h < kInf)) upper = kInf;  // also NaN
+      Vertex& x = vertex(v);
+      if (!x.has_upper) x.upper = long_lambda_max_upper(x.S, x.Q, n_ + 2 * m_), x.has_upper = true;
+      upper = std::max(upper, x.upper);
+      if (!(x.upper < kInf)) upper = kInf;  // also NaN
     });
     return upper;
   }
 
   // The lower bound: the Rayleigh quotient at one direction for every vertex, the
   // top eigenvector at the udot box's centre.
-  double lower(const std::vector<double>& ulo, const std::vector<double>& uhi) const {
+  double lower(const std::vector<double>& ulo, const std::vector<double>& uhi) {
     Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n_, n_);
     for (Eigen::Index i = 0; i < n_; ++i)
       for (Eigen::Index j = 0; j < n_; ++j) {
@@ -549,8 +543,7 @@ class UdotVertexBounder {
     const Eigen::VectorXd w = top_eigenvector(0.5 * (C + C.transpose()));
     double lower = kInf;
     for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
-      const Mat<LongAffine> S = at(v);
-      const QuadForms Q(S);
+      const QuadForms& Q = vertex(v).Q;
       double l = -kInf, h_unused = kInf;
       if (Q.finite) Q.rayleigh(w.data(), l, h_unused);
       lower = std::min(lower, l);
@@ -585,9 +578,23 @@ class UdotVertexBounder {
     }
   }
 
+  // S at a udot point, its quadratic-form layout and (once asked) its upper bound.
+  struct Vertex {
+    explicit Vertex(Mat<LongAffine> s) : S(std::move(s)), Q(S) {}
+    Mat<LongAffine> S;
+    QuadForms Q;
+    double upper = kInf;
+    bool has_upper = false;
+  };
+  Vertex& vertex(const std::vector<double>& v) {
+    auto hit = vertices_.find(v);
+    if (hit == vertices_.end()) hit = vertices_.emplace(v, Vertex(at(v))).first;
+    return hit->second;
+  }
+
   const ResidualParts<LongAffine>& p_;
   int n_, m_;
-  std::map<std::vector<double>, double> upper_at_;  // the upper bound at a udot point, once computed
+  std::map<std::vector<double>, Vertex> vertices_;
 };
 
 bool undecided(double lower, double upper) { return !(upper <= 0) && !(lower > 0); }
