@@ -4,7 +4,7 @@
 # and summary.md, and per checkpoint audit.json and the terminal summary (.log).
 # Budgets, not time limits, so the numbers do not depend on the machine:
 # --quick --no-time-limits --verify-boxes 20000 (40 s to 5 min a checkpoint,
-# about 25 minutes in all on 2 cores). For the figures:
+# about 30 minutes in all on 2 cores). For the figures:
 #   build/asnde-audit report examples/trained/audit/*/audit.json --figures FIGDIR
 # usage: examples/audit_all.sh [ASNDE_AUDIT]
 set -euo pipefail

@@ -603,17 +603,21 @@ bool undecided(double lower, double upper) { return !(upper <= 0) && !(lower > 0
 // kept at their whole range. The upper bound at a fixed udot_axis = t, U(t) (the
 // largest over the other coordinates' vertices), is convex in t up to the
 // direction search's tolerance (a maximum of sums of |affine in t|), so the
-// certified set is an interval: U is evaluated at the quarter points, and from the
-// longest run with U <= 0 each end is bisected kBisections times towards the
-// nearest point with U > 0. Certified at both ends is certified between (S is
-// affine in udot). Then each remaining end piece is tested for the violated
-// verdict, whole, then its outer half, then its outer quarter (the Rayleigh
-// bound is cheap). Pieces are never narrower than min_width. Empty when no piece
-// is decided.
+// certified set is an interval: U is evaluated at the kGrid + 1 points
+// l + i (h - l) / kGrid, and from the longest run with U <= 0 each end is bisected
+// kBisections times towards the nearest point with U > 0. Certified at both ends
+// is certified between (S is affine in udot). Then each remaining end piece is
+// tested for the violated verdict, whole, then its outer half, then its outer
+// quarter (the Rayleigh bound is cheap). Convexity only guides the search: every
+// piece's bounds are the piece's own, as bounding it as a box gives them. Pieces
+// are never narrower than min_width. Empty when no piece is decided (requiring
+// an eighth or a quarter of the range decided decides less).
 std::vector<UdotPiece> udot_pieces(UdotVertexBounder& V, const std::vector<double>& ulo,
                                    const std::vector<double>& uhi, int axis, double min_width,
                                    const BoxBounds& box) {
-  // Measured on the trained Duffing AS-NDE model: see the README's verifier section.
+  // On the trained Duffing AS-NDE tube at 30000 boxes, decided: grid 4 with 3
+  // bisections 81.3%, 4 with 2 80.8%, 8 with 2 81.3%, 2 with 5 81.6%, 2 with 6
+  // 81.8% (fixed bisection to 1/8 of the range: 79.9%; 1/32: 81.8% at 1.8x the time).
   constexpr int kGrid = 2, kBisections = 5;
   const std::size_t a = static_cast<std::size_t>(axis);
   const double l = ulo[a], h = uhi[a];
@@ -669,8 +673,9 @@ std::vector<UdotPiece> udot_pieces(UdotVertexBounder& V, const std::vector<doubl
     c1 = i1 == kGrid ? h : approach(t[i1 + 1], t[i1]);
     if (!(c1 > c0)) c0 = c1 = h;  // a single point: no piece
   }
-  // An end piece [t0, t1] (outer end at `outer`): violated whole, or on its outer
-  // half or quarter; the rest undecided.
+  // An end piece [t0, t1] whose outer end (towards the box's udot bound) is t0
+  // when outer_is_lo, else t1: violated whole, or on its outer half or quarter;
+  // the rest undecided.
   auto end_piece = [&](double t0, double t1, bool outer_is_lo, std::vector<UdotPiece>& out) {
     if (!(t1 > t0)) return;
     for (double frac : {1.0, 0.5, 0.25}) {
