@@ -74,6 +74,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_flag("--no-look-ahead", [a](std::int64_t) { a->config.look_ahead = false; },
                 "bound every box the splitter makes (by default a box whose centre value shows its bounds\n"
                 "cannot exclude 0 is split again first)");
+  sub->add_option("--refine-constants", c.refine_boxes,
+                  "after the search, bound up to N more boxes halving the certified boxes that set the worst\n"
+                  "proven m_lo, m_hi, b_u, b_w (tighter proven ISS constants; verdicts unchanged; default 0)");
   sub->add_flag("--no-udot-pieces", [a](std::int64_t) { a->config.udot_pieces = false; },
                 "bound an undecided box only as a whole (by default it is also bounded on pieces of its udot\n"
                 "range from the same network evaluation, and its decided pieces become leaves)");

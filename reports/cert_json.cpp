@@ -47,6 +47,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"min_width", c.min_width},
                      {"look_ahead", c.look_ahead},
                      {"udot_pieces", c.udot_pieces},
+                     {"refine_constants", c.refine_boxes},
                      {"batch", c.batch},
                      {"threads", res.threads},
                      {"drop_dMdu_udot", c.drop_dMdu_udot},

@@ -5,8 +5,10 @@
 
 #include <random>
 
-#include "tests/random_model.hpp"
 #include <cstdio>
+
+#include "tests/bound_checks.hpp"
+#include "tests/random_model.hpp"
 
 #include "verify/branch_and_bound.hpp"
 #include "verify/region.hpp"
@@ -201,6 +203,51 @@ TEST(Verify, SameResultForOneAndTwoThreads) {
   EXPECT_EQ(a.violated_fraction, b.violated_fraction);
   EXPECT_EQ(a.r_upper_bound, b.r_upper_bound);
   EXPECT_EQ(a.leaves.size(), b.leaves.size());
+}
+
+// --refine-constants: the certified volume is unchanged, every proven constant
+// over the certified set is at least as tight and one is tighter, every refined
+// leaf is certified by its own bounds (so recheck confirms it), and its bounds
+// hold at sampled points.
+TEST(Verify, RefiningTheConstantsTightensThemAndKeepsTheVerdicts) {
+  testing::RandomModelSpec spec;
+  spec.lambda = -4;  // a margin: certified everywhere
+  const Model model = testing::random_model(spec, 12);
+  const Box dom = model.domain.joint();
+  const Box region{dom.center() - 0.3 * dom.width(), dom.center() + 0.3 * dom.width()};
+  VerifyConfig c;
+  c.time_limit = 0;
+  c.threads = 2;
+  const VerifyResult a = verify_region(model, region, c);
+  ASSERT_EQ(a.certified_fraction, 1.0);
+  c.refine_boxes = 400;
+  const VerifyResult b = verify_region(model, region, c);
+  EXPECT_EQ(b.certified_fraction, 1.0);
+  EXPECT_EQ(b.boxes, a.boxes + 400);
+  const BoxBounds &x = a.certified_bounds, &y = b.certified_bounds;
+  EXPECT_GE(y.metric_eig_min_lower, x.metric_eig_min_lower);
+  EXPECT_LE(y.metric_eig_max_upper, x.metric_eig_max_upper);
+  EXPECT_LE(y.b_u_upper, x.b_u_upper);
+  EXPECT_LE(y.b_w_upper, x.b_w_upper);
+  EXPECT_TRUE(y.metric_eig_min_lower > x.metric_eig_min_lower || y.metric_eig_max_upper < x.metric_eig_max_upper ||
+              y.b_u_upper < x.b_u_upper || y.b_w_upper < x.b_w_upper);
+  EXPECT_GT(b.leaves.size(), a.leaves.size());
+  double volume = 0;
+  const ResidualEvaluator eval(model);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> w(0, 1);
+  for (const LeafBox& l : b.leaves) {
+    volume += l.volume;
+    ASSERT_EQ(l.verdict, Verdict::kCertified);
+    EXPECT_LE(bound_box(model, l.lo, l.hi, c.bounder, {}).r_upper, 0);
+    for (int s = 0; s < 3; ++s) {
+      Eigen::VectorXd z(l.lo.size());
+      for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = l.lo[i] + w(rng) * (l.hi[i] - l.lo[i]);
+      const PointDetail d = eval.detail(z.data());
+      testing::expect_bounds_hold_at(d, eval.summarize(d), l.bounds, "refined leaf");
+    }
+  }
+  EXPECT_NEAR(volume, 1.0, 1e-12);
 }
 
 }  // namespace

@@ -22,6 +22,10 @@ check "recheck finds certified boxes" "[ \$(/usr/bin/python3 -c \"import json; p
 "$exe" verify "$demo" --out "$work/folded.json" --fold-fresh-symbols --max-boxes 3000 --time-limit 0 --boxes > /dev/null 2>&1
 "$exe" recheck "$demo" "$work/folded.json" > "$work/folded.txt"
 check "recheck confirms a certificate made with --fold-fresh-symbols (exit 0)" "[ $? -eq 0 ] && grep -q ': confirmed' '$work/folded.txt'"
+"$exe" verify "$demo" --out "$work/refined.json" --refine-constants 600 --max-boxes 3000 --time-limit 0 --boxes > /dev/null 2>&1
+"$exe" recheck "$demo" "$work/refined.json" > "$work/refined.txt"
+check "recheck confirms a certificate made with --refine-constants (exit 0)" "[ $? -eq 0 ] && grep -q ': confirmed' '$work/refined.txt'"
+check "--refine-constants bounds its extra boxes" "/usr/bin/python3 -c \"import json; b = json.load(open('$work/refined.json')); assert b['boxes_bounded'] > 3000 and b['settings']['refine_constants'] == 600, b['boxes_bounded']\""
 
 /usr/bin/python3 - "$work/cert.json" "$work/tampered.json" <<'PY'
 import json, sys

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <queue>
@@ -344,6 +345,90 @@ void look_ahead_split(const Node& b, int axis, const BoxBounds& bounds, const Ei
   }
 }
 
+// How close a certified leaf is to setting one of the worst constants over the
+// certified set (1: it sets it).
+double constant_badness(const BoxBounds& l, const BoxBounds& worst) {
+  auto ratio = [](double a, double b) { return b > 0 && std::isfinite(a) && std::isfinite(b) ? a / b : 1.0; };
+  double bad = ratio(worst.metric_eig_min_lower, l.metric_eig_min_lower);
+  bad = std::max(bad, ratio(l.metric_eig_max_upper, worst.metric_eig_max_upper));
+  if (worst.b_u_upper > 0) bad = std::max(bad, ratio(l.b_u_upper, worst.b_u_upper));
+  if (worst.b_w_upper > 0) bad = std::max(bad, ratio(l.b_w_upper, worst.b_w_upper));
+  return bad;
+}
+
+// The refinement of the proven constants (VerifyConfig::refine_boxes): rounds of
+// up to `batch` certified leaves, the worst first; each is halved along its
+// widest (x, u) axis relative to the domain (M, B and E do not depend on udot)
+// and replaced by its halves when both are certified by their own bounds (so
+// that recheck confirms them). Stops early when out_of_time() says so. Returns
+// the boxes bounded.
+std::size_t refine_certified(const Model& model, std::vector<LeafBox>& leaves, const VerifyConfig& c,
+                             const Box& domain, int threads, const std::function<bool()>& out_of_time) {
+  const EvalOptions opts{c.drop_dMdu_udot};
+  const Eigen::Index nu = model.n + model.m;
+  std::vector<char> fixed(leaves.size(), 0);  // leaves that cannot be refined further
+  std::size_t spent = 0;
+  while (spent + 2 <= c.refine_boxes && !out_of_time()) {
+    BoxBounds worst = empty_accumulator();
+    std::vector<std::pair<double, std::size_t>> order;
+    for (const LeafBox& l : leaves)
+      if (l.verdict == Verdict::kCertified) accumulate(worst, l.bounds);
+    for (std::size_t i = 0; i < leaves.size(); ++i)
+      if (leaves[i].verdict == Verdict::kCertified && !fixed[i])
+        order.emplace_back(constant_badness(leaves[i].bounds, worst), i);
+    if (order.empty()) break;
+    const std::size_t count = std::min({order.size(), c.batch, (c.refine_boxes - spent) / 2});
+    std::partial_sort(order.begin(), order.begin() + static_cast<long>(count), order.end(),
+                      [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+    std::vector<LeafBox> halves(2 * count);
+    std::vector<char> ok(count, 0);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (long q = 0; q < static_cast<long>(count); ++q) {
+      const LeafBox& l = leaves[order[static_cast<std::size_t>(q)].second];
+      int axis = -1;
+      double top = 0;
+      for (Eigen::Index k = 0; k < nu; ++k) {
+        const double W = domain.hi[k] - domain.lo[k];
+        const double w = W > 0 ? (l.hi[k] - l.lo[k]) / W : 0;
+        if (w > c.min_width && w > top) top = w, axis = static_cast<int>(k);
+      }
+      if (axis < 0) continue;
+      const double mid = 0.5 * (l.lo[axis] + l.hi[axis]);
+      bool both = true;
+      for (int side = 0; side < 2; ++side) {
+        LeafBox& h = halves[2 * static_cast<std::size_t>(q) + static_cast<std::size_t>(side)];
+        h = l;
+        (side == 0 ? h.hi : h.lo)[axis] = mid;
+        h.volume = 0.5 * l.volume;
+        const BoxBounds own = bound_box(model, h.lo, h.hi, c.bounder, opts);
+        both = both && own.r_upper <= 0;
+        h.bounds = tightest(own, l.bounds);
+      }
+      ok[static_cast<std::size_t>(q)] = both;
+    }
+    spent += 2 * count;
+    std::vector<LeafBox> next;
+    std::vector<char> next_fixed;
+    std::vector<long> slot(leaves.size(), -1);
+    for (std::size_t q = 0; q < count; ++q) slot[order[q].second] = static_cast<long>(q);
+    for (std::size_t i = 0; i < leaves.size(); ++i) {
+      const long q = slot[i];
+      if (q >= 0 && ok[static_cast<std::size_t>(q)]) {
+        for (int side = 0; side < 2; ++side) {
+          next.push_back(halves[2 * static_cast<std::size_t>(q) + static_cast<std::size_t>(side)]);
+          next_fixed.push_back(0);
+        }
+        continue;
+      }
+      next.push_back(leaves[i]);
+      next_fixed.push_back(fixed[i] || q >= 0);
+    }
+    leaves = std::move(next);
+    fixed = std::move(next_fixed);
+  }
+  return spent;
+}
+
 VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
@@ -486,6 +571,9 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
     leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume});
   }
   res.leaves = std::move(leaves);
+  if (c.refine_boxes > 0)
+    res.boxes += refine_certified(model, res.leaves, c, s.res.region.domain, res.threads,
+                                  [&] { return cfg.time_limit > 0 && elapsed() > cfg.time_limit; });
   res.certified_fraction = res.violated_fraction = res.undecided_fraction = 0;
   res.region_bounds = empty_accumulator();
   res.certified_bounds = empty_accumulator();

@@ -102,6 +102,12 @@ struct VerifyConfig {
   /// the carried affine bounder and m <= 4. Default: true (measured against
   /// --no-udot-pieces in the README).
   bool udot_pieces = true;
+  /// After the search, up to this many boxes are bounded to tighten the proven
+  /// ISS constants: the certified leaves that set (or come closest to) the worst
+  /// m_lo, m_hi, b_u or b_w are halved along their widest (x, u) axis, and the
+  /// halves kept where each is certified by its own bounds. Volumes and verdicts
+  /// do not change. Within the same time limit as the search. Default: 0 (off).
+  std::size_t refine_boxes = 0;
   /// Write the state to this file every `checkpoint_every` seconds ("" = never).
   std::string state_file;
   double checkpoint_every = 0;
