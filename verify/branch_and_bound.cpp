@@ -98,7 +98,7 @@ struct Outcome {
     Verdict verdict;
     BoxBounds bounds;
   };
-  std::vector<Piece> decided_pieces;  // udot pieces that are leaves (the undecided ones are among the kids)
+  std::vector<Piece> leaf_pieces;  // udot pieces that are leaves: decided, or too narrow to split (the rest are among the kids)
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
@@ -484,14 +484,14 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
           const double share = (p.hi - p.lo) / range;
           const BoxBounds pb = tightest(p.bounds, b.parent);
           if (decided(pb)) {
-            o.decided_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, pb});
+            o.leaf_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, pb});
             continue;
           }
           Eigen::VectorXd sc = o.score;
           if (sc.size() == b.lo.size()) sc[k] = 0;
           const int axis = split_axis(piece, s.res.region.domain, sc, c.min_width);
           if (axis < 0) {
-            o.decided_pieces.push_back({piece.lo, piece.hi, share, Verdict::kUndecided, pb});
+            o.leaf_pieces.push_back({piece.lo, piece.hi, share, Verdict::kUndecided, pb});
             continue;
           }
           std::vector<Outcome::Kid> kids;
@@ -521,31 +521,23 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       else if (o.b.r_lower > 0)
         v = Verdict::kViolated;
       if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
-      if (v == Verdict::kUndecided && !o.decided_pieces.empty()) {
-        for (const Outcome::Piece& p : o.decided_pieces) {
-          const double vol = p.volume_share * b.volume;
-          res.leaves.push_back({p.lo, p.hi, p.verdict, p.bounds, vol});
-          if (p.verdict == Verdict::kCertified) s.certified += vol;
-          if (p.verdict == Verdict::kViolated) s.violated += vol;
-        }
+      auto add_leaf = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Verdict verdict,
+                          const BoxBounds& bounds, double vol) {
+        res.leaves.push_back({lo, hi, verdict, bounds, vol});
+        if (verdict == Verdict::kCertified) s.certified += vol;
+        if (verdict == Verdict::kViolated) s.violated += vol;
+      };
+      const bool pieces = v == Verdict::kUndecided && !o.leaf_pieces.empty();
+      if (pieces) {
+        for (const Outcome::Piece& p : o.leaf_pieces) add_leaf(p.lo, p.hi, p.verdict, p.bounds, p.volume_share * b.volume);
         res.decided_by_affine += 1;
-        for (const Outcome::Kid& k : o.kids) {
-          const double vol = k.volume_share * b.volume;
-          s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol / closeness(k.bounds)});
-        }
+      } else if (v != Verdict::kUndecided || o.axis < 0) {
+        add_leaf(b.lo, b.hi, v, o.b, b.volume);
         continue;
       }
-      const int axis = v == Verdict::kUndecided ? o.axis : -1;
-      if (axis < 0) {
-        res.leaves.push_back({b.lo, b.hi, v, o.b, b.volume});
-        if (v == Verdict::kCertified) s.certified += b.volume;
-        if (v == Verdict::kViolated) s.violated += b.volume;
-        continue;
-      }
-      const double urgency_per_volume = 1 / closeness(o.b);
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
-        s.queue.push(Node{k.lo, k.hi, o.b.r_upper, s.next_id++, vol, o.b, vol * urgency_per_volume});
+        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol * (1 / closeness(k.bounds))});
       }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
