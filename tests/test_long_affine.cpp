@@ -84,6 +84,117 @@ TEST(LongAffineScalar, OperationsContainTheirRealResults) {
   }
 }
 
+// x * y on forms over 5 symbols whose sign patterns agree (y = x), are opposite
+// (y = -x), nearly agree, or are independent: the product holds at every vertex
+// of the symbols and remainders and at random points, its remainder is never
+// wider than the radius product it replaced, and where the patterns agree the
+// bilinear part is nearly one-sided (about half as wide).
+template <class Form>
+void check_products_by_polarization(Form (*make)(double, const double*, double)) {
+  constexpr int d = 5;
+  std::mt19937_64 rng(33);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  int narrower = 0;
+  for (int t = 0; t < 400; ++t) {
+    double xa[d], ya[d];
+    for (int k = 0; k < d; ++k) xa[k] = g(rng);
+    const int kind = t % 4;
+    for (int k = 0; k < d; ++k)
+      ya[k] = kind == 0 ? xa[k] : kind == 1 ? -xa[k] : kind == 2 ? xa[k] + 0.2 * g(rng) : g(rng);
+    const double xe = t % 5 == 0 ? 0.0 : 0.1 * std::fabs(g(rng)), ye = kind == 0 ? xe : 0.1 * std::fabs(g(rng));
+    const double xc = 2 * g(rng), yc = kind == 0 ? xc : 2 * g(rng);
+    const Form x = make(xc, xa, xe), y = make(yc, ya, ye);
+    const Form p = x * y;
+    double sx = 0, sy = 0;
+    for (int k = 0; k < d; ++k) sx += std::fabs(xa[k]), sy += std::fabs(ya[k]);
+    const double old = std::fabs(xc) * ye + std::fabs(yc) * xe + (sx + xe) * (sy + ye);
+    EXPECT_LE(p.e, old * (1 + 1e-10)) << "wider than the radius product, case " << t;
+    if (p.e < 0.9 * old) ++narrower;
+    if (kind == 0) {
+      // The two remainders are independent: the bilinear part lies in [-xe^2, (sx + xe)^2].
+      EXPECT_LE(p.e, 2 * std::fabs(xc) * xe + 0.5 * ((sx + xe) * (sx + xe) + xe * xe) * (1 + 1e-10)) << t;
+    }
+    auto holds = [&](const double* eps, double rx, double ry) {
+      double vx = xc + rx * xe, vy = yc + ry * ye, lin = p.c, mag = std::fabs(p.c);
+      for (int k = 0; k < d; ++k) vx += xa[k] * eps[k], vy += ya[k] * eps[k];
+      if (kind == 0) vy = vx;  // the same quantity, the same remainder
+      for (int k = 0; k < d; ++k) lin += p.a[k] * eps[k], mag += std::fabs(p.a[k]);
+      const double v = vx * vy;
+      EXPECT_LE(std::fabs(v - lin), p.e + 1e-13 * (1 + mag + std::fabs(v))) << "case " << t << ": value " << v;
+    };
+    double eps[d];
+    for (int vtx = 0; vtx < (1 << (d + 2)); ++vtx) {
+      for (int k = 0; k < d; ++k) eps[k] = (vtx >> k) & 1 ? 1.0 : -1.0;
+      holds(eps, (vtx >> d) & 1 ? 1.0 : -1.0, (vtx >> (d + 1)) & 1 ? 1.0 : -1.0);
+    }
+    for (int s = 0; s < 100; ++s) {
+      for (double& v : eps) v = w(rng);
+      holds(eps, w(rng), w(rng));
+    }
+  }
+  EXPECT_GT(narrower, 200) << "polarization should narrow most of these products";
+}
+
+TEST(LongAffineScalar, ProductsBoundTheirBilinearPartByPolarization) {
+  check_products_by_polarization<LongAffine>([](double c, const double* a, double e) {
+    LongAffine x(c);
+    x.a.assign(a, a + 5);
+    x.e = e;
+    return x;
+  });
+  check_products_by_polarization<Affine>([](double c, const double* a, double e) {
+    Affine x(c);
+    std::copy(a, a + 5, x.a);
+    x.e = e;
+    return x;
+  });
+}
+
+// A chain of tanh neurons on one input: the tangent of its second layer is the
+// product of a slope and a tangent that both follow the input, whose bilinear
+// part is one-sided and shifts the centre. The tangent's form holds the exact
+// derivative at dense points of the input range (its ends included).
+TEST(LongBounds, ChainTangentsHoldTheDerivativeAtDensePoints) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  for (int t = 0; t < 200; ++t) {
+    Network net;
+    net.inputs = NetworkInputs::kX;
+    net.input_mean = Eigen::VectorXd::Zero(1);
+    net.input_std = Eigen::VectorXd::Ones(1);
+    double w[3], b[3];
+    for (int l = 0; l < 3; ++l) {
+      w[l] = 1.5 * g(rng);
+      b[l] = 0.5 * g(rng);
+      Layer layer;
+      layer.weight = Eigen::MatrixXd::Constant(1, 1, w[l]);
+      layer.bias = Eigen::VectorXd::Constant(1, b[l]);
+      layer.activation = l == 2 ? Activation::kIdentity : Activation::kTanh;
+      net.layers.push_back(layer);
+    }
+    net.output_scale = Eigen::VectorXd::Ones(1);
+    net.output_offset = Eigen::VectorXd::Zero(1);
+    const double lo = g(rng), hi = lo + 0.05 + std::fabs(g(rng));
+    Vec<LongAffine> v(1);
+    v[0] = LongAffine(Affine::symbol(lo, hi, 0));
+    const Mat<LongAffine> dv = Mat<LongAffine>::Identity(1, 1);
+    set_next_long_symbol(1);
+    Vec<LongAffine> y;
+    Mat<LongAffine> dy;
+    net.forward<LongAffine>(v, dv, y, dy);
+    for (int s = 0; s <= 2000; ++s) {
+      const double x = lo + (hi - lo) * s / 2000.0;
+      const double p1 = w[0] * x + b[0], t1 = std::tanh(p1);
+      const double p2 = w[1] * t1 + b[1], t2 = std::tanh(p2);
+      const double deriv = w[2] * (1 - t2 * t2) * w[1] * (1 - t1 * t1) * w[0];
+      const std::vector<double> eps = {(x - v[0].c) / v[0].a[0]};
+      expect_contains(y[0], eps, w[2] * t2 + b[2], "chain value");
+      expect_contains(dy(0, 0), eps, deriv, "chain tangent");
+    }
+  }
+}
+
 class LongBounds : public ::testing::TestWithParam<int> {
  protected:
   void TearDown() override {
@@ -337,7 +448,9 @@ TEST(UdotPieces, PartitionTheRangeHoldAtSamplesAndDecideAgainAsBoxes) {
           const UdotPiece& p = pieces[q];
           EXPECT_EQ(p.axis, axis);
           EXPECT_LT(p.lo, p.hi);
-          if (q > 0) EXPECT_EQ(p.lo, pieces[q - 1].hi);
+          if (q > 0) {
+            EXPECT_EQ(p.lo, pieces[q - 1].hi);
+          }
           Eigen::VectorXd plo = lo, phi = hi;
           plo[k] = p.lo;
           phi[k] = p.hi;

@@ -47,6 +47,57 @@ constexpr double kU = 0x1p-53;
 /// An upper bound of the exact value of a nonnegative bound computed in
 /// round-to-nearest (see the header comment).
 inline double up(double x) { return x * (1.0 + 0x1p-40) + 0x1p-1000; }
+
+/// The bilinear part of a product of two forms,
+///   P = (sum_j x_j eps_j + ex eta) (sum_j y_j eps_j + ey eta'),
+/// lies in [mid - rad, mid + rad] for all eps, eta, eta' in [-1, 1].
+struct Bilinear {
+  double mid = 0, rad = 0;
+};
+
+/// Sums over the coefficients that x and y share, from the caller's loop:
+///   plus = sum_j |a x_j + b y_j|, minus = sum_j |a x_j - b y_j| (rounded to nearest,
+///   any order; coefficients held by one form only count as a |x_j| or b |y_j|);
+///   sx = sum_j |x_j|, sy = sum_j |y_j| (the same, rounded); terms = how many
+///   terms each sum has.
+/// Polarization: for a, b > 0, P = ((aX + bY)^2 - (aX - bY)^2) / (4ab), and
+/// |aX +- bY| <= T+- = (sum_j |a x_j +- b y_j|) + a ex + b ey, so
+/// P lies in [-T-^2, T+^2] / (4ab). With a = |y|_1 + ey and b = |x|_1 + ex (see
+/// bilinear_scales) both ends lie within the usual (|x|_1 + ex)(|y|_1 + ey); the
+/// range is narrower where the two sign patterns differ (both T+- shrink) and
+/// one-sided where they agree (T- small: P is nearly nonnegative), as for the
+/// product of a neuron's slope and a tangent that both follow the same inputs.
+/// Rounding: each computed |fl(fl(a x_j) +- fl(b y_j))| is within
+/// 3u (|a x_j| + |b y_j|) of the exact term, and a computed sum of k
+/// nonnegative terms is within gamma_k of the exact one; the bounds are widened
+/// by both (with 2 gamma_k + 4u for the sums of |x_j| and |y_j| that the first
+/// term uses), then computed in outward-rounded interval arithmetic.
+inline Bilinear bilinear_from_sums(double plus, double minus, double sx, double sy, double ex, double ey, double a,
+                                   double b, std::size_t terms) {
+  Bilinear r;
+  if (!(a > 0) || !(b > 0)) return r;  // one factor has no bilinear part: P = 0
+  const double k = static_cast<double>(terms) + 2;
+  const double g = k * kU / (1 - k * kU);
+  const Interval grow(1.0, 1.0 + 4 * g + 8 * kU);
+  const Interval A(a), B(b);
+  const Interval slack = Interval(4 * kU) * (A * Interval(sx) + B * Interval(sy)) * grow;
+  const Interval tail = A * Interval(ex) + B * Interval(ey);
+  const Interval den = Interval(4.0) * A * B;
+  const double tp = ((Interval(plus) * grow + slack) + tail).hi();
+  const double tm = ((Interval(minus) * grow + slack) + tail).hi();
+  const double hi = (sqr(Interval(tp)) / den).hi();
+  const double lo = -(sqr(Interval(tm)) / den).hi();
+  r.mid = 0.5 * lo + 0.5 * hi;
+  r.rad = std::max((Interval(hi) - Interval(r.mid)).hi(), (Interval(r.mid) - Interval(lo)).hi());
+  return r;
+}
+
+/// The scales a = |y|_1 + ey and b = |x|_1 + ex of bilinear_from_sums (any positive
+/// numbers are sound; these keep its bound within the product of the radii).
+inline void bilinear_scales(double sx, double sy, double ex, double ey, double& a, double& b) {
+  a = sy + ey;
+  b = sx + ex;
+}
 }  // namespace affine_detail
 
 class Affine {
@@ -136,9 +187,22 @@ inline Affine operator*(const Affine& x, const Affine& y) {
     sx += std::fabs(x.a[i]);
     sy += std::fabs(y.a[i]);
   }
+  // The bilinear part (lx + ex)(ly + ey), by polarization (bilinear_from_sums).
+  double pa, pb;
+  affine_detail::bilinear_scales(sx, sy, x.e, y.e, pa, pb);
+  double plus = 0, minus = 0;
+  for (int i = 0; i < kAffineSymbols; ++i) {
+    const double p = pa * x.a[i], q = pb * y.a[i];
+    plus += std::fabs(p + q);
+    minus += std::fabs(p - q);
+  }
+  const affine_detail::Bilinear bl =
+      affine_detail::bilinear_from_sums(plus, minus, sx, sy, x.e, y.e, pa, pb, kAffineSymbols);
+  r.c += bl.mid;
+  acc += std::fabs(r.c) + std::fabs(bl.mid);
   // (x_c + lx + ex)(y_c + ly + ey) - x_c y_c - x_c ly - y_c lx
-  //   = x_c ey + y_c ex + (lx + ex)(ly + ey).
-  const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + (sx + x.e) * (sy + y.e);
+  //   = x_c ey + y_c ex + (lx + ex)(ly + ey), the last in bl.
+  const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + bl.rad;
   r.e = affine_detail::up(rem + kU * acc);
   return r;
 }

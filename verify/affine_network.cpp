@@ -229,7 +229,23 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
     VMap(outO, Do) = sc * CMap(yO, Do);
     acc += product_magnitude(sc, syO);
   }
-  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + (ss + s.e) * (syS + syO + ye);
+  // The bilinear part (ls + es)(ly + ey) by polarization: the slope and the
+  // tangent follow the same inputs, so their sign patterns are far from
+  // independent and the range is much narrower than (|ls| + es)(|ly| + ey).
+  double pa, pb;
+  affine_detail::bilinear_scales(ss, syS + syO, s.e, ye, pa, pb);
+  double plus = 0, minus = 0;
+  for (Eigen::Index j = 1; j <= n; ++j) {
+    const double p = pa * s.a[j], q = pb * yS[j];
+    plus += std::fabs(p + q);
+    minus += std::fabs(p - q);
+  }
+  const double own = pb * syO;
+  const affine_detail::Bilinear bl = affine_detail::bilinear_from_sums(
+      plus + own, minus + own, ss, syS + syO, s.e, ye, pa, pb, static_cast<std::size_t>(n + Do + 2));
+  outS[0] += bl.mid;
+  acc += std::fabs(outS[0]) + std::fabs(bl.mid);
+  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad;
   return up(rem + kU * acc);
 }
 

@@ -47,9 +47,10 @@ class LongAffine {
     return s;
   }
   /// sum_{k >= from} |a_k|.
-  double linear_radius_from(std::size_t from) const {
+  double linear_radius_from(std::size_t from) const { return abs_sum(a, from); }
+  static double abs_sum(const std::vector<double>& v, std::size_t from) {
     double s = 0;
-    for (std::size_t k = from; k < a.size(); ++k) s += std::fabs(a[k]);
+    for (std::size_t k = from; k < v.size(); ++k) s += std::fabs(v[k]);
     return s;
   }
   Interval range() const {
@@ -129,12 +130,27 @@ inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
   const double sx = x.linear_radius(), sy = y.linear_radius();
   for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = y.c * x.a[i];
   for (std::size_t i = 0; i < y.a.size(); ++i) r.a[i] += x.c * y.a[i];
+  // The bilinear part (lx + ex)(ly + ey), by polarization (affine_detail::bilinear_from_sums).
+  double pa, pb;
+  affine_detail::bilinear_scales(sx, sy, x.e, y.e, pa, pb);
+  const std::size_t common = std::min(x.a.size(), y.a.size());
+  double plus = 0, minus = 0;
+  for (std::size_t i = 0; i < common; ++i) {
+    const double p = pa * x.a[i], q = pb * y.a[i];
+    plus += std::fabs(p + q);
+    minus += std::fabs(p - q);
+  }
+  const double tails = pa * LongAffine::abs_sum(x.a, common) + pb * LongAffine::abs_sum(y.a, common);
+  const affine_detail::Bilinear bl =
+      affine_detail::bilinear_from_sums(plus + tails, minus + tails, sx, sy, x.e, y.e, pa, pb, len + 2);
+  r.c += bl.mid;
+  acc += std::fabs(r.c) + std::fabs(bl.mid);
   // |fl(p)| <= (1 + u) |p| for each product; the sums' own rounding is kU |r.a_i|.
   acc += (std::fabs(x.c) * sy + std::fabs(y.c) * sx) * (1.0 + 0x1p-50);
   for (double v : r.a) acc += std::fabs(v);
   // (x_c + lx + ex)(y_c + ly + ey) - x_c y_c - x_c ly - y_c lx
-  //   = x_c ey + y_c ex + (lx + ex)(ly + ey).
-  const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + (sx + x.e) * (sy + y.e);
+  //   = x_c ey + y_c ex + (lx + ex)(ly + ey), the last in bl.
+  const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + bl.rad;
   r.e = affine_detail::up(rem + kU * acc);
   return r;
 }
