@@ -234,12 +234,9 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
   // independent and the range is much narrower than (|ls| + es)(|ly| + ey).
   double pa, pb;
   affine_detail::bilinear_scales(ss, syS + syO, s.e, ye, pa, pb);
-  double plus = 0, minus = 0;
-  for (Eigen::Index j = 1; j <= n; ++j) {
-    const double p = pa * s.a[j], q = pb * yS[j];
-    plus += std::fabs(p + q);
-    minus += std::fabs(p - q);
-  }
+  const auto p = pa * CMap(s.a + 1, n).array();
+  const auto q = pb * CMap(yS + 1, n).array();
+  const double plus = (p + q).abs().sum(), minus = (p - q).abs().sum();  // any order (see bilinear_from_sums)
   const double own = pb * syO;
   const affine_detail::Bilinear bl = affine_detail::bilinear_from_sums(
       plus + own, minus + own, ss, syS + syO, s.e, ye, pa, pb, static_cast<std::size_t>(n + Do + 2));

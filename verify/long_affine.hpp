@@ -40,18 +40,17 @@ class LongAffine {
   /// The short form with the same first kAffineSymbols symbols (the rest folded in).
   explicit LongAffine(const Affine& x) : c(x.c), a(x.a, x.a + kAffineSymbols), e(x.e) {}
 
-  /// sum_k |a_k| (rounded; an upper bound after up()).
-  double linear_radius() const {
-    double s = 0;
-    for (double v : a) s += std::fabs(v);
-    return s;
-  }
+  /// sum_k |a_k|, an upper bound of the exact sum: the sum is computed in any
+  /// order and rounded to nearest, within gamma_{len} of the exact one.
+  double linear_radius() const { return abs_sum(a, 0); }
   /// sum_{k >= from} |a_k|.
   double linear_radius_from(std::size_t from) const { return abs_sum(a, from); }
   static double abs_sum(const std::vector<double>& v, std::size_t from) {
-    double s = 0;
-    for (std::size_t k = from; k < v.size(); ++k) s += std::fabs(v[k]);
-    return s;
+    if (from >= v.size()) return 0.0;
+    const Eigen::Index k = static_cast<Eigen::Index>(v.size() - from);
+    const double s = Eigen::Map<const Eigen::ArrayXd>(v.data() + from, k).abs().sum();
+    // gamma_k <= 2 k u for k u < 1/2; one more ulp for the product's own rounding.
+    return s * (1.0 + 2.0 * static_cast<double>(k + 1) * affine_detail::kU);
   }
   Interval range() const {
     const double R = affine_detail::up(linear_radius() + e);
@@ -134,12 +133,11 @@ inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
   double pa, pb;
   affine_detail::bilinear_scales(sx, sy, x.e, y.e, pa, pb);
   const std::size_t common = std::min(x.a.size(), y.a.size());
-  double plus = 0, minus = 0;
-  for (std::size_t i = 0; i < common; ++i) {
-    const double p = pa * x.a[i], q = pb * y.a[i];
-    plus += std::fabs(p + q);
-    minus += std::fabs(p - q);
-  }
+  using CMap = Eigen::Map<const Eigen::ArrayXd>;
+  const Eigen::Index nc = static_cast<Eigen::Index>(common);
+  const auto p = pa * CMap(x.a.data(), nc);
+  const auto q = pb * CMap(y.a.data(), nc);
+  const double plus = nc > 0 ? (p + q).abs().sum() : 0.0, minus = nc > 0 ? (p - q).abs().sum() : 0.0;
   const double tails = pa * LongAffine::abs_sum(x.a, common) + pb * LongAffine::abs_sum(y.a, common);
   const affine_detail::Bilinear bl =
       affine_detail::bilinear_from_sums(plus + tails, minus + tails, sx, sy, x.e, y.e, pa, pb, len + 2);
