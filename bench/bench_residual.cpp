@@ -20,6 +20,7 @@
 #include "models/vector_math.hpp"
 #include "sampling/point_set.hpp"
 #include "sampling/sampler.hpp"
+#include "bench/bench_main.hpp"
 
 using namespace asnde;
 
@@ -100,7 +101,7 @@ double sample_points_per_s(const Model& model, int threads, std::size_t count) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run_bench(int argc, char** argv) {
   std::size_t points = 1u << 20;
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {

@@ -14,6 +14,7 @@
 #include "sampling/point_set.hpp"
 #include "sampling/sampler.hpp"
 #include "verify/worst_case.hpp"
+#include "bench/bench_main.hpp"
 
 using namespace asnde;
 
@@ -31,7 +32,7 @@ double evals_of(const SearchResult& res) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run_bench(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: bench_search CKPT...\n");
     return 2;

@@ -5,7 +5,8 @@
 // the box's relative half-width, over 200 random boxes each, and the bounder's
 // boxes per second on one thread; then the decided fraction of the region
 // against wall time for the branch and bound (best bounder, all threads), on the
-// domain box and, with --data, on the data's tube. "affine/fresh-all" folds the
+// domain box and, with --data, on the data's tube, and how much of the volume
+// left undecided lies in boxes that hold sampled points of both signs of r. "affine/fresh-all" folds the
 // networks' fresh symbols into remainders at their outputs; "affine/carried" (the
 // verifier's default) carries them through the residual as long forms.
 //
@@ -22,6 +23,7 @@
 #include "sampling/csv.hpp"
 #include "verify/affine_bounds.hpp"
 #include "verify/region.hpp"
+#include "bench/bench_main.hpp"
 
 using namespace asnde;
 
@@ -32,6 +34,47 @@ double now() { return std::chrono::duration<double>(std::chrono::steady_clock::n
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
+}
+
+// How much of the undecided volume no bound could decide: the leaves that hold
+// sampled points with r > 0 and with r <= 0 (64 random points, the centre and
+// the udot vertices at the centre's (x, u)). Those can only be decided by
+// smaller boxes, so the rest is what tighter bounds could still win.
+void undecided_that_straddles(const Model& model, const VerifyResult& res) {
+  const ResidualEvaluator eval(model);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> w(0, 1);
+  double undecided = 0, straddles = 0;
+  std::vector<double> widths;
+  const Box& dom = res.region.domain;
+  const Eigen::Index nu = model.n + model.m;
+  for (const LeafBox& l : res.leaves) {
+    if (l.verdict != Verdict::kUndecided) continue;
+    undecided += l.volume;
+    bool pos = false, neg = false;
+    Eigen::VectorXd z = 0.5 * (l.lo + l.hi);
+    auto look = [&] {
+      const double r = eval.summarize(eval.detail(z.data())).r;
+      (r > 0 ? pos : neg) = true;
+    };
+    look();
+    for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
+      for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? l.hi[nu + j] : l.lo[nu + j];
+      look();
+    }
+    for (int s = 0; s < 64 && !(pos && neg); ++s) {
+      for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = l.lo[k] + w(rng) * (l.hi[k] - l.lo[k]);
+      look();
+    }
+    if (pos && neg) straddles += l.volume;
+    double wmax = 0;
+    for (Eigen::Index k = 0; k < nu; ++k) wmax = std::max(wmax, (l.hi[k] - l.lo[k]) / (dom.hi[k] - dom.lo[k]));
+    widths.push_back(wmax);
+  }
+  std::sort(widths.begin(), widths.end());
+  std::printf("  undecided %.4f%% of the region in %zu boxes (median widest relative (x, u) side %.4g); "
+              "%.4f%% in boxes with sampled r of both signs (no bound decides those)\n",
+              100 * undecided, widths.size(), widths.empty() ? 0.0 : widths[widths.size() / 2], 100 * straddles);
 }
 
 void decided_against_time(const Model& model, const Region& region, double seconds, const char* label,
@@ -63,12 +106,13 @@ void decided_against_time(const Model& model, const Region& region, double secon
               100 * (res.certified_fraction + res.violated_fraction), res.stop_reason.c_str());
   std::printf("  boxes decided by affine %zu, by interval %zu; proven r <= %.6g on the region\n", res.decided_by_affine,
               res.decided_by_interval, res.r_upper_bound);
+  undecided_that_straddles(model, res);
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  if (argc < 2) {
+int run_bench(int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') {
     std::fprintf(stderr, "usage: bench_verify CKPT [--data CSV] [--seconds S]\n");
     return 2;
   }
