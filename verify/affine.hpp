@@ -55,27 +55,37 @@ struct Bilinear {
   double mid = 0, rad = 0;
 };
 
-/// Sums over the coefficients that x and y share, from the caller's loop:
-///   plus = sum_j |a x_j + b y_j|, minus = sum_j |a x_j - b y_j| (rounded to nearest,
-///   any order; coefficients held by one form only count as a |x_j| or b |y_j|);
-///   sx = sum_j |x_j|, sy = sum_j |y_j| (the same, rounded); terms = how many
-///   terms each sum has.
+/// The bilinear part of x * y, for forms whose first n coefficients x[0..n) and
+/// y[0..n) multiply the same symbols; coefficients that only one form has enter
+/// as the sums of their magnitudes, tail_x and tail_y. sx and sy are the sums of
+/// |x_j| and |y_j| over all coefficients, ex and ey the remainders, terms the
+/// number of coefficients summed.
 /// Polarization: for a, b > 0, P = ((aX + bY)^2 - (aX - bY)^2) / (4ab), and
 /// |aX +- bY| <= T+- = (sum_j |a x_j +- b y_j|) + a ex + b ey, so
-/// P lies in [-T-^2, T+^2] / (4ab). With a = |y|_1 + ey and b = |x|_1 + ex (see
-/// bilinear_scales) both ends lie within the usual (|x|_1 + ex)(|y|_1 + ey); the
-/// range is narrower where the two sign patterns differ (both T+- shrink) and
-/// one-sided where they agree (T- small: P is nearly nonnegative), as for the
-/// product of a neuron's slope and a tangent that both follow the same inputs.
+/// P lies in [-T-^2, T+^2] / (4ab). With a = |y|_1 + ey and b = |x|_1 + ex both
+/// ends lie within the usual (|x|_1 + ex)(|y|_1 + ey) (any positive a, b would
+/// be sound); the range is narrower where the two sign patterns differ (both
+/// T+- shrink) and one-sided where they agree (T- small: P is nearly
+/// nonnegative), as for the product of a neuron's slope and a tangent that both
+/// follow the same inputs.
 /// Rounding: each computed |fl(fl(a x_j) +- fl(b y_j))| is within
 /// 3u (|a x_j| + |b y_j|) of the exact term, and a computed sum of k
-/// nonnegative terms is within gamma_k of the exact one; the bounds are widened
-/// by both (with 2 gamma_k + 4u for the sums of |x_j| and |y_j| that the first
-/// term uses), then computed in outward-rounded interval arithmetic.
-inline Bilinear bilinear_from_sums(double plus, double minus, double sx, double sy, double ex, double ey, double a,
-                                   double b, std::size_t terms) {
+/// nonnegative terms (any order) is within gamma_k of the exact one; the bounds
+/// are widened by both (with 2 gamma_k + 4u for the sums of |x_j| and |y_j| that
+/// the first term uses), then computed in outward-rounded interval arithmetic.
+inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, double tail_x, double tail_y,
+                              double sx, double sy, double ex, double ey, std::size_t terms) {
   Bilinear r;
+  const double a = sy + ey, b = sx + ex;
   if (!(a > 0) || !(b > 0)) return r;  // one factor has no bilinear part: P = 0
+  double plus = a * tail_x + b * tail_y, minus = plus;
+  if (n > 0) {
+    using CMap = Eigen::Map<const Eigen::ArrayXd>;
+    const auto p = a * CMap(x, n);
+    const auto q = b * CMap(y, n);
+    plus += (p + q).abs().sum();
+    minus += (p - q).abs().sum();
+  }
   const double k = static_cast<double>(terms) + 2;
   const double g = k * kU / (1 - k * kU);
   const Interval grow(1.0, 1.0 + 4 * g + 8 * kU);
@@ -90,13 +100,6 @@ inline Bilinear bilinear_from_sums(double plus, double minus, double sx, double 
   r.mid = 0.5 * lo + 0.5 * hi;
   r.rad = std::max((Interval(hi) - Interval(r.mid)).hi(), (Interval(r.mid) - Interval(lo)).hi());
   return r;
-}
-
-/// The scales a = |y|_1 + ey and b = |x|_1 + ex of bilinear_from_sums (any positive
-/// numbers are sound; these keep its bound within the product of the radii).
-inline void bilinear_scales(double sx, double sy, double ex, double ey, double& a, double& b) {
-  a = sy + ey;
-  b = sx + ex;
 }
 }  // namespace affine_detail
 
@@ -187,17 +190,9 @@ inline Affine operator*(const Affine& x, const Affine& y) {
     sx += std::fabs(x.a[i]);
     sy += std::fabs(y.a[i]);
   }
-  // The bilinear part (lx + ex)(ly + ey), by polarization (bilinear_from_sums).
-  double pa, pb;
-  affine_detail::bilinear_scales(sx, sy, x.e, y.e, pa, pb);
-  double plus = 0, minus = 0;
-  for (int i = 0; i < kAffineSymbols; ++i) {
-    const double p = pa * x.a[i], q = pb * y.a[i];
-    plus += std::fabs(p + q);
-    minus += std::fabs(p - q);
-  }
+  // The bilinear part (lx + ex)(ly + ey), by polarization.
   const affine_detail::Bilinear bl =
-      affine_detail::bilinear_from_sums(plus, minus, sx, sy, x.e, y.e, pa, pb, kAffineSymbols);
+      affine_detail::bilinear_part(x.a, y.a, kAffineSymbols, 0, 0, sx, sy, x.e, y.e, kAffineSymbols);
   r.c += bl.mid;
   acc += std::fabs(r.c) + std::fabs(bl.mid);
   // (x_c + lx + ex)(y_c + ly + ey) - x_c y_c - x_c ly - y_c lx

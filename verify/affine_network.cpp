@@ -232,14 +232,9 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
   // The bilinear part (ls + es)(ly + ey) by polarization: the slope and the
   // tangent follow the same inputs, so their sign patterns are far from
   // independent and the range is much narrower than (|ls| + es)(|ly| + ey).
-  double pa, pb;
-  affine_detail::bilinear_scales(ss, syS + syO, s.e, ye, pa, pb);
-  const auto p = pa * CMap(s.a + 1, n).array();
-  const auto q = pb * CMap(yS + 1, n).array();
-  const double plus = (p + q).abs().sum(), minus = (p - q).abs().sum();  // any order (see bilinear_from_sums)
-  const double own = pb * syO;
-  const affine_detail::Bilinear bl = affine_detail::bilinear_from_sums(
-      plus + own, minus + own, ss, syS + syO, s.e, ye, pa, pb, static_cast<std::size_t>(n + Do + 2));
+  // The slope has no own-row coefficients: those rows are the tangent's tail.
+  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+      s.a + 1, yS + 1, n, 0, syO, ss, syS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
   outS[0] += bl.mid;
   acc += std::fabs(outS[0]) + std::fabs(bl.mid);
   const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad;

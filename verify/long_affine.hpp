@@ -129,18 +129,11 @@ inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
   const double sx = x.linear_radius(), sy = y.linear_radius();
   for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = y.c * x.a[i];
   for (std::size_t i = 0; i < y.a.size(); ++i) r.a[i] += x.c * y.a[i];
-  // The bilinear part (lx + ex)(ly + ey), by polarization (affine_detail::bilinear_from_sums).
-  double pa, pb;
-  affine_detail::bilinear_scales(sx, sy, x.e, y.e, pa, pb);
+  // The bilinear part (lx + ex)(ly + ey), by polarization (affine_detail::bilinear_part).
   const std::size_t common = std::min(x.a.size(), y.a.size());
-  using CMap = Eigen::Map<const Eigen::ArrayXd>;
-  const Eigen::Index nc = static_cast<Eigen::Index>(common);
-  const auto p = pa * CMap(x.a.data(), nc);
-  const auto q = pb * CMap(y.a.data(), nc);
-  const double plus = nc > 0 ? (p + q).abs().sum() : 0.0, minus = nc > 0 ? (p - q).abs().sum() : 0.0;
-  const double tails = pa * LongAffine::abs_sum(x.a, common) + pb * LongAffine::abs_sum(y.a, common);
-  const affine_detail::Bilinear bl =
-      affine_detail::bilinear_from_sums(plus + tails, minus + tails, sx, sy, x.e, y.e, pa, pb, len + 2);
+  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+      x.a.data(), y.a.data(), static_cast<Eigen::Index>(common), x.linear_radius_from(common),
+      y.linear_radius_from(common), sx, sy, x.e, y.e, len + 2);
   r.c += bl.mid;
   acc += std::fabs(r.c) + std::fabs(bl.mid);
   // |fl(p)| <= (1 + u) |p| for each product; the sums' own rounding is kU |r.a_i|.
