@@ -80,6 +80,10 @@ void add_verify_command(CLI::App& app) {
   sub->add_flag("--no-udot-pieces", [a](std::int64_t) { a->config.udot_pieces = false; },
                 "bound an undecided box only as a whole (by default it is also bounded on pieces of its udot\n"
                 "range from the same network evaluation, and its decided pieces become leaves)");
+  sub->add_flag("--no-parent-forms", [a](std::int64_t) { a->config.parent_forms = false; },
+                "bound the boxes an undecided box is split into only by their own network evaluation (by\n"
+                "default they are first bounded from its forms restricted to them, and those decided so\n"
+                "become leaves)");
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);

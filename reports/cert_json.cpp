@@ -47,6 +47,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"min_width", c.min_width},
                      {"look_ahead", c.look_ahead},
                      {"udot_pieces", c.udot_pieces},
+                     {"parent_forms", c.parent_forms},
                      {"refine_constants", c.refine_boxes},
                      {"batch", c.batch},
                      {"threads", res.threads},
@@ -75,18 +76,21 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
     doc["counterexample"] = nullptr;
   }
   doc["boxes_bounded"] = res.boxes;
+  doc["boxes_bounded_from_parent_forms"] = res.sub_boxes;
   doc["boxes_decided_by"] = {{"affine", res.decided_by_affine}, {"interval", res.decided_by_interval}};
   doc["leaves"] = res.leaves.size();
   doc["stop_reason"] = res.stop_reason;
   doc["wall_time_s"] = res.wall_s;
   if (with_boxes) {
     nlohmann::json boxes = nlohmann::json::array();
-    for (const LeafBox& l : res.leaves)
+    for (const LeafBox& l : res.leaves) {
       boxes.push_back({{"lo", vector_json(l.lo)},
                        {"hi", vector_json(l.hi)},
                        {"verdict", verdict_name(l.verdict)},
                        {"r_lower", bound_or_null(l.bounds.r_lower)},
                        {"r_upper", bound_or_null(l.bounds.r_upper)}});
+      if (l.forms_lo.size() > 0) boxes.back()["forms_box"] = {{"lo", vector_json(l.forms_lo)}, {"hi", vector_json(l.forms_hi)}};
+    }
     doc["boxes"] = boxes;
   }
   return doc;

@@ -482,5 +482,112 @@ TEST(UdotPieces, PartitionTheRangeHoldAtSamplesAndDecideAgainAsBoxes) {
   EXPECT_GE(decided_pieces, 10);
 }
 
+
+// Parent forms. A form restricted to eps_k = mid_k + half_k eta_k (k < d) holds,
+// at every eta in [-1, 1]^d, the value the original form has at that eps.
+TEST(LongAffineScalar, RestrictedFormsHoldTheirValuesOnTheSubCube) {
+  std::mt19937_64 rng(77);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  for (int t = 0; t < 2000; ++t) {
+    LongAffine x((t % 3 ? 1.0 : 1e3) * g(rng));
+    x.a.resize(t % 2 ? 4 : 30);
+    for (double& v : x.a) v = g(rng) * (t % 5 == 0 ? 1e-8 : 1.0);
+    x.e = 0.01 * std::fabs(g(rng));
+    const std::size_t d = 6;
+    std::vector<double> mid(d), half(d);
+    for (std::size_t k = 0; k < d; ++k) {
+      double a = w(rng), b = w(rng);
+      if (a > b) std::swap(a, b);
+      if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
+      if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
+      mid[k] = 0.5 * a + 0.5 * b;
+      half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
+    }
+    const LongAffine r = restricted(x, mid, half);
+    ASSERT_EQ(r.a.size(), x.a.size());
+    for (int s = 0; s < 8; ++s) {
+      std::vector<double> eta(x.a.size()), eps(x.a.size());
+      for (std::size_t k = 0; k < eta.size(); ++k) {
+        eta[k] = s == 0 ? 1.0 : s == 1 ? -1.0 : w(rng);
+        // eps computed in long double, eta exact: the restricted form's claim at eta.
+        eps[k] = k < d ? static_cast<double>(static_cast<long double>(mid[k]) + static_cast<long double>(half[k]) * eta[k])
+                       : eta[k];
+      }
+      long double orig = x.c, rest = r.c, mag = std::fabs(x.c);
+      for (std::size_t k = 0; k < eta.size(); ++k) {
+        const long double ek = k < d ? static_cast<long double>(mid[k]) + static_cast<long double>(half[k]) * eta[k]
+                                     : static_cast<long double>(eta[k]);
+        orig += static_cast<long double>(x.a[k]) * ek;
+        rest += static_cast<long double>(r.a[k]) * eta[k];
+        mag += std::fabs(static_cast<long double>(x.a[k]) * ek);
+      }
+      // Every value of x at eps (its remainder included) lies in r at eta.
+      EXPECT_LE(std::fabs(static_cast<double>(orig - rest)) + x.e, r.e + 1e-15 * static_cast<double>(mag))
+          << "t " << t << " s " << s;
+    }
+  }
+}
+
+// LongBoxForms::sub_box_bounds on random sub-boxes of random boxes, every
+// network-metric kind, lambda shifted so that r is about 0 at the box's centre:
+// the bounds hold at points sampled in the sub-box (its corners among them), on
+// the whole box they are the box's own r bounds or tighter-or-equal where the
+// refinement stopped early only above 0, and some sub-boxes get decided both ways.
+TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
+  int certified = 0, violated = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    Model model = testing::random_model(specs[si], 6100 + static_cast<int>(si));
+    const Box dom = model.domain.joint();
+    const Eigen::Index dim = dom.size();
+    std::mt19937_64 rng(900 + si);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (double frac : {0.005, 0.03, 0.1}) {
+      Eigen::VectorXd c(dim);
+      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+      {
+        const ResidualEvaluator eval(model);
+        const PointSummary ps = eval.summarize(eval.detail(c.data()));
+        model.lambda -= 0.5 * ps.r / ps.metric_eig_max;
+      }
+      const ResidualEvaluator eval(model);
+      const LongBoxForms forms(model, lo, hi);
+      const BoxBounds box = forms.bounds();
+      const BoxBounds whole = forms.sub_box_bounds(lo, hi, box);
+      EXPECT_EQ(whole.r_lower, box.r_lower);
+      if (box.r_upper <= 0) {
+        EXPECT_EQ(whole.r_upper, box.r_upper);
+      }
+      for (int rep = 0; rep < 12; ++rep) {
+        Eigen::VectorXd slo = lo, shi = hi;
+        for (Eigen::Index k = 0; k < dim; ++k) {
+          double a = lo[k] + w(rng) * (hi[k] - lo[k]), b = lo[k] + w(rng) * (hi[k] - lo[k]);
+          if (a > b) std::swap(a, b);
+          if (rep % 4 == 0) a = 0.5 * (lo[k] + hi[k]), b = hi[k];  // a half, on the box's faces
+          if (rep == 5 && k == 0) b = a;                            // flat along x_0
+          slo[k] = a, shi[k] = b;
+        }
+        const BoxBounds sb = forms.sub_box_bounds(slo, shi, box);
+        certified += sb.r_upper <= 0;
+        violated += sb.r_lower > 0;
+        for (int s = 0; s < 20; ++s) {
+          Eigen::VectorXd z(dim);
+          for (Eigen::Index i = 0; i < dim; ++i) {
+            const double t = s < 4 ? ((s >> (i % 2)) & 1) : w(rng);
+            z[i] = slo[i] + t * (shi[i] - slo[i]);
+          }
+          const PointDetail d = eval.detail(z.data());
+          testing::expect_bounds_hold_at(d, eval.summarize(d), sb,
+                                         "spec " + std::to_string(si) + " frac " + std::to_string(frac));
+        }
+      }
+    }
+  }
+  EXPECT_GE(certified, 10);
+  EXPECT_GE(violated, 10);
+}
+
 }  // namespace
 }  // namespace asnde

@@ -10,7 +10,11 @@
 #include "tests/bound_checks.hpp"
 #include "tests/random_model.hpp"
 
+#include <fstream>
+
+#include "reports/cert_json.hpp"
 #include "verify/branch_and_bound.hpp"
+#include "verify/recheck.hpp"
 #include "verify/region.hpp"
 
 namespace asnde {
@@ -248,6 +252,114 @@ TEST(Verify, RefiningTheConstantsTightensThemAndKeepsTheVerdicts) {
     }
   }
   EXPECT_NEAR(volume, 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// Parent forms: the leaves decided by their parent's forms lie in their forms box,
+// hold their verdicts at sampled points, and recheck confirms the certificate.
+TEST(Verify, ParentFormsLeavesHoldTheirVerdictsAndRecheck) {
+  testing::RandomModelSpec spec;
+  spec.lambda = -1;
+  const Model model = testing::random_model(spec, 31);
+  const Box dom = model.domain.joint();
+  const Box region{dom.center() - 0.2 * dom.width(), dom.center() + 0.2 * dom.width()};
+  VerifyConfig c;
+  c.max_boxes = 3000;
+  c.time_limit = 0;
+  c.threads = 2;
+  const VerifyResult r = verify_region(model, region, c);
+  EXPECT_GT(r.sub_boxes, 0u);
+  const ResidualEvaluator eval(model);
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> w(0, 1);
+  int from_forms = 0;
+  for (const LeafBox& l : r.leaves) {
+    if (l.forms_lo.size() == 0) continue;
+    ASSERT_NE(l.verdict, Verdict::kUndecided);
+    ++from_forms;
+    for (Eigen::Index k = 0; k < l.lo.size(); ++k) {
+      EXPECT_LE(l.forms_lo[k], l.lo[k]);
+      EXPECT_GE(l.forms_hi[k], l.hi[k]);
+    }
+    for (int s = 0; s < 5; ++s) {
+      Eigen::VectorXd z(l.lo.size());
+      for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = l.lo[k] + w(rng) * (l.hi[k] - l.lo[k]);
+      const double rr = lambda_max_sym(eval.detail(z.data()).S);
+      if (l.verdict == Verdict::kCertified) {
+        EXPECT_LE(rr, 1e-12);
+      } else {
+        EXPECT_GT(rr, -1e-12);
+      }
+    }
+  }
+  EXPECT_GT(from_forms, 100);
+  const std::string path = ::testing::TempDir() + "parent_forms_cert.json";
+  std::ofstream(path) << cert_json(model, r, true).dump();
+  const RecheckResult ok = recheck_certificate(model, path);
+  EXPECT_TRUE(ok.confirmed);
+  EXPECT_GT(ok.certified_confirmed, 0u);
+  std::remove(path.c_str());
+}
+
+// A box that its parent's forms decide but its own bounds do not (rare: found
+// by search over random models and halves of random boxes) is confirmed by
+// recheck through the recorded forms box, and not without it or with a forms
+// box that does not hold it.
+TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
+  int found = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size() && found < 2; ++si) {
+    const Model model = testing::random_model(specs[si], 7000 + static_cast<int>(si));
+    const Box dom = model.domain.joint();
+    std::mt19937_64 rng(si);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (int rep = 0; rep < 30 && found < 2; ++rep) {
+      const double frac = rep % 3 == 0 ? 0.01 : rep % 3 == 1 ? 0.05 : 0.2;
+      Eigen::VectorXd c(dom.size());
+      for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+      const LongBoxForms forms(model, lo, hi);
+      const BoxBounds box = forms.bounds();
+      for (Eigen::Index k = 0; k < lo.size() && found < 2; ++k)
+        for (int side = 0; side < 2 && found < 2; ++side) {
+          Eigen::VectorXd slo = lo, shi = hi;
+          (side ? slo : shi)[k] = 0.5 * (lo[k] + hi[k]);
+          const BoxBounds sb = forms.sub_box_bounds(slo, shi, box);
+          if (!(sb.r_upper <= 0 || sb.r_lower > 0)) continue;
+          const bool certified = sb.r_upper <= 0;
+          const BoxBounds own = bound_box(model, slo, shi, Bounder::kBest, {});
+          if (certified ? own.r_upper <= 0 : own.r_lower > 0) continue;
+          ++found;
+          auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+          auto recheck = [&](const nlohmann::json& forms_box) {
+            nlohmann::json b = {{"lo", vec(slo)}, {"hi", vec(shi)}, {"verdict", certified ? "certified" : "violated"}};
+            if (!forms_box.is_null()) b["forms_box"] = forms_box;
+            const nlohmann::json doc = {{"format", "asnde-cert/1"},
+                                        {"checkpoint", {{"sha256", model.sha256}}},
+                                        {"boxes", nlohmann::json::array({b})}};
+            const std::string path = ::testing::TempDir() + "forms_box_cert.json";
+            std::ofstream(path) << doc.dump();
+            const RecheckResult r = recheck_certificate(model, path);
+            std::remove(path.c_str());
+            return r.confirmed;
+          };
+          EXPECT_TRUE(recheck({{"lo", vec(lo)}, {"hi", vec(hi)}})) << "spec " << si;
+          EXPECT_FALSE(recheck(nullptr)) << "spec " << si;
+          EXPECT_FALSE(recheck({{"lo", vec(slo)}, {"hi", vec(shi)}})) << "spec " << si;
+          // A forms box that misses a quarter of the box's range on axis k,
+          // on the side of the half: it does not hold the half.
+          Eigen::VectorXd flo = lo, fhi = hi;
+          (side ? fhi : flo)[k] = side ? 0.25 * lo[k] + 0.75 * hi[k] : 0.75 * lo[k] + 0.25 * hi[k];
+          EXPECT_FALSE(recheck({{"lo", vec(flo)}, {"hi", vec(fhi)}})) << "spec " << si;
+        }
+    }
+  }
+  EXPECT_GE(found, 1) << "no box that only its forms box decides: the recheck path is not exercised";
 }
 
 }  // namespace

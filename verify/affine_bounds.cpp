@@ -343,7 +343,7 @@ struct QuadForms {
 // end value. q(w) is the exact maximum over the symbols' cube (range() above),
 // so the only loss against the exact maximum of lambda_max over the set is this
 // tolerance: the symbols' vertex enumeration is not needed.
-double lambda_max_upper_2(const QuadForms& Q) {
+double lambda_max_upper_2(const QuadForms& Q, double stop_above) {
   const double kPi = 3.14159265358979311600;  // fl(pi) < pi: the arcs end at -w_0 exactly
   const int kStart = 16, kMaxEvals = 320;
   const double L = Q.norm_bound;
@@ -386,7 +386,9 @@ double lambda_max_upper_2(const QuadForms& Q) {
     // Within 0.01% of the bound, and 0.1% of the forms' own spread (so the
     // refinement never dominates the overestimate on small boxes).
     const double tol = std::max(std::min(1e-4 * std::fabs(best), 1e-3 * Q.spread), 1e-9 * L);
-    if (!std::isfinite(top.ub) || top.ub - best <= tol || evals >= kMaxEvals) return top.ub;
+    // Every arc's bound is at least its ends' values: once one exceeds stop_above,
+    // so does the result.
+    if (!std::isfinite(top.ub) || top.ub - best <= tol || evals >= kMaxEvals || best > stop_above) return top.ub;
     arcs.pop();
     const double mid = 0.5 * (top.a + top.b);
     const double qm = q_at(mid);
@@ -428,10 +430,13 @@ Mat<Affine> folded(const Mat<LongAffine>& S, int d) {
 
 namespace {
 // The upper bound of lambda_max over the set of S, whose quadratic-form layout Q is.
-double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols) {
+// With a finite stop_above the bound is only refined while it could still come
+// out at or below stop_above (for n = 2).
+double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols,
+                             double stop_above = kInf) {
   if (!Q.finite) return kInf;
   if (S.rows() == 1) return S(0, 0).range().hi();
-  if (S.rows() == 2) return lambda_max_upper_2(Q);
+  if (S.rows() == 2) return lambda_max_upper_2(Q, stop_above);
   double lo_unused = 0, upper = kInf;
   affine_lambda_max_bounds(folded(S, short_symbols), lo_unused, upper);
   return upper;
@@ -507,7 +512,10 @@ namespace {
 // point is kept, so sub-boxes that share vertices pay for each vertex once.
 class UdotVertexBounder {
  public:
-  UdotVertexBounder(const ResidualParts<LongAffine>& p, int n, int m) : p_(p), n_(n), m_(m) {}
+  // With a finite stop_above, an upper bound is refined only while it could still
+  // come out at or below stop_above.
+  UdotVertexBounder(const ResidualParts<LongAffine>& p, int n, int m, double stop_above = kInf)
+      : p_(p), n_(n), m_(m), stop_above_(stop_above) {}
 
   // r_lower and r_upper over the (x, u) box times the udot box [ulo, uhi].
   void bounds(const std::vector<double>& ulo, const std::vector<double>& uhi, double& lower, double& upper) {
@@ -520,7 +528,7 @@ class UdotVertexBounder {
     double upper = -kInf;
     for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
       Vertex& x = vertex(v);
-      if (!x.has_upper) x.upper = long_lambda_max_upper(x.S, x.Q, n_ + 2 * m_), x.has_upper = true;
+      if (!x.has_upper) x.upper = long_lambda_max_upper(x.S, x.Q, n_ + 2 * m_, stop_above_), x.has_upper = true;
       upper = std::max(upper, x.upper);
       if (!(x.upper < kInf)) upper = kInf;  // also NaN
     });
@@ -594,6 +602,7 @@ class UdotVertexBounder {
 
   const ResidualParts<LongAffine>& p_;
   int n_, m_;
+  double stop_above_;
   std::map<std::vector<double>, Vertex> vertices_;
 };
 
@@ -730,24 +739,34 @@ std::vector<UdotPiece> udot_pieces(UdotVertexBounder& V, const std::vector<doubl
 
 }  // namespace
 
-BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                                 EvalOptions options, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
+namespace {
+
+bool udot_at_vertices(const Model& model, const EvalOptions& options) {
+  return model.m > 0 && model.m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
+}
+
+// r's bounds over the box [lo, hi] from forms p that hold on it (S, and with
+// udot at the vertices S without its dM/du udot term and dM/du), into b; the
+// splitter's score and the udot pieces if asked.
+// With decide_only the upper bound is refined only while it could still certify,
+// and not computed when the lower bound proves a violation (b's r_upper is kept).
+void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool vertices, const Eigen::VectorXd& lo,
+              const Eigen::VectorXd& hi, BoxBounds& b, Eigen::VectorXd* split_score, const UdotPieceRequest& pieces,
+              bool decide_only = false, Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr) {
   const int n = model.n, m = model.m, d = n + 2 * m;
-  const bool vertices = m > 0 && m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
-  EvalOptions without = options;
-  if (vertices) without.drop_dMdu_udot = true;
-  const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi, without);
-  BoxBounds b;
-  if (vertices)
-    long_metric_bounds(model, p, b);
-  else
-    b = long_affine_box_bounds_from(model, p);
   std::optional<UdotVertexBounder> V;
   std::vector<double> ulo, uhi;
   if (vertices) {
-    V.emplace(p, n, m);
+    V.emplace(p, n, m, decide_only ? 0.0 : kInf);
     for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
-    V->bounds(ulo, uhi, b.r_lower, b.r_upper);
+    if (decide_only) {
+      b.r_lower = V->lower(ulo, uhi);
+      if (!(b.r_lower > 0)) b.r_upper = V->upper(ulo, uhi);
+    } else {
+      V->bounds(ulo, uhi, b.r_lower, b.r_upper);
+    }
+  } else {
+    long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
   }
   // width x sensitivity: |coefficient| of each input symbol in S, plus the
   // nonlinear part (remainder and fresh symbols) shared among the (x, u)
@@ -755,7 +774,7 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
   // is); for udot_j, |dM/du_j| times its half-width.
   Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
   double rem = 0;
-  if (split_score || (pieces.out && vertices)) {
+  if (split_score || linear || (pieces.out && vertices)) {
     const Mat<LongAffine> S = vertices ? V->at(ulo) : p.S;
     for (Eigen::Index i = 0; i < n; ++i)
       for (Eigen::Index j = i; j < n; ++j) {
@@ -770,6 +789,7 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
           }
       }
   }
+  if (linear) *linear = s, *nonlinear = rem;
   if (split_score) *split_score = finish_split_score(s, rem, lo, hi, n + m);
   if (pieces.out) {
     pieces.out->clear();
@@ -781,7 +801,82 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
       *pieces.out = udot_pieces(*V, ulo, uhi, axis, w, b);
     }
   }
+}
+
+}  // namespace
+
+LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half) {
+  LongAffine r = x;
+  // Each product and sum errs by at most u times its computed magnitude (plus
+  // underflow, which up() covers); a coefficient's error multiplies |eta_k| <= 1.
+  double acc = 0;
+  bool changed = false;
+  const std::size_t d = std::min(mid.size(), x.a.size());
+  for (std::size_t k = 0; k < d; ++k) {
+    if (x.a[k] == 0 || (mid[k] == 0 && half[k] == 1)) continue;
+    const double t = x.a[k] * mid[k];
+    r.c += t;
+    r.a[k] = x.a[k] * half[k];
+    acc += std::fabs(t) + std::fabs(r.c) + std::fabs(r.a[k]);
+    changed = true;
+  }
+  if (changed) r.e = up(x.e + kU * acc);
+  return r;
+}
+
+LongBoxForms::LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                           EvalOptions options)
+    : model_(model), lo_(lo), hi_(hi), vertices_(udot_at_vertices(model, options)) {
+  EvalOptions without = options;
+  if (vertices_) without.drop_dMdu_udot = true;
+  p_ = long_affine_residual(model, lo, hi, without);
+}
+
+BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
+  BoxBounds b;
+  long_metric_bounds(model_, p_, b);
+  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces);
   return b;
+}
+
+BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                       const BoxBounds& inherited, Eigen::VectorXd* linear, double* nonlinear,
+                                       UdotPieceRequest pieces) const {
+  const int n = model_.n, m = model_.m, d = n + 2 * m;
+  // Symbol k is x_k = c_k + r_k eps_k with [c_k - r_k, c_k + r_k] containing
+  // [lo_k, hi_k] of the box (Affine::symbol); the sub-box's [l_k, h_k] lies in
+  // c_k + r_k [alpha, beta] for alpha <= (l_k - c_k) / r_k and beta >= (h_k - c_k) / r_k
+  // (outward, clamped to [-1, 1]), and [alpha, beta] in [mid - half, mid + half].
+  std::vector<double> mid(static_cast<std::size_t>(d), 0.0), half(static_cast<std::size_t>(d), 1.0);
+  for (int k = 0; k < d; ++k) {
+    if (!(lo_[k] <= lo[k] && hi[k] <= hi_[k]))
+      throw InternalError("LongBoxForms::sub_box_bounds: the sub-box is not inside the box");
+    if (lo[k] == lo_[k] && hi[k] == hi_[k]) continue;
+    const Affine s = Affine::symbol(lo_[k], hi_[k], k);
+    const double r = s.a[k];
+    if (!(r > 0)) continue;  // a point: no symbol
+    const double alpha = std::max(-1.0, ((Interval(lo[k]) - Interval(s.c)) / Interval(r)).lo());
+    const double beta = std::min(1.0, ((Interval(hi[k]) - Interval(s.c)) / Interval(r)).hi());
+    const std::size_t q = static_cast<std::size_t>(k);
+    mid[q] = 0.5 * alpha + 0.5 * beta;
+    half[q] = std::max((Interval(beta) - Interval(mid[q])).hi(), (Interval(mid[q]) - Interval(alpha)).hi());
+  }
+  ResidualParts<LongAffine> sub;
+  sub.S = p_.S;
+  for (Eigen::Index i = 0; i < sub.S.size(); ++i) sub.S(i) = restricted(p_.S(i), mid, half);
+  if (vertices_) {
+    sub.dM_du = p_.dM_du;
+    for (Mat<LongAffine>& D : sub.dM_du)
+      for (Eigen::Index i = 0; i < D.size(); ++i) D(i) = restricted(D(i), mid, half);
+  }
+  BoxBounds b = inherited;
+  r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);
+  return b;
+}
+
+BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                 EvalOptions options, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
+  return LongBoxForms(model, lo, hi, options).bounds(split_score, pieces);
 }
 
 Eigen::VectorXd finish_split_score(Eigen::VectorXd s, double rem, const Eigen::VectorXd& lo,

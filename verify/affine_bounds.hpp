@@ -29,6 +29,7 @@
 #include "models/residual.hpp"
 #include "verify/affine.hpp"
 #include "verify/box_bounds.hpp"
+#include "verify/long_affine.hpp"
 
 namespace asnde {
 
@@ -70,7 +71,7 @@ BoxBounds affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const
 /// The same from the residual's forms.
 BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>& parts);
 
-class LongAffine;
+
 /// The residual's long forms over the box [lo, hi] (fresh symbols carried).
 ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo,
                                                const Eigen::VectorXd& hi, EvalOptions options = {});
@@ -99,6 +100,43 @@ constexpr int kMaxUdotVertexInputs = 4;
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                  EvalOptions options = {}, Eigen::VectorXd* split_score = nullptr,
                                  UdotPieceRequest pieces = {});
+/// The carried affine bounder's forms over one box [lo, hi]: S, or, with udot at
+/// the vertices, S without its dM/du udot term and dM/du, with the metric's. From
+/// one evaluation of the networks they bound the box and, restricted, any sub-box
+/// of it: the box's input symbol eps_k, restricted to the sub-interval that holds
+/// the sub-box's coordinate k, is eps_k = mid + half eta with eta in [-1, 1], so a
+/// form's coefficient a_k becomes a_k half and its centre gains a_k mid (rounding
+/// to its remainder). The fresh symbols and remainders keep their whole-box size,
+/// so a sub-box's bounds from these forms are looser than its own evaluation
+/// would give by about the nonlinear part, and they cost no network evaluation.
+class LongBoxForms {
+ public:
+  LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {});
+  /// The bounds over the box (what long_affine_box_bounds returns).
+  BoxBounds bounds(Eigen::VectorXd* split_score = nullptr, UdotPieceRequest pieces = {}) const;
+  /// r's bounds over the sub-box [lo, hi] from the forms restricted to it; the
+  /// metric's and the gains' bounds are `inherited`'s (the box's hold on it).
+  /// The upper bound is refined only while it could still certify, and not
+  /// computed where the lower bound proves a violation (inherited's kept). If
+  /// asked, `linear` receives S's sensitivity per coordinate (the magnitudes of
+  /// its coefficients of the input symbols over the sub-box, summed over the
+  /// entries) and `nonlinear` the part that restricting does not shrink (the
+  /// fresh symbols' and the remainders' magnitudes).
+  BoxBounds sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const BoxBounds& inherited,
+                           Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
+                           UdotPieceRequest pieces = {}) const;
+  const Eigen::VectorXd& lo() const { return lo_; }
+  const Eigen::VectorXd& hi() const { return hi_; }
+
+ private:
+  const Model& model_;
+  Eigen::VectorXd lo_, hi_;
+  bool vertices_;
+  ResidualParts<LongAffine> p_;
+};
+/// x with the symbols k < mid.size() restricted: eps_k = mid_k + half_k eta_k.
+LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half);
+
 /// The splitter's score from per-coordinate sensitivities s and the nonlinear
 /// part rem of S: rem is shared among the first nu coordinates (x, u) by their
 /// widths (it shrinks when they are split, not when udot is). Empty when not finite.

@@ -97,8 +97,10 @@ struct Outcome {
     double volume_share;
     Verdict verdict;
     BoxBounds bounds;
+    bool from_forms = false;  // decided by the box's forms restricted to it
   };
   std::vector<Piece> leaf_pieces;  // udot pieces that are leaves: decided, or too narrow to split (the rest are among the kids)
+  std::size_t sub_boxes = 0;  // kids bounded from the box's forms
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
@@ -183,12 +185,15 @@ void write_state(const State& s, const Model& model, const std::string& path) {
   j["next_id"] = s.next_id;
   j["boxes"] = s.res.boxes;
   j["decided_by"] = {s.res.decided_by_affine, s.res.decided_by_interval};
+  j["sub_boxes"] = s.res.sub_boxes;
   j["counterexample"] = s.res.have_counterexample
                             ? nlohmann::json{{"z", vec(s.res.counterexample)}, {"r", num(s.res.counterexample_r_lower)}}
                             : nlohmann::json(nullptr);
   nlohmann::json leaves = nlohmann::json::array();
-  for (const LeafBox& l : s.res.leaves)
+  for (const LeafBox& l : s.res.leaves) {
     leaves.push_back({vec(l.lo), vec(l.hi), static_cast<int>(l.verdict), bounds_json(l.bounds), num(l.volume)});
+    if (l.forms_lo.size() > 0) leaves.back().push_back({vec(l.forms_lo), vec(l.forms_hi)});
+  }
   j["leaves"] = leaves;
   auto q = s.queue;  // a copy, drained in order
   nlohmann::json nodes = nlohmann::json::array();
@@ -247,13 +252,15 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
     s.res.boxes = j["boxes"].get<std::size_t>();
     s.res.decided_by_affine = j["decided_by"][0].get<std::size_t>();
     s.res.decided_by_interval = j["decided_by"][1].get<std::size_t>();
+    s.res.sub_boxes = j.value("sub_boxes", std::size_t{0});
     if (!j["counterexample"].is_null()) {
       s.res.have_counterexample = true;
       s.res.counterexample = vec(j["counterexample"]["z"]);
       s.res.counterexample_r_lower = num(j["counterexample"]["r"]);
     }
     for (const auto& l : j["leaves"]) {
-      s.res.leaves.push_back({vec(l[0]), vec(l[1]), static_cast<Verdict>(l[2].get<int>()), bounds_from(l[3]), num(l[4])});
+      s.res.leaves.push_back({vec(l[0]), vec(l[1]), static_cast<Verdict>(l[2].get<int>()), bounds_from(l[3]), num(l[4]), {}, {}});
+      if (l.size() > 5) s.res.leaves.back().forms_lo = vec(l[5][0]), s.res.leaves.back().forms_hi = vec(l[5][1]);
       const LeafBox& leaf = s.res.leaves.back();
       if (leaf.verdict == Verdict::kCertified) s.certified += leaf.volume;
       if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
@@ -398,6 +405,7 @@ std::size_t refine_certified(const Model& model, std::vector<LeafBox>& leaves, c
       for (int side = 0; side < 2; ++side) {
         LeafBox& h = halves[2 * static_cast<std::size_t>(q) + static_cast<std::size_t>(side)];
         h = l;
+        h.forms_lo.resize(0), h.forms_hi.resize(0);  // kept only where certified by its own bounds
         (side == 0 ? h.hi : h.lo)[axis] = mid;
         h.volume = 0.5 * l.volume;
         const BoxBounds own = bound_box(model, h.lo, h.hi, c.bounder, opts);
@@ -464,7 +472,10 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       std::vector<UdotPiece> pieces;
       UdotPieceRequest request;
       if (c.udot_pieces) request = {&pieces, c.min_width * (s.res.region.domain.hi - s.res.region.domain.lo)};
-      o.b = tightest(bound_box(model, b.lo, b.hi, c.bounder, opts, &o.decided_by, &o.score, request), b.parent);
+      std::optional<LongBoxForms> forms;
+      o.b = tightest(bound_box(model, b.lo, b.hi, c.bounder, opts, &o.decided_by, &o.score, request,
+                               c.parent_forms ? &forms : nullptr),
+                     b.parent);
       if (o.b.r_upper > 0 && o.b.r_lower <= 0) {
         // A counterexample, proven at one point: the centre as a degenerate box.
         o.centre = 0.5 * (b.lo + b.hi);
@@ -505,8 +516,30 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         o.axis = split_axis(b, s.res.region.domain, o.score, c.min_width);
         if (o.axis >= 0) look_ahead_split(b, o.axis, o.b, o.score, s.res.region.domain, c, evaluator, o.kids);
       }
+      if (forms && !decided(o.b)) {
+        // Parent forms: each kid bounded from this box's forms restricted to it.
+        // On the trained Duffing AS-NDE tube (2 threads, 60 s): 7.47% left
+        // undecided against 7.86% without; splitting an undecided kid again from
+        // the same forms (while their linear part exceeds the nonlinear part, up
+        // to 4 or 8 levels) left more undecided at 40000 boxes (9.49%, 9.41%
+        // against 8.69%), the budget going to more and smaller queued boxes.
+        std::vector<Outcome::Kid> kept;
+        for (Outcome::Kid& kid : o.kids) {
+          const BoxBounds kb = tightest(forms->sub_box_bounds(kid.lo, kid.hi, kid.bounds), kid.bounds);
+          ++o.sub_boxes;
+          if (decided(kb)) {
+            o.leaf_pieces.push_back({std::move(kid.lo), std::move(kid.hi), kid.volume_share,
+                                     kb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, kb, true});
+            continue;
+          }
+          kid.bounds = kb;
+          kept.push_back(std::move(kid));
+        }
+        o.kids = std::move(kept);
+      }
     }
     res.boxes += batch.size();
+    for (const Outcome& o : out) res.sub_boxes += o.sub_boxes;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       const Node& b = batch[i];
       const Outcome& o = out[i];
@@ -522,14 +555,16 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         v = Verdict::kViolated;
       if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
       auto add_leaf = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Verdict verdict,
-                          const BoxBounds& bounds, double vol) {
-        res.leaves.push_back({lo, hi, verdict, bounds, vol});
+                          const BoxBounds& bounds, double vol, bool from_forms = false) {
+        res.leaves.push_back({lo, hi, verdict, bounds, vol, {}, {}});
+        if (from_forms) res.leaves.back().forms_lo = b.lo, res.leaves.back().forms_hi = b.hi;
         if (verdict == Verdict::kCertified) s.certified += vol;
         if (verdict == Verdict::kViolated) s.violated += vol;
       };
       const bool pieces = v == Verdict::kUndecided && !o.leaf_pieces.empty();
       if (pieces) {
-        for (const Outcome::Piece& p : o.leaf_pieces) add_leaf(p.lo, p.hi, p.verdict, p.bounds, p.volume_share * b.volume);
+        for (const Outcome::Piece& p : o.leaf_pieces)
+          add_leaf(p.lo, p.hi, p.verdict, p.bounds, p.volume_share * b.volume, p.from_forms);
         res.decided_by_affine += 1;
       } else if (v != Verdict::kUndecided || o.axis < 0) {
         add_leaf(b.lo, b.hi, v, o.b, b.volume);
@@ -560,7 +595,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   std::vector<LeafBox> leaves = res.leaves;
   for (auto q = s.queue; !q.empty(); q.pop()) {
     const Node& b = q.top();
-    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume});
+    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume, {}, {}});
   }
   res.leaves = std::move(leaves);
   if (c.refine_boxes > 0)
@@ -584,13 +619,17 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
 }  // namespace
 
 BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Bounder bounder,
-                    EvalOptions options, int* decided_by, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
+                    EvalOptions options, int* decided_by, Eigen::VectorXd* split_score, UdotPieceRequest pieces,
+                    std::optional<LongBoxForms>* forms) {
   int by = 0;
   BoxBounds b;
   const bool use_affine = bounder != Bounder::kInterval && affine_supported(model);
   if (pieces.out) pieces.out->clear();
   if (use_affine && carry_fresh_symbols()) {
-    b = long_affine_box_bounds(model, lo, hi, options, split_score, pieces);
+    std::optional<LongBoxForms> own;
+    std::optional<LongBoxForms>& F = forms ? *forms : own;
+    F.emplace(model, lo, hi, options);
+    b = F->bounds(split_score, pieces);
     if (decided(b)) by = 1;
   } else if (use_affine) {
     const ResidualParts<Affine> p = affine_residual(model, lo, hi, options);

@@ -35,6 +35,7 @@
 
 #include "models/checkpoint.hpp"
 #include "models/residual.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/box_bounds.hpp"
 
 namespace asnde {
@@ -102,6 +103,13 @@ struct VerifyConfig {
   /// the carried affine bounder and m <= 4. Default: true (measured against
   /// --no-udot-pieces in the README).
   bool udot_pieces = true;
+  /// Parent forms: the boxes an undecided box is split into are first bounded
+  /// from its own forms restricted to them (LongBoxForms::sub_box_bounds, no
+  /// network evaluation); those decided so become leaves that record the box
+  /// whose forms decided them, the rest are queued with these bounds. Only with
+  /// the carried affine bounder. Default: true (measured against
+  /// --no-parent-forms in the README).
+  bool parent_forms = true;
   /// After the search, up to this many boxes are bounded to tighten the proven
   /// ISS constants: the certified leaves that set (or come closest to) the worst
   /// m_lo, m_hi, b_u or b_w are halved along their widest (x, u) axis, and the
@@ -123,6 +131,9 @@ struct LeafBox {
   Verdict verdict = Verdict::kUndecided;
   BoxBounds bounds;   ///< the box's own, or its parent's for a box never bounded
   double volume = 0;  ///< fraction of the region's volume
+  /// When the bounds come from the forms of a box that contains this one
+  /// (VerifyConfig::parent_forms), that box; empty when they are the box's own.
+  Eigen::VectorXd forms_lo, forms_hi;
 };
 
 struct VerifyResult {
@@ -139,6 +150,7 @@ struct VerifyResult {
   BoxBounds certified_bounds;
   std::size_t boxes = 0;              ///< boxes bounded
   std::size_t decided_by_affine = 0, decided_by_interval = 0;
+  std::size_t sub_boxes = 0;          ///< boxes bounded from their parent's forms (not in `boxes`)
   std::string stop_reason;            ///< "complete", "max_boxes", "time_limit"
   std::vector<LeafBox> leaves;
   double wall_s = 0;
@@ -160,6 +172,6 @@ VerifyResult verify_region(const Model& model, const Box& box, const VerifyConfi
 /// (if asked, and the carried affine bounder runs) the udot pieces of an undecided box.
 BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Bounder bounder,
                     EvalOptions options, int* decided_by = nullptr, Eigen::VectorXd* split_score = nullptr,
-                    UdotPieceRequest pieces = {});
+                    UdotPieceRequest pieces = {}, std::optional<LongBoxForms>* forms = nullptr);
 
 }  // namespace asnde

@@ -61,6 +61,7 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
   const std::size_t N = boxes.size();
   std::vector<Eigen::VectorXd> lo(N), hi(N);
   std::vector<int> claim(N);  // 0 undecided, 1 certified, 2 violated
+  std::vector<Eigen::VectorXd> forms_lo(N), forms_hi(N);  // the box whose forms decided it, if any
   for (std::size_t i = 0; i < N; ++i) {
     const std::string where = "/boxes/" + std::to_string(i);
     const nlohmann::json& b = boxes[i];
@@ -75,6 +76,14 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
     for (int k = 0; k < dim; ++k)
       if (!(lo[i][k] <= hi[i][k]))
         throw InputError(file, where, "a box with lo > hi on coordinate " + std::to_string(k), "");
+    if (b.contains("forms_box")) {
+      const nlohmann::json& f = b["forms_box"];
+      if (!f.is_object())
+        throw InputError(file, where + "/forms_box", "expected an object with lo, hi",
+                         "give a certificate written by `asnde-audit verify --boxes`");
+      forms_lo[i] = read_vector(f.value("lo", nlohmann::json()), file, where + "/forms_box/lo", dim);
+      forms_hi[i] = read_vector(f.value("hi", nlohmann::json()), file, where + "/forms_box/hi", dim);
+    }
   }
   r.boxes = N;
 
@@ -128,6 +137,18 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
     const bool confirmed = claim[k] == 1 ? bounds[k].r_upper <= 0 : bounds[k].r_lower > 0;
     if (!confirmed && affine_supported(model))
       bounds[k] = tightest(bounds[k], affine_box_bounds(model, lo[k], hi[k], opts));
+    // A box decided by the forms of a box that contains it (parent forms): those
+    // forms, restricted to it. Sound for any box inside the domain that holds it.
+    const bool again = claim[k] == 1 ? bounds[k].r_upper <= 0 : bounds[k].r_lower > 0;
+    if (!again && forms_lo[k].size() == dim && affine_supported(model)) {
+      bool holds = true;
+      for (int q = 0; q < dim; ++q)
+        holds = holds && dom.lo[q] <= forms_lo[k][q] && forms_lo[k][q] <= lo[k][q] && hi[k][q] <= forms_hi[k][q] &&
+                forms_hi[k][q] <= dom.hi[q];
+      if (holds)
+        bounds[k] = tightest(bounds[k], LongBoxForms(model, forms_lo[k], forms_hi[k], opts)
+                                            .sub_box_bounds(lo[k], hi[k], BoxBounds{}));
+    }
   }
   double dom_vol = 1;
   for (int k = 0; k < dim; ++k) dom_vol *= dom.hi[k] - dom.lo[k];

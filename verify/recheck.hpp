@@ -1,9 +1,12 @@
 #pragma once
 // Independent re-verification of a certificate written by `verify --boxes`: every
 // box claimed certified or violated is bounded again from scratch (both
-// bounders), every box must lie inside the checkpoint's domain, and no two boxes
-// may overlap (so the volumes add up). Nothing from the run that made the
-// certificate is trusted but the box coordinates.
+// bounders; a box with a `forms_box` that holds it also from that box's forms
+// restricted to it, since its parent's forms may decide it where its own do
+// not), every box must lie inside the checkpoint's domain, and no two boxes may
+// overlap (so the volumes add up). Nothing from the run that made the
+// certificate is trusted but the box coordinates (and forms boxes, which are
+// only used after checking that they hold the box).
 #include <nlohmann/json.hpp>
 
 #include <string>
