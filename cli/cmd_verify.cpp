@@ -84,6 +84,9 @@ void add_verify_command(CLI::App& app) {
                 "bound the boxes an undecided box is split into only by their own network evaluation (by\n"
                 "default they are first bounded from its forms restricted to them, and those decided so\n"
                 "become leaves)");
+  sub->add_flag("--no-cuts", [a](std::int64_t) { a->config.cuts = false; },
+                "give undecided boxes no cuts (by default each is also bounded on the two sides of a plane\n"
+                "across the surface r = 0, and the parts proven there count as certified and violated)");
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);

@@ -48,6 +48,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"look_ahead", c.look_ahead},
                      {"udot_pieces", c.udot_pieces},
                      {"parent_forms", c.parent_forms},
+                     {"cuts", c.cuts},
                      {"refine_constants", c.refine_boxes},
                      {"batch", c.batch},
                      {"threads", res.threads},
@@ -61,6 +62,8 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;
+  doc["cut_certified_fraction"] = res.cut_certified_fraction;
+  doc["cut_violated_fraction"] = res.cut_violated_fraction;
   doc["r_upper_bound"] = bound_or_null(res.r_upper_bound);
   const BoxBounds& rb = res.region_bounds;
   doc["metric_eig_min_lower"] = bound_or_null(rb.metric_eig_min_lower);
@@ -90,6 +93,15 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                        {"r_lower", bound_or_null(l.bounds.r_lower)},
                        {"r_upper", bound_or_null(l.bounds.r_upper)}});
       if (l.forms_lo.size() > 0) boxes.back()["forms_box"] = {{"lo", vector_json(l.forms_lo)}, {"hi", vector_json(l.forms_hi)}};
+      if (l.cut && (l.cut_certified > 0 || l.cut_violated > 0)) {
+        const FormsCut& k = *l.cut;
+        boxes.back()["cut"] = {{"forms_box", {{"lo", vector_json(k.forms_lo)}, {"hi", vector_json(k.forms_hi)}}},
+                               {"normal", k.h},
+                               {"certified_below", bound_or_null(k.certified_below)},
+                               {"violated_above", bound_or_null(k.violated_above)},
+                               {"certified_share", l.cut_certified},
+                               {"violated_share", l.cut_violated}};
+      }
     }
     doc["boxes"] = boxes;
   }

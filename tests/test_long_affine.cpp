@@ -589,5 +589,115 @@ TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
   EXPECT_GE(violated, 10);
 }
 
+
+// The share of the unit cube below a plane: exact cases, and never above a
+// dense grid count (nor far below it).
+TEST(Cuts, HalfspaceFractionIsTheCubesShareBelowThePlane) {
+  EXPECT_NEAR(halfspace_fraction({1.0, 1.0}, 1.0), 0.5, 1e-8);
+  EXPECT_NEAR(halfspace_fraction({1.0, 1.0, 1.0}, 1.0), 1.0 / 6, 1e-8);
+  EXPECT_NEAR(halfspace_fraction({-2.0, 0.0, 1.0}, -1.0), 0.25, 1e-8);  // -2y0 + y2 <= -1
+  EXPECT_EQ(halfspace_fraction({1.0, 2.0}, -0.1), 0.0);
+  EXPECT_EQ(halfspace_fraction({1.0, 2.0}, 3.0), 1.0);
+  EXPECT_LE(halfspace_fraction({1.0, 1e-5}, 0.5), 0.5);  // the tiny coefficient at its worst
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(0, 1);
+  const int G = 40;
+  for (int t = 0; t < 200; ++t) {
+    const std::size_t d = 1 + t % 3;
+    std::vector<double> a(d);
+    double sum = 0;
+    for (double& v : a) v = g(rng), sum += std::fabs(v);
+    const double b = (2 * w(rng) - 1) * sum;
+    // Grid cells entirely below the plane (a lower count) and touching it (an upper count).
+    long below = 0, touching = 0, cells = 1;
+    for (std::size_t k = 0; k < d; ++k) cells *= G;
+    for (long c = 0; c < cells; ++c) {
+      double lo = 0, hi = 0;
+      long q = c;
+      for (std::size_t k = 0; k < d; ++k) {
+        const double y0 = static_cast<double>(q % G) / G, y1 = static_cast<double>(q % G + 1) / G;
+        q /= G;
+        lo += std::min(a[k] * y0, a[k] * y1);
+        hi += std::max(a[k] * y0, a[k] * y1);
+      }
+      below += hi <= b;
+      touching += lo <= b;
+    }
+    const double f = halfspace_fraction(a, b);
+    EXPECT_GE(f, static_cast<double>(below) / cells - 1e-12) << "t " << t;
+    EXPECT_LE(f, static_cast<double>(touching) / cells + 1e-12) << "t " << t;
+  }
+}
+
+// LongBoxForms::cut on random boxes of random models (n = 2, every network and
+// metric kind), lambda shifted so that r changes sign in the box: at points
+// sampled in the box, every point in the certified part has r <= 0 and every
+// point in the violated part r > 0; confirms() proves the cut again and not a
+// raised threshold; the shares of the box are those of the sampled points.
+TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
+  int cuts = 0, certified_points = 0, violated_points = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    Model model = testing::random_model(specs[si], 8100 + static_cast<int>(si));
+    if (model.n != 2) continue;
+    const Box dom = model.domain.joint();
+    const Eigen::Index dim = dom.size();
+    const int nu = model.n + model.m;
+    std::mt19937_64 rng(40 + si);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (double frac : {0.003, 0.01, 0.03}) {
+      Eigen::VectorXd c(dim);
+      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+      {
+        const ResidualEvaluator eval(model);
+        const PointSummary ps = eval.summarize(eval.detail(c.data()));
+        model.lambda -= ps.r / (2 * ps.metric_eig_max);
+      }
+      const ResidualEvaluator eval(model);
+      const LongBoxForms forms(model, lo, hi);
+      const BoxBounds box = forms.bounds();
+      if (box.r_upper <= 0 || box.r_lower > 0) continue;  // cuts are for undecided boxes
+      const FormsCut cut = forms.cut();
+      if (!cut.any()) continue;
+      ++cuts;
+      EXPECT_TRUE(forms.confirms(cut));
+      FormsCut raised = cut;
+      if (raised.certified_below > -1e300) raised.certified_below = 2.5;  // the whole box, which is undecided
+      else raised.violated_above = -2.5;
+      EXPECT_FALSE(forms.confirms(raised));
+      double cs = 0, vs = 0;
+      cut_shares(cut, lo, hi, cs, vs);
+      int in_c = 0, in_v = 0;
+      const int N = 400;
+      for (int s = 0; s < N; ++s) {
+        Eigen::VectorXd z(dim);
+        for (Eigen::Index i = 0; i < dim; ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
+        if (s % 4 == 0) z[nu] = w(rng) < 0.5 ? lo[nu] : hi[nu];  // udot at its ends too
+        double he = 0;
+        for (int k = 0; k < nu; ++k) {
+          const Affine sym = Affine::symbol(lo[k], hi[k], k);
+          if (sym.a[k] > 0) he += cut.h[static_cast<std::size_t>(k)] * (z[k] - sym.c) / sym.a[k];
+        }
+        const double r = eval.summarize(eval.detail(z.data())).r;
+        if (he <= cut.certified_below) {
+          ++in_c, ++certified_points;
+          EXPECT_LE(r, 1e-12) << "spec " << si << ": r > 0 in the certified part";
+        }
+        if (he >= cut.violated_above) {
+          ++in_v, ++violated_points;
+          EXPECT_GT(r, -1e-12) << "spec " << si << ": r <= 0 in the violated part";
+        }
+      }
+      EXPECT_NEAR(cs, static_cast<double>(in_c) / N, 0.1) << "spec " << si;
+      EXPECT_NEAR(vs, static_cast<double>(in_v) / N, 0.1) << "spec " << si;
+    }
+  }
+  EXPECT_GE(cuts, 10);
+  EXPECT_GE(certified_points, 100);
+  EXPECT_GE(violated_points, 100);
+}
+
 }  // namespace
 }  // namespace asnde

@@ -362,5 +362,55 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
   EXPECT_GE(found, 1) << "no box that only its forms box decides: the recheck path is not exercised";
 }
 
+
+// Cuts: undecided leaves' cut parts count as certified and violated volume (the
+// fractions still add up to 1), recheck proves them again, and rejects a cut
+// whose threshold or claimed share was raised.
+TEST(Verify, CutPartsCountAndRecheck) {
+  testing::RandomModelSpec spec;
+  spec.lambda = -1;
+  const Model model = testing::random_model(spec, 31);
+  ASSERT_EQ(model.n, 2);
+  const Box dom = model.domain.joint();
+  const Box region{dom.center() - 0.2 * dom.width(), dom.center() + 0.2 * dom.width()};
+  VerifyConfig c;
+  c.max_boxes = 3000;
+  c.time_limit = 0;
+  c.threads = 2;
+  const VerifyResult r = verify_region(model, region, c);
+  EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
+  EXPECT_GT(r.cut_certified_fraction, 0);
+  EXPECT_GT(r.cut_violated_fraction, 0);
+  c.cuts = false;
+  const VerifyResult without = verify_region(model, region, c);
+  EXPECT_NEAR(r.certified_fraction - r.cut_certified_fraction, without.certified_fraction, 1e-12);
+  const std::string path = ::testing::TempDir() + "cuts_cert.json";
+  nlohmann::json doc = cert_json(model, r, true);
+  std::ofstream(path) << doc.dump();
+  const RecheckResult ok = recheck_certificate(model, path);
+  EXPECT_TRUE(ok.confirmed);
+  EXPECT_GT(ok.cuts_claimed, 10u);
+  EXPECT_EQ(ok.cuts_confirmed, ok.cuts_claimed);
+  std::size_t first = 0;
+  while (first < doc["boxes"].size() && !doc["boxes"][first].contains("cut")) ++first;
+  ASSERT_LT(first, doc["boxes"].size());
+  for (int tamper = 0; tamper < 2; ++tamper) {
+    nlohmann::json bad = doc;
+    nlohmann::json& cut = bad["boxes"][first]["cut"];
+    if (tamper == 0) {
+      cut["certified_share"] = cut["certified_share"].get<double>() + 0.1;
+    } else if (cut["certified_below"].is_number()) {
+      cut["certified_below"] = 2.5;  // the whole box, which is undecided
+    } else {
+      cut["violated_above"] = -2.5;
+    }
+    std::ofstream(path) << bad.dump();
+    const RecheckResult no = recheck_certificate(model, path);
+    EXPECT_FALSE(no.confirmed) << "tamper " << tamper;
+    EXPECT_EQ(no.cuts_confirmed + 1, no.cuts_claimed) << "tamper " << tamper;
+  }
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace asnde

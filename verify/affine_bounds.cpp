@@ -289,6 +289,30 @@ struct QuadForms {
     }
   }
 
+  // A cut: the set restricted to eps with sum_{k < h.size()} h_k eps_k <= tau.
+  std::vector<double> cut_h;
+  double cut_tau = 0;
+
+  // max over eps in the cube with h . eps <= tau of t . eps (first h.size()
+  // coordinates), bounded above by weak duality: for mu >= 0,
+  // t . eps = (t - mu h) . eps + mu h . eps <= sum_k |t_k - mu h_k| + mu tau;
+  // the least over mu in {0} and the breakpoints t_k / h_k > 0 (outward).
+  double cut_max(const double* t) const {
+    const std::size_t d = cut_h.size();
+    auto value = [&](double mu) {
+      Interval v = Interval(mu) * Interval(cut_tau);
+      for (std::size_t k = 0; k < d; ++k) v += abs(Interval(t[k]) - Interval(mu) * Interval(cut_h[k]));
+      return v.hi();
+    };
+    double best = value(0.0);
+    for (std::size_t k = 0; k < d; ++k)
+      if (cut_h[k] != 0) {
+        const double mu = t[k] / cut_h[k];
+        if (mu > 0) best = std::min(best, value(mu));
+      }
+    return best;
+  }
+
   // Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
   // remainders exactly; rounding bounded, see below).
   void range(const double* w, double& lo, double& hi) const {
@@ -310,8 +334,21 @@ struct QuadForms {
     // errs by u |alpha_p|, each t_k by gamma_P sum_p |alpha_p| |a_pk|, and the sum of
     // the K magnitudes by a factor 1 + gamma_K; so the exact value is below
     // (s + (u + gamma_P) sum_p |alpha_p| A_p)(1 + gamma_K), A_p >= sum_k |a_pk|.
-    const double s = K > 0 ? (coef * alpha).cwiseAbs().sum() : 0.0;
     const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
+    if (!cut_h.empty() && K >= static_cast<Eigen::Index>(cut_h.size())) {
+      const Eigen::Index d = static_cast<Eigen::Index>(cut_h.size());
+      const Eigen::VectorXd t = coef * alpha;
+      const double fresh = t.tail(K - d).cwiseAbs().sum();
+      const Eigen::VectorXd neg = -t.head(d);
+      // The errors of the t_k (as above) add to either side.
+      const double err = up((fresh * gk + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
+      const Interval up_part = Interval(cut_max(t.data())) + Interval(fresh) + Interval(err) + Interval(er.hi());
+      const Interval lo_part = Interval(cut_max(neg.data())) + Interval(fresh) + Interval(err) + Interval(er.hi());
+      hi = (qc + up_part).hi();
+      lo = (qc - lo_part).lo();
+      return;
+    }
+    const double s = K > 0 ? (coef * alpha).cwiseAbs().sum() : 0.0;
     const double lin = up((s + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
     const Interval extra = Interval(lin) + Interval(er.hi());
     hi = (qc + extra).hi();
@@ -586,6 +623,19 @@ class UdotVertexBounder {
     }
   }
 
+  // The quadratic-form layouts and S at the vertices of [ulo, uhi] (for cuts).
+ public:
+  std::vector<std::pair<const Mat<LongAffine>*, QuadForms*>> layouts(const std::vector<double>& ulo,
+                                                                     const std::vector<double>& uhi) {
+    std::vector<std::pair<const Mat<LongAffine>*, QuadForms*>> out;
+    for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
+      Vertex& x = vertex(v);
+      out.emplace_back(&x.S, &x.Q);
+    });
+    return out;
+  }
+
+ private:
   // S at a udot point, its quadratic-form layout and (once asked) its upper bound.
   struct Vertex {
     explicit Vertex(Mat<LongAffine> s) : S(std::move(s)), Q(S) {}
@@ -607,6 +657,7 @@ class UdotVertexBounder {
 };
 
 bool undecided(double lower, double upper) { return !(upper <= 0) && !(lower > 0); }
+
 
 // The udot pieces of an undecided box along udot coordinate `axis`, the others
 // kept at their whole range. The upper bound at a fixed udot_axis = t, U(t) (the
@@ -872,6 +923,238 @@ BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::V
   BoxBounds b = inherited;
   r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);
   return b;
+}
+
+
+// ---------------------------------------------------------------------------
+// Cuts: a half-space of the box's (x, u) symbols on which the forms decide.
+
+double halfspace_fraction(const std::vector<double>& a_in, double b) {
+  // a . y <= b over y in [0, 1]^d. A negative a_k: y_k -> 1 - y_k. A coefficient
+  // below 1e-3 of the largest is taken at its worst (b -= |a_k|), which only
+  // shrinks the set, and keeps the formula's cancellation small.
+  std::vector<double> a;
+  double amax = 0;
+  for (double v : a_in) amax = std::max(amax, std::fabs(v));
+  for (double v : a_in) {
+    if (v < 0) b -= v;
+    const double m = std::fabs(v);
+    if (m == 0) continue;
+    if (m < 1e-3 * amax) b -= m;
+    else a.push_back(m);
+  }
+  const std::size_t d = a.size();
+  if (!std::isfinite(b)) return b > 0 ? 1.0 : 0.0;
+  if (d == 0) return b >= 0 ? 1.0 : 0.0;
+  double total = 0;
+  for (double v : a) total += v;
+  if (b <= 0) return 0.0;
+  if (b >= total) return 1.0;
+  // vol = sum over subsets J of (-1)^|J| max(0, b - sum_J a)^d / (d! prod a).
+  double sum = 0, denom = 1;
+  for (std::size_t k = 0; k < d; ++k) denom *= static_cast<double>(k + 1) * a[k];
+  for (std::size_t mask = 0; mask < (std::size_t{1} << d); ++mask) {
+    double t = b;
+    int bits = 0;
+    for (std::size_t k = 0; k < d; ++k)
+      if ((mask >> k) & 1) t -= a[k], ++bits;
+    if (t > 0) sum += (bits % 2 ? -1.0 : 1.0) * std::pow(t, static_cast<double>(d));
+  }
+  return std::clamp(sum / denom * (1 - 1e-9), 0.0, 1.0);
+}
+
+namespace {
+
+// The layouts (one per udot vertex, or S's alone) a cut is bounded over, and
+// the Rayleigh direction w.
+struct CutLayouts {
+  std::vector<std::pair<const Mat<LongAffine>*, QuadForms*>> at;
+  Eigen::VectorXd w;
+};
+
+}  // namespace
+
+namespace {
+// Upper bound of lambda_max over the part h . eps <= tau of the set, for every
+// layout (n = 2); refined only while it could still come out <= 0.
+double cut_upper(CutLayouts& L, const std::vector<double>& h, double tau) {
+  double u = -kInf;
+  for (auto& [S, Q] : L.at) {
+    Q->cut_h = h;
+    Q->cut_tau = tau;
+    const double v = lambda_max_upper_2(*Q, 0.0);
+    Q->cut_h.clear();
+    u = std::max(u, v);
+    if (!(u <= 0)) return kInf;
+  }
+  return u;
+}
+// Lower bound of lambda_max over the part h . eps >= tau: the Rayleigh quotient
+// at w, at its least over that part, for every layout.
+double cut_lower(CutLayouts& L, const std::vector<double>& h, double tau) {
+  std::vector<double> nh(h.size());
+  for (std::size_t k = 0; k < h.size(); ++k) nh[k] = -h[k];
+  double l = kInf;
+  for (auto& [S, Q] : L.at) {
+    Q->cut_h = nh;
+    Q->cut_tau = -tau;  // -h . eps <= -tau
+    double lw = -kInf, hw = kInf;
+    if (Q->finite) Q->rayleigh(L.w.data(), lw, hw);
+    Q->cut_h.clear();
+    l = std::min(l, lw);
+    if (!(l > 0)) return -kInf;
+  }
+  return l;
+}
+}  // namespace
+
+// The cut is for n = 2 (the direction search takes the half-space; for other n
+// no cut is made). With udot at the vertices, the parts hold for every udot of
+// the box's range (each vertex's layout is bounded over the part).
+template <class WithLayouts>
+static FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                         WithLayouts with_layouts) {
+  FormsCut cut;
+  const int n = model.n, nu = model.n + model.m;
+  if (n != 2) return cut;
+  CutLayouts L;
+  with_layouts(L);
+  if (L.at.empty()) return cut;
+  for (auto& [S, Q] : L.at)
+    if (!Q->finite) return cut;
+  // The normal: the Rayleigh quotient's coefficients of the (x, u) symbols at w,
+  // summed over the layouts (the direction in which r grows).
+  std::vector<double> h(static_cast<std::size_t>(nu), 0.0);
+  for (auto& [S, Q] : L.at)
+    for (int k = 0; k < nu; ++k) {
+      double t = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) t += L.w[i] * L.w[j] * (*S)(i, j).coef(static_cast<std::size_t>(k));
+      h[static_cast<std::size_t>(k)] += t;
+    }
+  double h1 = 0;
+  for (double v : h) h1 += std::fabs(v);
+  if (!(h1 > 0) || !std::isfinite(h1)) return cut;
+  // Scaled so that h . eps ranges over [-1, 1] on the cube (exact: a power of 2).
+  const double scale = std::ldexp(1.0, -std::ilogb(h1));
+  for (double& v : h) v *= scale;
+  cut.h = h;
+  cut.forms_lo = lo;
+  cut.forms_hi = hi;
+  // Certified part: the largest tau found with the bound <= 0, by bisection from
+  // a quarter of the range (less is not worth the bounds).
+  // Four steps: on the trained Duffing tube at 60 s, 6.77% left undecided,
+  // against 6.85% with six and 6.96% with three (7.37% without cuts).
+  constexpr int kSteps = 4;
+  const double hs = h1 * scale;  // in [1, 2)
+  {
+    double good = -hs + 0.25 * hs, bad = hs;
+    if (cut_upper(L, h, good) <= 0) {
+      for (int it = 0; it < kSteps; ++it) {
+        const double mid = 0.5 * (good + bad);
+        (cut_upper(L, h, mid) <= 0 ? good : bad) = mid;
+      }
+      cut.certified_below = good;
+    }
+  }
+  {
+    double good = hs - 0.25 * hs, bad = -hs;
+    if (cut_lower(L, h, good) > 0) {
+      for (int it = 0; it < kSteps; ++it) {
+        const double mid = 0.5 * (good + bad);
+        (cut_lower(L, h, mid) > 0 ? good : bad) = mid;
+      }
+      cut.violated_above = good;
+    }
+  }
+  return cut;
+}
+
+namespace {
+template <class F>
+void with_forms_layouts(const Model& model, const ResidualParts<LongAffine>& p, bool vertices,
+                        const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, F f) {
+  const int n = model.n, m = model.m;
+  if (vertices) {
+    UdotVertexBounder V(p, n, m);
+    std::vector<double> ulo, uhi;
+    for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
+    f([&](CutLayouts& L) {
+      L.at = V.layouts(ulo, uhi);
+      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) {
+          double c = p.S(i, j).c;
+          for (int k = 0; k < m; ++k)
+            c += p.dM_du[static_cast<std::size_t>(k)](i, j).c * 0.5 * (ulo[static_cast<std::size_t>(k)] + uhi[static_cast<std::size_t>(k)]);
+          C(i, j) = c;
+        }
+      L.w = top_eigenvector(0.5 * (C + C.transpose()));
+    });
+  } else {
+    QuadForms Q(p.S);
+    f([&](CutLayouts& L) {
+      L.at = {{&p.S, &Q}};
+      Eigen::MatrixXd C(n, n);
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) C(i, j) = p.S(std::min(i, j), std::max(i, j)).c;
+      L.w = top_eigenvector(C);
+    });
+  }
+}
+}  // namespace
+
+FormsCut LongBoxForms::cut() const {
+  FormsCut out;
+  with_forms_layouts(model_, p_, vertices_, lo_, hi_, [&](auto layouts) {
+    out = make_cut(model_, lo_, hi_, layouts);
+  });
+  return out;
+}
+
+bool LongBoxForms::confirms(const FormsCut& c) const {
+  const int nu = model_.n + model_.m;
+  if (static_cast<int>(c.h.size()) != nu || model_.n != 2) return false;
+  bool ok = true;
+  with_forms_layouts(model_, p_, vertices_, lo_, hi_, [&](auto layouts) {
+    CutLayouts L;
+    layouts(L);
+    for (auto& [S, Q] : L.at) ok = ok && Q->finite;
+    if (!ok) return;
+    if (c.certified_below > -kInf) ok = ok && cut_upper(L, c.h, c.certified_below) <= 0;
+    if (c.violated_above < kInf) ok = ok && cut_lower(L, c.h, c.violated_above) > 0;
+  });
+  return ok;
+}
+
+void cut_shares(const FormsCut& c, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double& certified,
+                double& violated) {
+  certified = violated = 0;
+  const std::size_t d = c.h.size();
+  if (d == 0) return;
+  // The box's (x, u) ranges in the forms box's symbols, eps_k = (z_k - c_k) / r_k,
+  // and h . eps over it as a . y + h . alpha, y in [0, 1]^d.
+  std::vector<double> a(d, 0.0);
+  double base = 0;
+  for (std::size_t k = 0; k < d; ++k) {
+    const int q = static_cast<int>(k);
+    const Affine s = Affine::symbol(c.forms_lo[q], c.forms_hi[q], q);
+    const double r = s.a[k];
+    if (!(r > 0) || c.h[k] == 0) continue;
+    const double alpha = (lo[q] - s.c) / r, beta = (hi[q] - s.c) / r;
+    base += c.h[k] * alpha;
+    a[k] = c.h[k] * (beta - alpha);
+  }
+  // A margin of 1e-9 of h's range against the rounding of these figures.
+  double hs = 0;
+  for (double v : c.h) hs += std::fabs(v);
+  const double margin = 1e-9 * hs;
+  if (c.certified_below > -kInf) certified = halfspace_fraction(a, c.certified_below - base - margin);
+  if (c.violated_above < kInf) {
+    std::vector<double> na(d);
+    for (std::size_t k = 0; k < d; ++k) na[k] = -a[k];
+    violated = halfspace_fraction(na, -(c.violated_above - base + margin));
+  }
 }
 
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,

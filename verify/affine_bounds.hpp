@@ -25,6 +25,9 @@
 // lambda_max(B^T M B), lambda_max(E^T M E) are bounded at the vertices the same way.
 #include <Eigen/Dense>
 
+#include <limits>
+#include <vector>
+
 #include "models/checkpoint.hpp"
 #include "models/residual.hpp"
 #include "verify/affine.hpp"
@@ -109,6 +112,32 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
 /// to its remainder). The fresh symbols and remainders keep their whole-box size,
 /// so a sub-box's bounds from these forms are looser than its own evaluation
 /// would give by about the nonlinear part, and they cost no network evaluation.
+/// A half-space cut of an undecided box, in the (x, u) input symbols of the box
+/// whose forms made it (eps_k = (z_k - c_k) / r_k, Affine::symbol's centre and
+/// radius over forms_lo, forms_hi): at every point of that box with
+/// h . eps <= certified_below, lambda_max(S) <= 0 for every udot of its range
+/// (certified), and at every point with h . eps >= violated_above,
+/// lambda_max(S) > 0 (violated). -inf / +inf: no such part. h is the direction
+/// in which r grows (the Rayleigh quotient's coefficients), so the two parts lie
+/// on either side of the surface r = 0 that such a box straddles.
+struct FormsCut {
+  Eigen::VectorXd forms_lo, forms_hi;
+  std::vector<double> h;  ///< over the n + m (x, u) symbols; empty: no cut
+  double certified_below = -std::numeric_limits<double>::infinity();
+  double violated_above = std::numeric_limits<double>::infinity();
+  bool any() const { return certified_below > -std::numeric_limits<double>::infinity() ||
+                            violated_above < std::numeric_limits<double>::infinity(); }
+};
+
+/// The fraction of [0, 1]^d where a . y <= b (d small; the closed form over the
+/// cube's vertices), reduced by a relative 1e-9 and with coefficients below 1e-3
+/// of the largest taken at their worst, so that it does not exceed the exact one.
+double halfspace_fraction(const std::vector<double>& a, double b);
+/// The shares of the box [lo, hi] (inside the cut's forms box; over its (x, u)
+/// coordinates) in the cut's certified and violated parts.
+void cut_shares(const FormsCut& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double& certified,
+                double& violated);
+
 class LongBoxForms {
  public:
   LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {});
@@ -125,6 +154,12 @@ class LongBoxForms {
   BoxBounds sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const BoxBounds& inherited,
                            Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
                            UdotPieceRequest pieces = {}) const;
+  /// The box's cut (n = 2; otherwise empty): h from the Rayleigh quotient at the
+  /// centre's top eigenvector, the thresholds by bisection (four steps, from a
+  /// quarter of h . eps's range).
+  FormsCut cut() const;
+  /// Whether these forms (over the cut's forms box) prove the cut's parts.
+  bool confirms(const FormsCut& cut) const;
   const Eigen::VectorXd& lo() const { return lo_; }
   const Eigen::VectorXd& hi() const { return hi_; }
 

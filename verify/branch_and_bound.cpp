@@ -57,6 +57,7 @@ struct Node {
   double volume;
   BoxBounds parent;    // the parent's bounds (hold on this box too)
   double urgency = 0;  // kDecide: volume / closeness of the parent's bounds to a verdict
+  std::shared_ptr<const FormsCut> cut;  // the parent's (or an ancestor's) cut, if any
 };
 
 // How far the bounds [r_lower, r_upper] (r_lower <= 0 < r_upper) are from a
@@ -101,6 +102,7 @@ struct Outcome {
   };
   std::vector<Piece> leaf_pieces;  // udot pieces that are leaves: decided, or too narrow to split (the rest are among the kids)
   std::size_t sub_boxes = 0;  // kids bounded from the box's forms
+  std::shared_ptr<const FormsCut> cut;  // an undecided box's own cut
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
@@ -160,6 +162,21 @@ BoxBounds bounds_from(const nlohmann::json& j) {
   return b;
 }
 
+nlohmann::json cut_json(const std::shared_ptr<const FormsCut>& c) {
+  if (!c) return nullptr;
+  return {vec(c->forms_lo), vec(c->forms_hi), c->h, num(c->certified_below), num(c->violated_above)};
+}
+std::shared_ptr<const FormsCut> cut_from(const nlohmann::json& j) {
+  if (j.is_null()) return nullptr;
+  FormsCut c;
+  c.forms_lo = vec(j[0]);
+  c.forms_hi = vec(j[1]);
+  c.h = j[2].get<std::vector<double>>();
+  c.certified_below = num(j[3]);
+  c.violated_above = num(j[4]);
+  return std::make_shared<const FormsCut>(std::move(c));
+}
+
 // The loop's state.
 struct State {
   explicit State(QueueOrder order) : queue(NodeOrder{order}) {}
@@ -190,16 +207,17 @@ void write_state(const State& s, const Model& model, const std::string& path) {
                             ? nlohmann::json{{"z", vec(s.res.counterexample)}, {"r", num(s.res.counterexample_r_lower)}}
                             : nlohmann::json(nullptr);
   nlohmann::json leaves = nlohmann::json::array();
-  for (const LeafBox& l : s.res.leaves) {
-    leaves.push_back({vec(l.lo), vec(l.hi), static_cast<int>(l.verdict), bounds_json(l.bounds), num(l.volume)});
-    if (l.forms_lo.size() > 0) leaves.back().push_back({vec(l.forms_lo), vec(l.forms_hi)});
-  }
+  for (const LeafBox& l : s.res.leaves)
+    leaves.push_back({vec(l.lo), vec(l.hi), static_cast<int>(l.verdict), bounds_json(l.bounds), num(l.volume),
+                      l.forms_lo.size() > 0 ? nlohmann::json::array({vec(l.forms_lo), vec(l.forms_hi)}) : nlohmann::json(),
+                      cut_json(l.cut)});
   j["leaves"] = leaves;
   auto q = s.queue;  // a copy, drained in order
   nlohmann::json nodes = nlohmann::json::array();
   for (; !q.empty(); q.pop()) {
     const Node& n = q.top();
-    nodes.push_back({vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent), num(n.urgency)});
+    nodes.push_back({vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent), num(n.urgency),
+                     cut_json(n.cut)});
   }
   j["queue"] = nodes;
   const std::string tmp = path + ".tmp";
@@ -259,14 +277,16 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
       s.res.counterexample_r_lower = num(j["counterexample"]["r"]);
     }
     for (const auto& l : j["leaves"]) {
-      s.res.leaves.push_back({vec(l[0]), vec(l[1]), static_cast<Verdict>(l[2].get<int>()), bounds_from(l[3]), num(l[4]), {}, {}});
-      if (l.size() > 5) s.res.leaves.back().forms_lo = vec(l[5][0]), s.res.leaves.back().forms_hi = vec(l[5][1]);
+      s.res.leaves.push_back({vec(l[0]), vec(l[1]), static_cast<Verdict>(l[2].get<int>()), bounds_from(l[3]), num(l[4]), {}, {}, nullptr, 0, 0});
+      if (l.size() > 5 && !l[5].is_null()) s.res.leaves.back().forms_lo = vec(l[5][0]), s.res.leaves.back().forms_hi = vec(l[5][1]);
+      if (l.size() > 6) s.res.leaves.back().cut = cut_from(l[6]);
       const LeafBox& leaf = s.res.leaves.back();
       if (leaf.verdict == Verdict::kCertified) s.certified += leaf.volume;
       if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
     }
     for (const auto& n : j["queue"])
-      s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6])});
+      s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6]),
+                    n.size() > 7 ? cut_from(n[7]) : nullptr});
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, "", std::string("damaged verifier state file: ") + e.what(),
                      "start the run again without --resume");
@@ -537,6 +557,10 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         }
         o.kids = std::move(kept);
       }
+      if (forms && c.cuts && !decided(o.b)) {
+        FormsCut cut = forms->cut();
+        if (cut.any()) o.cut = std::make_shared<const FormsCut>(std::move(cut));
+      }
     }
     res.boxes += batch.size();
     for (const Outcome& o : out) res.sub_boxes += o.sub_boxes;
@@ -554,10 +578,12 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       else if (o.b.r_lower > 0)
         v = Verdict::kViolated;
       if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
+      const std::shared_ptr<const FormsCut> cut = o.cut ? o.cut : b.cut;
       auto add_leaf = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Verdict verdict,
                           const BoxBounds& bounds, double vol, bool from_forms = false) {
-        res.leaves.push_back({lo, hi, verdict, bounds, vol, {}, {}});
+        res.leaves.push_back({lo, hi, verdict, bounds, vol, {}, {}, nullptr, 0, 0});
         if (from_forms) res.leaves.back().forms_lo = b.lo, res.leaves.back().forms_hi = b.hi;
+        if (verdict == Verdict::kUndecided) res.leaves.back().cut = cut;
         if (verdict == Verdict::kCertified) s.certified += vol;
         if (verdict == Verdict::kViolated) s.violated += vol;
       };
@@ -572,7 +598,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       }
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
-        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol * (1 / closeness(k.bounds))});
+        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol * (1 / closeness(k.bounds)), cut});
       }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
@@ -595,7 +621,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   std::vector<LeafBox> leaves = res.leaves;
   for (auto q = s.queue; !q.empty(); q.pop()) {
     const Node& b = q.top();
-    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume, {}, {}});
+    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume, {}, {}, b.cut, 0, 0});
   }
   res.leaves = std::move(leaves);
   if (c.refine_boxes > 0)
@@ -604,12 +630,25 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   res.certified_fraction = res.violated_fraction = res.undecided_fraction = 0;
   res.region_bounds = empty_accumulator();
   res.certified_bounds = empty_accumulator();
-  for (const LeafBox& l : res.leaves) {
-    (l.verdict == Verdict::kCertified  ? res.certified_fraction
-     : l.verdict == Verdict::kViolated ? res.violated_fraction
-                                       : res.undecided_fraction) += l.volume;
+  res.cut_certified_fraction = res.cut_violated_fraction = 0;
+  for (LeafBox& l : res.leaves) {
+    // An undecided leaf's shares in its cut's parts count as certified and violated.
+    l.cut_certified = l.cut_violated = 0;
+    if (l.verdict == Verdict::kUndecided && l.cut) {
+      cut_shares(*l.cut, l.lo, l.hi, l.cut_certified, l.cut_violated);
+      l.cut_violated = std::min(l.cut_violated, 1 - l.cut_certified);
+      res.cut_certified_fraction += l.volume * l.cut_certified;
+      res.cut_violated_fraction += l.volume * l.cut_violated;
+    }
+    if (l.verdict == Verdict::kUndecided) {
+      res.certified_fraction += l.volume * l.cut_certified;
+      res.violated_fraction += l.volume * l.cut_violated;
+      res.undecided_fraction += l.volume * (1 - l.cut_certified - l.cut_violated);
+    } else {
+      (l.verdict == Verdict::kCertified ? res.certified_fraction : res.violated_fraction) += l.volume;
+    }
     accumulate(res.region_bounds, l.bounds);
-    if (l.verdict == Verdict::kCertified) accumulate(res.certified_bounds, l.bounds);
+    if (l.verdict == Verdict::kCertified || l.cut_certified > 0) accumulate(res.certified_bounds, l.bounds);
   }
   res.r_upper_bound = res.region_bounds.r_upper;
   res.wall_s = elapsed();
@@ -671,7 +710,7 @@ VerifyResult verify(const Model& model, const Region& region, const VerifyConfig
   for (const Box& b : region.cells)
   {
     const double v = total > 0 ? box_volume(b) / total : 1.0 / region.cells.size();
-    s.queue.push({b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5});
+    s.queue.push({b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5, nullptr});
   }
   return run(model, s, cfg);
 }

@@ -29,6 +29,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -110,6 +111,13 @@ struct VerifyConfig {
   /// the carried affine bounder. Default: true (measured against
   /// --no-parent-forms in the README).
   bool parent_forms = true;
+  /// Cuts: an undecided box's forms are also bounded on the two sides of a
+  /// plane through its (x, u) symbols, normal to the direction in which r grows
+  /// (LongBoxForms::cut); where they prove one side certified or violated, the
+  /// shares of the box's kids left undecided at the end in those parts count as
+  /// certified and violated volume. For n = 2 with the carried affine bounder.
+  /// Default: true (measured against --no-cuts in the README).
+  bool cuts = true;
   /// After the search, up to this many boxes are bounded to tighten the proven
   /// ISS constants: the certified leaves that set (or come closest to) the worst
   /// m_lo, m_hi, b_u or b_w are halved along their widest (x, u) axis, and the
@@ -134,6 +142,11 @@ struct LeafBox {
   /// When the bounds come from the forms of a box that contains this one
   /// (VerifyConfig::parent_forms), that box; empty when they are the box's own.
   Eigen::VectorXd forms_lo, forms_hi;
+  /// An undecided leaf's cut (its own, or its parent's for a box never bounded;
+  /// VerifyConfig::cuts), and the shares of its volume in the cut's certified
+  /// and violated parts, which count as certified and violated volume.
+  std::shared_ptr<const FormsCut> cut;
+  double cut_certified = 0, cut_violated = 0;
 };
 
 struct VerifyResult {
@@ -151,6 +164,8 @@ struct VerifyResult {
   std::size_t boxes = 0;              ///< boxes bounded
   std::size_t decided_by_affine = 0, decided_by_interval = 0;
   std::size_t sub_boxes = 0;          ///< boxes bounded from their parent's forms (not in `boxes`)
+  /// Of the certified and violated fractions, the parts in undecided leaves' cuts.
+  double cut_certified_fraction = 0, cut_violated_fraction = 0;
   std::string stop_reason;            ///< "complete", "max_boxes", "time_limit"
   std::vector<LeafBox> leaves;
   double wall_s = 0;

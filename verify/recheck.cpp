@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -62,6 +63,8 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
   std::vector<Eigen::VectorXd> lo(N), hi(N);
   std::vector<int> claim(N);  // 0 undecided, 1 certified, 2 violated
   std::vector<Eigen::VectorXd> forms_lo(N), forms_hi(N);  // the box whose forms decided it, if any
+  std::vector<FormsCut> cuts(N);                           // an undecided box's cut, if any
+  std::vector<double> claimed_cert_share(N, 0.0), claimed_viol_share(N, 0.0);
   for (std::size_t i = 0; i < N; ++i) {
     const std::string where = "/boxes/" + std::to_string(i);
     const nlohmann::json& b = boxes[i];
@@ -83,6 +86,29 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
                          "give a certificate written by `asnde-audit verify --boxes`");
       forms_lo[i] = read_vector(f.value("lo", nlohmann::json()), file, where + "/forms_box/lo", dim);
       forms_hi[i] = read_vector(f.value("hi", nlohmann::json()), file, where + "/forms_box/hi", dim);
+    }
+    if (b.contains("cut")) {
+      const nlohmann::json& c = b["cut"];
+      const std::string cw = where + "/cut";
+      const std::string fix = "give a certificate written by `asnde-audit verify --boxes`";
+      if (!c.is_object() || !c.contains("forms_box") || !c["forms_box"].is_object())
+        throw InputError(file, cw, "expected an object with forms_box, normal, certified_below, violated_above", fix);
+      FormsCut& k = cuts[i];
+      k.forms_lo = read_vector(c["forms_box"].value("lo", nlohmann::json()), file, cw + "/forms_box/lo", dim);
+      k.forms_hi = read_vector(c["forms_box"].value("hi", nlohmann::json()), file, cw + "/forms_box/hi", dim);
+      const Eigen::VectorXd h =
+          read_vector(c.value("normal", nlohmann::json()), file, cw + "/normal", model.n + model.m);
+      k.h.assign(h.data(), h.data() + h.size());
+      auto threshold = [&](const char* key, double none) {
+        const nlohmann::json& t = c.value(key, nlohmann::json());
+        if (t.is_null()) return none;
+        if (!t.is_number()) throw InputError(file, cw + "/" + key, "expected a number or null", fix);
+        return t.get<double>();
+      };
+      k.certified_below = threshold("certified_below", -std::numeric_limits<double>::infinity());
+      k.violated_above = threshold("violated_above", std::numeric_limits<double>::infinity());
+      claimed_cert_share[i] = c.value("certified_share", 0.0);
+      claimed_viol_share[i] = c.value("violated_share", 0.0);
     }
   }
   r.boxes = N;
@@ -130,7 +156,16 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
 #pragma omp parallel for schedule(dynamic, 16)
   for (long i = 0; i < static_cast<long>(N); ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    if (claim[k] == 0) continue;
+    if (claim[k] == 0) {
+      // A cut: its forms box must hold the box, and its forms prove both parts.
+      FormsCut& c = cuts[k];
+      if (c.h.empty()) continue;
+      bool holds = affine_supported(model);
+      for (int q = 0; q < dim && holds; ++q)
+        holds = c.forms_lo[q] <= lo[k][q] && hi[k][q] <= c.forms_hi[q] && c.forms_lo[q] <= c.forms_hi[q];
+      if (!holds || !LongBoxForms(model, c.forms_lo, c.forms_hi, opts).confirms(c)) c.h.clear();
+      continue;
+    }
     bounds[k] = bound_box(model, lo[k], hi[k], Bounder::kBest, opts);
     // A certificate from a run with the folded bounder (--fold-fresh-symbols, or
     // an older version) may hold a box only that bounder decides: try it too.
@@ -161,6 +196,21 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
     }
     if (claim[i] == 0) {
       ++r.undecided;
+      if (claimed_cert_share[i] > 0 || claimed_viol_share[i] > 0) {
+        ++r.cuts_claimed;
+        double cs = 0, vs = 0;
+        if (!cuts[i].h.empty()) cut_shares(cuts[i], lo[i], hi[i], cs, vs);
+        // The shares recomputed here; the claimed ones may not exceed them.
+        const bool ok = inside[i] && !overlapped[i] && !cuts[i].h.empty() && claimed_cert_share[i] <= cs + 1e-12 &&
+                        claimed_viol_share[i] <= vs + 1e-12;
+        if (ok) {
+          ++r.cuts_confirmed;
+          r.certified_volume_fraction_of_domain += claimed_cert_share[i] * vol / dom_vol;
+          r.violated_volume_fraction_of_domain += claimed_viol_share[i] * vol / dom_vol;
+        } else if (inside[i] && !overlapped[i]) {
+          note(r, "box " + std::to_string(i) + ": its cut is not proven again");
+        }
+      }
       continue;
     }
     const bool ok = inside[i] && !overlapped[i] &&
@@ -176,6 +226,7 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
     }
   }
   r.confirmed = r.certified_confirmed == r.certified_claimed && r.violated_confirmed == r.violated_claimed &&
+                r.cuts_confirmed == r.cuts_claimed &&
                 r.outside_domain == 0 && r.overlapping_pairs == 0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
@@ -189,6 +240,7 @@ nlohmann::json recheck_json(const RecheckResult& r) {
           {"certified", {{"claimed", r.certified_claimed}, {"confirmed", r.certified_confirmed}}},
           {"violated", {{"claimed", r.violated_claimed}, {"confirmed", r.violated_confirmed}}},
           {"undecided", r.undecided},
+          {"cuts", {{"claimed", r.cuts_claimed}, {"confirmed", r.cuts_confirmed}}},
           {"outside_domain", r.outside_domain},
           {"overlapping_pairs", r.overlapping_pairs},
           {"certified_volume_fraction_of_domain", r.certified_volume_fraction_of_domain},
@@ -205,6 +257,7 @@ std::string recheck_summary(const RecheckResult& r) {
     << r.certified_confirmed << "/" << r.certified_claimed << " confirmed (" << 100 * r.certified_volume_fraction_of_domain
     << "% of the domain), violated " << r.violated_confirmed << "/" << r.violated_claimed << " confirmed ("
     << 100 * r.violated_volume_fraction_of_domain << "% of the domain), " << r.undecided << " undecided";
+  if (r.cuts_claimed) o << " (cuts " << r.cuts_confirmed << "/" << r.cuts_claimed << " confirmed)";
   if (r.outside_domain) o << ", " << r.outside_domain << " outside the domain";
   if (r.overlapping_pairs) o << ", " << r.overlapping_pairs << " overlapping pairs";
   o << "\n";

@@ -21,8 +21,9 @@ struct RecheckResult {
   bool confirmed = false;
   std::size_t boxes = 0, certified_claimed = 0, certified_confirmed = 0, violated_claimed = 0,
               violated_confirmed = 0, undecided = 0, outside_domain = 0, overlapping_pairs = 0;
-  double certified_volume_fraction_of_domain = 0;  ///< of the confirmed certified boxes
-  double violated_volume_fraction_of_domain = 0;   ///< of the confirmed violated boxes
+  std::size_t cuts_claimed = 0, cuts_confirmed = 0;  ///< undecided boxes with a cut
+  double certified_volume_fraction_of_domain = 0;  ///< of the confirmed certified boxes and cut parts
+  double violated_volume_fraction_of_domain = 0;   ///< of the confirmed violated boxes and cut parts
   double claimed_certified_fraction = 0;           ///< the certificate's own figure (of its region)
   std::vector<std::string> problems;               ///< the first few, for the report
   double wall_s = 0;
