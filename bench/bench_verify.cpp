@@ -50,7 +50,8 @@ void undecided_that_straddles(const Model& model, const VerifyResult& res) {
   const Eigen::Index nu = model.n + model.m;
   for (const LeafBox& l : res.leaves) {
     if (l.verdict != Verdict::kUndecided) continue;
-    undecided += l.volume;
+    const double rest = l.volume * (1 - l.cut_certified - l.cut_violated);  // less its cut's parts
+    undecided += rest;
     bool pos = false, neg = false;
     Eigen::VectorXd z = 0.5 * (l.lo + l.hi);
     auto look = [&] {
@@ -66,7 +67,7 @@ void undecided_that_straddles(const Model& model, const VerifyResult& res) {
       for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = l.lo[k] + w(rng) * (l.hi[k] - l.lo[k]);
       look();
     }
-    if (pos && neg) straddles += l.volume;
+    if (pos && neg) straddles += rest;
     double wmax = 0;
     for (Eigen::Index k = 0; k < nu; ++k) wmax = std::max(wmax, (l.hi[k] - l.lo[k]) / (dom.hi[k] - dom.lo[k]));
     widths.push_back(wmax);

@@ -184,6 +184,17 @@ struct State {
   std::uint64_t next_id = 0;
   VerifyResult res;
   double certified = 0, violated = 0;  // running volume sums, for progress
+  // The cut parts of the queued boxes and undecided leaves (running, for progress:
+  // what a run stopped now would count).
+  double cut_certified = 0, cut_violated = 0;
+  void add_cut(const std::shared_ptr<const FormsCut>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+               double volume, double sign) {
+    if (!cut) return;
+    double c = 0, v = 0;
+    cut_shares(*cut, lo, hi, c, v);
+    cut_certified += sign * volume * c;
+    cut_violated += sign * volume * std::min(v, 1 - c);
+  }
 };
 
 void write_state(const State& s, const Model& model, const std::string& path) {
@@ -287,6 +298,9 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
     for (const auto& n : j["queue"])
       s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6]),
                     n.size() > 7 ? cut_from(n[7]) : nullptr});
+    for (const LeafBox& l : s.res.leaves)
+      if (l.verdict == Verdict::kUndecided) s.add_cut(l.cut, l.lo, l.hi, l.volume, 1);
+    for (auto q = s.queue; !q.empty(); q.pop()) s.add_cut(q.top().cut, q.top().lo, q.top().hi, q.top().volume, 1);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, "", std::string("damaged verifier state file: ") + e.what(),
                      "start the run again without --resume");
@@ -483,6 +497,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
     while (!s.queue.empty() && batch.size() < c.batch) {
       batch.push_back(s.queue.top());
       s.queue.pop();
+      s.add_cut(batch.back().cut, batch.back().lo, batch.back().hi, batch.back().volume, -1);
     }
     std::vector<Outcome> out(batch.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(res.threads)
@@ -583,7 +598,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
                           const BoxBounds& bounds, double vol, bool from_forms = false) {
         res.leaves.push_back({lo, hi, verdict, bounds, vol, {}, {}, nullptr, 0, 0});
         if (from_forms) res.leaves.back().forms_lo = b.lo, res.leaves.back().forms_hi = b.hi;
-        if (verdict == Verdict::kUndecided) res.leaves.back().cut = cut;
+        if (verdict == Verdict::kUndecided) res.leaves.back().cut = cut, s.add_cut(cut, lo, hi, vol, 1);
         if (verdict == Verdict::kCertified) s.certified += vol;
         if (verdict == Verdict::kViolated) s.violated += vol;
       };
@@ -599,6 +614,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
         s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol * (1 / closeness(k.bounds)), cut});
+        s.add_cut(cut, k.lo, k.hi, vol, 1);
       }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
@@ -609,8 +625,8 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       VerifyProgress p;
       p.boxes = res.boxes;
       p.queued = s.queue.size();
-      p.certified = s.certified;
-      p.violated = s.violated;
+      p.certified = s.certified + s.cut_certified;
+      p.violated = s.violated + s.cut_violated;
       p.undecided = 1 - p.certified - p.violated;
       p.elapsed_s = elapsed();
       cfg.progress(p);
