@@ -699,5 +699,32 @@ TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
   EXPECT_GE(violated_points, 100);
 }
 
+
+// The forms of a box are bit-identical whatever the thread evaluated before (a
+// larger network, another box): the verifier's results may not depend on the
+// thread schedule or on earlier runs in the process.
+TEST(LongBounds, SameFormsWhateverTheThreadEvaluatedBefore) {
+  testing::RandomModelSpec small, large;
+  large.hidden = 48;
+  const Model a = testing::random_model(small, 61), b = testing::random_model(large, 62);
+  const Box da = a.domain.joint(), db = b.domain.joint();
+  const Eigen::VectorXd lo = da.center() - 0.01 * da.width(), hi = da.center() + 0.01 * da.width();
+  const ResidualParts<LongAffine> first = long_affine_residual(a, lo, hi);
+  (void)long_affine_residual(b, db.lo, db.hi);
+  for (int hidden : {5, 9, 13, 21, 27, 35}) {  // workspaces of other row counts
+    testing::RandomModelSpec other;
+    other.hidden = hidden;
+    const Model c = testing::random_model(other, 63 + hidden);
+    (void)long_affine_residual(c, c.domain.joint().lo, c.domain.joint().hi);
+  }
+  (void)long_affine_residual(a, da.lo, da.hi);
+  const ResidualParts<LongAffine> again = long_affine_residual(a, lo, hi);
+  for (Eigen::Index i = 0; i < first.S.size(); ++i) {
+    EXPECT_EQ(first.S(i), again.S(i)) << "S entry " << i;
+    EXPECT_EQ(first.M(i), again.M(i)) << "M entry " << i;
+  }
+  for (Eigen::Index i = 0; i < first.f.size(); ++i) EXPECT_EQ(first.f[i], again.f[i]) << "f " << i;
+}
+
 }  // namespace
 }  // namespace asnde

@@ -48,6 +48,42 @@ constexpr double kU = 0x1p-53;
 /// round-to-nearest (see the header comment).
 inline double up(double x) { return x * (1.0 + 0x1p-40) + 0x1p-1000; }
 
+/// sum_j |v_j| over j < n, summed in a fixed order whatever the address of v:
+/// eight interleaved partial sums, combined pairwise, then the tail. (Eigen's
+/// reductions start at the first aligned element, so their rounding, and with it
+/// the verifier's results, would depend on where the data lie in memory.) As any
+/// order, within gamma_n of the exact sum.
+inline double abs_sum(const double* v, Eigen::Index n) {
+  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  Eigen::Index j = 0;
+  for (; j + 8 <= n; j += 8)
+    for (int l = 0; l < 8; ++l) acc[l] += std::fabs(v[j + l]);
+  double tail = 0;
+  for (; j < n; ++j) tail += std::fabs(v[j]);
+  return (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail;
+}
+
+/// sum_j |a x_j + b y_j| and sum_j |a x_j - b y_j| over j < n, in abs_sum's order.
+inline void polar_abs_sums(const double* x, const double* y, Eigen::Index n, double a, double b, double& plus,
+                           double& minus) {
+  double ap[8] = {0, 0, 0, 0, 0, 0, 0, 0}, am[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  Eigen::Index j = 0;
+  for (; j + 8 <= n; j += 8)
+    for (int l = 0; l < 8; ++l) {
+      const double p = a * x[j + l], q = b * y[j + l];
+      ap[l] += std::fabs(p + q);
+      am[l] += std::fabs(p - q);
+    }
+  double tp = 0, tm = 0;
+  for (; j < n; ++j) {
+    const double p = a * x[j], q = b * y[j];
+    tp += std::fabs(p + q);
+    tm += std::fabs(p - q);
+  }
+  plus = (((ap[0] + ap[1]) + (ap[2] + ap[3])) + ((ap[4] + ap[5]) + (ap[6] + ap[7]))) + tp;
+  minus = (((am[0] + am[1]) + (am[2] + am[3])) + ((am[4] + am[5]) + (am[6] + am[7]))) + tm;
+}
+
 /// The bilinear part of a product of two forms,
 ///   P = (sum_j x_j eps_j + ex eta) (sum_j y_j eps_j + ey eta'),
 /// lies in [mid - rad, mid + rad] for all eps, eta, eta' in [-1, 1].
@@ -80,11 +116,10 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
   if (!(a > 0) || !(b > 0)) return r;  // one factor has no bilinear part: P = 0
   double plus = a * tail_x + b * tail_y, minus = plus;
   if (n > 0) {
-    using CMap = Eigen::Map<const Eigen::ArrayXd>;
-    const auto p = a * CMap(x, n);
-    const auto q = b * CMap(y, n);
-    plus += (p + q).abs().sum();
-    minus += (p - q).abs().sum();
+    double sp = 0, sm = 0;
+    polar_abs_sums(x, y, n, a, b, sp, sm);
+    plus += sp;
+    minus += sm;
   }
   const double k = static_cast<double>(terms) + 2;
   const double g = k * kU / (1 - k * kU);

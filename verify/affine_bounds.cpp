@@ -575,6 +575,20 @@ class UdotVertexBounder {
   // The lower bound: the Rayleigh quotient at one direction for every vertex, the
   // top eigenvector at the udot box's centre.
   double lower(const std::vector<double>& ulo, const std::vector<double>& uhi) {
+    const Eigen::VectorXd w = direction(ulo, uhi);
+    double lower = kInf;
+    for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
+      const QuadForms& Q = vertex(v).Q;
+      double l = -kInf, h_unused = kInf;
+      if (Q.finite) Q.rayleigh(w.data(), l, h_unused);
+      lower = std::min(lower, l);
+    });
+    return std::isnan(lower) ? -kInf : lower;
+  }
+
+  // The direction of the Rayleigh lower bounds over the udot box [ulo, uhi]: the
+  // top eigenvector of the centre matrix at the udot box's centre.
+  Eigen::VectorXd direction(const std::vector<double>& ulo, const std::vector<double>& uhi) const {
     Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n_, n_);
     for (Eigen::Index i = 0; i < n_; ++i)
       for (Eigen::Index j = 0; j < n_; ++j) {
@@ -585,15 +599,7 @@ class UdotVertexBounder {
         }
         C(i, j) = c;
       }
-    const Eigen::VectorXd w = top_eigenvector(0.5 * (C + C.transpose()));
-    double lower = kInf;
-    for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
-      const QuadForms& Q = vertex(v).Q;
-      double l = -kInf, h_unused = kInf;
-      if (Q.finite) Q.rayleigh(w.data(), l, h_unused);
-      lower = std::min(lower, l);
-    });
-    return std::isnan(lower) ? -kInf : lower;
+    return top_eigenvector(0.5 * (C + C.transpose()));
   }
 
   // S at the udot point v.
@@ -972,11 +978,33 @@ struct CutLayouts {
   Eigen::VectorXd w;
 };
 
-}  // namespace
+// Calls f(L) with the layouts of the forms p over the box [lo, hi].
+template <class F>
+void with_cut_layouts(const Model& model, const ResidualParts<LongAffine>& p, bool vertices,
+                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, F f) {
+  const int n = model.n, m = model.m;
+  CutLayouts L;
+  if (vertices) {
+    UdotVertexBounder V(p, n, m);
+    std::vector<double> ulo, uhi;
+    for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
+    L.at = V.layouts(ulo, uhi);
+    L.w = V.direction(ulo, uhi);
+    f(L);
+  } else {
+    QuadForms Q(p.S);
+    Eigen::MatrixXd C(n, n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < n; ++j) C(i, j) = p.S(std::min(i, j), std::max(i, j)).c;
+    L.at = {{&p.S, &Q}};
+    L.w = top_eigenvector(C);
+    f(L);
+  }
+}
 
-namespace {
 // Upper bound of lambda_max over the part h . eps <= tau of the set, for every
-// layout (n = 2); refined only while it could still come out <= 0.
+// layout (n = 2); refined only while it could still come out <= 0 (inf once it
+// cannot).
 double cut_upper(CutLayouts& L, const std::vector<double>& h, double tau) {
   double u = -kInf;
   for (auto& [S, Q] : L.at) {
@@ -989,8 +1017,9 @@ double cut_upper(CutLayouts& L, const std::vector<double>& h, double tau) {
   }
   return u;
 }
+
 // Lower bound of lambda_max over the part h . eps >= tau: the Rayleigh quotient
-// at w, at its least over that part, for every layout.
+// at w, at its least over that part, for every layout (-inf once it is <= 0).
 double cut_lower(CutLayouts& L, const std::vector<double>& h, double tau) {
   std::vector<double> nh(h.size());
   for (std::size_t k = 0; k < h.size(); ++k) nh[k] = -h[k];
@@ -1006,22 +1035,20 @@ double cut_lower(CutLayouts& L, const std::vector<double>& h, double tau) {
   }
   return l;
 }
-}  // namespace
 
-// The cut is for n = 2 (the direction search takes the half-space; for other n
-// no cut is made). With udot at the vertices, the parts hold for every udot of
-// the box's range (each vertex's layout is bounded over the part).
-template <class WithLayouts>
-static FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                         WithLayouts with_layouts) {
+bool all_finite(const CutLayouts& L) {
+  for (const auto& [S, Q] : L.at)
+    if (!Q->finite) return false;
+  return !L.at.empty();
+}
+
+// The cut over the layouts L of the box [lo, hi] (n = 2: the direction search
+// takes the half-space). With udot at the vertices the parts hold for every udot
+// of the box's range, since each vertex's layout is bounded over the part.
+FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, CutLayouts& L) {
   FormsCut cut;
   const int n = model.n, nu = model.n + model.m;
-  if (n != 2) return cut;
-  CutLayouts L;
-  with_layouts(L);
-  if (L.at.empty()) return cut;
-  for (auto& [S, Q] : L.at)
-    if (!Q->finite) return cut;
+  if (n != 2 || !all_finite(L)) return cut;
   // The normal: the Rayleigh quotient's coefficients of the (x, u) symbols at w,
   // summed over the layouts (the direction in which r grows).
   std::vector<double> h(static_cast<std::size_t>(nu), 0.0);
@@ -1035,94 +1062,49 @@ static FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Ei
   double h1 = 0;
   for (double v : h) h1 += std::fabs(v);
   if (!(h1 > 0) || !std::isfinite(h1)) return cut;
-  // Scaled so that h . eps ranges over [-1, 1] on the cube (exact: a power of 2).
+  // Scaled by a power of 2 (exact) so that h . eps ranges over [-hs, hs] on the
+  // cube with hs in [1, 2).
   const double scale = std::ldexp(1.0, -std::ilogb(h1));
   for (double& v : h) v *= scale;
+  const double hs = h1 * scale;
   cut.h = h;
   cut.forms_lo = lo;
   cut.forms_hi = hi;
-  // Certified part: the largest tau found with the bound <= 0, by bisection from
-  // a quarter of the range (less is not worth the bounds).
-  // Four steps: on the trained Duffing tube at 60 s, 6.77% left undecided,
-  // against 6.85% with six and 6.96% with three (7.37% without cuts).
+  // Each threshold by bisection, from a quarter of the range (a smaller corner
+  // is not worth the bounds). Four steps: on the trained Duffing tube at 60 s,
+  // 6.77% left undecided, against 6.85% with six and 6.96% with three (7.37%
+  // without cuts).
   constexpr int kSteps = 4;
-  const double hs = h1 * scale;  // in [1, 2)
-  {
-    double good = -hs + 0.25 * hs, bad = hs;
-    if (cut_upper(L, h, good) <= 0) {
-      for (int it = 0; it < kSteps; ++it) {
-        const double mid = 0.5 * (good + bad);
-        (cut_upper(L, h, mid) <= 0 ? good : bad) = mid;
-      }
-      cut.certified_below = good;
+  auto bisect = [&](double good, double bad, auto proves) {
+    for (int it = 0; it < kSteps; ++it) {
+      const double mid = 0.5 * (good + bad);
+      (proves(mid) ? good : bad) = mid;
     }
-  }
-  {
-    double good = hs - 0.25 * hs, bad = -hs;
-    if (cut_lower(L, h, good) > 0) {
-      for (int it = 0; it < kSteps; ++it) {
-        const double mid = 0.5 * (good + bad);
-        (cut_lower(L, h, mid) > 0 ? good : bad) = mid;
-      }
-      cut.violated_above = good;
-    }
-  }
+    return good;
+  };
+  auto certifies = [&](double tau) { return cut_upper(L, h, tau) <= 0; };
+  auto violates = [&](double tau) { return cut_lower(L, h, tau) > 0; };
+  if (certifies(-0.75 * hs)) cut.certified_below = bisect(-0.75 * hs, hs, certifies);
+  if (violates(0.75 * hs)) cut.violated_above = bisect(0.75 * hs, -hs, violates);
   return cut;
 }
 
-namespace {
-template <class F>
-void with_forms_layouts(const Model& model, const ResidualParts<LongAffine>& p, bool vertices,
-                        const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, F f) {
-  const int n = model.n, m = model.m;
-  if (vertices) {
-    UdotVertexBounder V(p, n, m);
-    std::vector<double> ulo, uhi;
-    for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
-    f([&](CutLayouts& L) {
-      L.at = V.layouts(ulo, uhi);
-      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
-      for (Eigen::Index i = 0; i < n; ++i)
-        for (Eigen::Index j = 0; j < n; ++j) {
-          double c = p.S(i, j).c;
-          for (int k = 0; k < m; ++k)
-            c += p.dM_du[static_cast<std::size_t>(k)](i, j).c * 0.5 * (ulo[static_cast<std::size_t>(k)] + uhi[static_cast<std::size_t>(k)]);
-          C(i, j) = c;
-        }
-      L.w = top_eigenvector(0.5 * (C + C.transpose()));
-    });
-  } else {
-    QuadForms Q(p.S);
-    f([&](CutLayouts& L) {
-      L.at = {{&p.S, &Q}};
-      Eigen::MatrixXd C(n, n);
-      for (Eigen::Index i = 0; i < n; ++i)
-        for (Eigen::Index j = 0; j < n; ++j) C(i, j) = p.S(std::min(i, j), std::max(i, j)).c;
-      L.w = top_eigenvector(C);
-    });
-  }
-}
 }  // namespace
 
 FormsCut LongBoxForms::cut() const {
   FormsCut out;
-  with_forms_layouts(model_, p_, vertices_, lo_, hi_, [&](auto layouts) {
-    out = make_cut(model_, lo_, hi_, layouts);
-  });
+  with_cut_layouts(model_, p_, vertices_, lo_, hi_, [&](CutLayouts& L) { out = make_cut(model_, lo_, hi_, L); });
   return out;
 }
 
 bool LongBoxForms::confirms(const FormsCut& c) const {
   const int nu = model_.n + model_.m;
   if (static_cast<int>(c.h.size()) != nu || model_.n != 2) return false;
-  bool ok = true;
-  with_forms_layouts(model_, p_, vertices_, lo_, hi_, [&](auto layouts) {
-    CutLayouts L;
-    layouts(L);
-    for (auto& [S, Q] : L.at) ok = ok && Q->finite;
-    if (!ok) return;
-    if (c.certified_below > -kInf) ok = ok && cut_upper(L, c.h, c.certified_below) <= 0;
-    if (c.violated_above < kInf) ok = ok && cut_lower(L, c.h, c.violated_above) > 0;
+  bool ok = false;
+  with_cut_layouts(model_, p_, vertices_, lo_, hi_, [&](CutLayouts& L) {
+    ok = all_finite(L);
+    if (ok && c.certified_below > -kInf) ok = cut_upper(L, c.h, c.certified_below) <= 0;
+    if (ok && c.violated_above < kInf) ok = cut_lower(L, c.h, c.violated_above) > 0;
   });
   return ok;
 }

@@ -23,6 +23,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "verify/affine.hpp"
@@ -35,6 +36,7 @@ namespace asnde {
 namespace {
 
 using affine_detail::kU;
+using affine_detail::abs_sum;
 using affine_detail::up;
 
 std::atomic<FreshSymbols> g_fresh{FreshSymbols::kAll};
@@ -48,11 +50,23 @@ double gamma(double k) { return k * kU / (1 - k * kU); }
 struct Forms {
   Eigen::MatrixXd C;
   Eigen::VectorXd e;
+  // Exactly `rows` rows, so that every column lies where it did the last time
+  // (see WorkspaceCache); at least `cols` columns.
   void reserve(Eigen::Index rows, Eigen::Index cols) {
-    if (C.rows() < rows || C.cols() < cols) C.resize(std::max(rows, C.rows()), std::max(cols, C.cols()));
+    if (C.rows() != rows || C.cols() < cols) C.resize(rows, std::max(cols, C.cols()));
     if (e.size() < cols) e.resize(cols);
   }
 };
+
+// sum_j |C_jk| over the first `rows` rows of each of the first `cols` columns, in
+// abs_sum's fixed order: the buffers' row count depends on what this thread
+// evaluated before, so a column's alignment does, and Eigen's reductions would
+// round differently with it.
+Eigen::VectorXd column_abs_sums(const Eigen::MatrixXd& C, Eigen::Index rows, Eigen::Index cols) {
+  Eigen::VectorXd mag(cols);
+  for (Eigen::Index k = 0; k < cols; ++k) mag[k] = abs_sum(C.col(k).data(), rows);
+  return mag;
+}
 
 // Y = W X for the k_in forms X -> k_out forms, rigorous (see above); rows D..Dn of
 // Y are zeroed (room for the layer's fresh symbols).
@@ -62,7 +76,7 @@ void multiply(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const Forms
   const double g = gamma(static_cast<double>(kin + 1)), g2 = 1 + gamma(static_cast<double>(kin + 2));
   Y.C.topLeftCorner(D, kout).noalias() = X.C.topLeftCorner(D, kin) * W.transpose();
   Y.C.block(D, 0, Dn - D, kout).setZero();
-  const Eigen::VectorXd mag = X.C.topLeftCorner(D, kin).cwiseAbs().colwise().sum().transpose();
+  const Eigen::VectorXd mag = column_abs_sums(X.C, D, kin);
   Y.e.head(kout).noalias() = Wabs * (X.e.head(kin) + g * mag);
   for (Eigen::Index i = 0; i < kout; ++i) Y.e[i] = up(Y.e[i] * g2);
 }
@@ -83,10 +97,10 @@ void multiply_split(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const
   const double g = gamma(static_cast<double>(kin + 1)), g2 = 1 + gamma(static_cast<double>(kin + 2));
   Y.S.C.topLeftCorner(Ds, kout).noalias() = X.S.C.topLeftCorner(Ds, kin) * W.transpose();
   Y.S.C.block(Ds, 0, Dsn - Ds, kout).setZero();
-  Eigen::VectorXd mag = X.S.C.topLeftCorner(Ds, kin).cwiseAbs().colwise().sum().transpose();
+  Eigen::VectorXd mag = column_abs_sums(X.S.C, Ds, kin);
   if (Do > 0) {
     Y.O.C.topLeftCorner(Do, kout).noalias() = X.O.C.topLeftCorner(Do, kin) * W.transpose();
-    mag += X.O.C.topLeftCorner(Do, kin).cwiseAbs().colwise().sum().transpose();
+    mag += column_abs_sums(X.O.C, Do, kin);
   }
   Y.O.C.block(Do, 0, Don - Do, kout).setZero();
   Y.S.e.head(kout).noalias() = Wabs * (X.S.e.head(kin) + g * mag);
@@ -143,7 +157,7 @@ struct Long {
   Eigen::Index D;
   double e;
   // sum_j |a_j| (any summation order: the callers' bounds go through up()).
-  double radius() const { return D > 1 ? Eigen::Map<const Eigen::VectorXd>(a + 1, D - 1).cwiseAbs().sum() : 0.0; }
+  double radius() const { return D > 1 ? abs_sum(a + 1, D - 1) : 0.0; }
 };
 
 using CMap = Eigen::Map<const Eigen::VectorXd>;
@@ -154,7 +168,7 @@ inline double product_magnitude(double c, double sum_abs) { return std::fabs(c) 
 // out = alpha * x + zeta, returning the rounding bound of the operation.
 double affine_map(const Long& x, double alpha, double zeta, double* out) {
   VMap(out, x.D) = alpha * CMap(x.a, x.D);
-  double acc = product_magnitude(alpha, CMap(x.a, x.D).cwiseAbs().sum());
+  double acc = product_magnitude(alpha, abs_sum(x.a, x.D));
   out[0] += zeta;
   acc += std::fabs(out[0]);
   return kU * acc;
@@ -185,7 +199,7 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
   const Eigen::Index n = t.D - 1;
   const CMap lin(t.a + 1, n);
   const double c = t.a[0];
-  const double SA = lin.cwiseAbs().sum();
+  const double SA = abs_sum(t.a + 1, n);
   // x^2 = c^2 + sum 2 c a_j eps_j + (sum a_j eps_j)^2 + [rem], and the square lies
   // in [0, SAu^2] (SAu >= sum |a_j|): centre h = SAu^2 / 2, radius max(h, SAu^2 - h);
   // rem = 2 (|c| + SA) e + e^2. SA is a sum of n nonnegative terms: the exact value
@@ -205,7 +219,7 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
     out[0] = 1.0 - sq_c;
     VMap(out + 1, n) = (-2.0 * c) * lin;
   }
-  acc += std::fabs(out[0]) + VMap(out + 1, n).cwiseAbs().sum();
+  acc += std::fabs(out[0]) + abs_sum(out + 1, n);
   const double rem = quad + 2.0 * (std::fabs(c) + SA) * t.e + t.e * t.e;
   return up(rem + (sigmoid_form ? t.e : 0.0) + kU * acc);
 }
@@ -218,14 +232,14 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
   const double sc = s.a[0], yc = yS[0];
   const Eigen::Index n = s.D - 1;
   outS[0] = sc * yc;
-  const double ss = CMap(s.a + 1, n).cwiseAbs().sum();
-  const double syS = CMap(yS + 1, n).cwiseAbs().sum();
+  const double ss = abs_sum(s.a + 1, n);
+  const double syS = abs_sum(yS + 1, n);
   VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
   double acc = std::fabs(outS[0]) + product_magnitude(sc, syS) + product_magnitude(yc, ss) +
-               VMap(outS + 1, n).cwiseAbs().sum();
+               abs_sum(outS + 1, n);
   double syO = 0;
   if (Do > 0) {
-    syO = CMap(yO, Do).cwiseAbs().sum();
+    syO = abs_sum(yO, Do);
     VMap(outO, Do) = sc * CMap(yO, Do);
     acc += product_magnitude(sc, syO);
   }
@@ -271,12 +285,32 @@ namespace {
 // The zonotope pass itself, on the inputs' short forms: leaves the outputs' long
 // forms (before output scaling) in w.V (values) and w.T[q] (tangent q), with
 // their row counts.
+// A thread's workspaces, one per row layout (shared rows, own rows). The
+// buffers' row counts fix where each column lies, and with it how Eigen's
+// vectorized kernels group their sums: a workspace shared by networks of
+// different sizes would round a network's pass differently depending on what
+// the thread evaluated before, and the verifier's results would depend on the
+// thread schedule and on earlier runs in the process. Kept for the last eight
+// layouts (a model has two networks).
+struct WorkspaceCache {
+  std::vector<std::pair<std::pair<Eigen::Index, Eigen::Index>, std::unique_ptr<Workspace>>> entries;
+  Workspace& get(Eigen::Index shared_rows, Eigen::Index own_rows) {
+    const std::pair<Eigen::Index, Eigen::Index> key{shared_rows, own_rows};
+    for (auto& [k, w] : entries)
+      if (k == key) return *w;
+    if (entries.size() >= 8) entries.erase(entries.begin());
+    entries.emplace_back(key, std::make_unique<Workspace>());
+    return *entries.back().second;
+  }
+};
+
 struct PassShape {
   int d = 0;                        // input symbols in use (rows 1..d)
   Eigen::Index D0 = 1, Ds = 1, Do = 0;  // rows: input block, shared block end, own rows per tangent group
+  Workspace* w = nullptr;           // the workspace holding the pass's forms
 };
 
-PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affine>& dv, Workspace& w) {
+PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affine>& dv, WorkspaceCache& cache) {
   const FreshSymbols mode = g_fresh.load();
   const Eigen::Index k0 = net.input_width(), p = dv.cols();
   int d = 0;
@@ -294,6 +328,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
     if (mode != FreshSymbols::kNone) Smax += k;
     if (mode == FreshSymbols::kAll) Omax += k;
   }
+  Workspace& w = cache.get(Smax, Omax);
   const std::size_t P = static_cast<std::size_t>(p);
   w.T.resize(P);
   w.Tn.resize(P);
@@ -409,6 +444,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
   shape.D0 = D0;
   shape.Ds = Ds;
   shape.Do = Do;
+  shape.w = &w;
   return shape;
 }
 
@@ -421,8 +457,9 @@ std::size_t next_long_symbol() { return t_next_long_symbol; }
 
 template <>
 void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
-  thread_local Workspace w;
-  const PassShape sh = forward_pass(*this, v, dv, w);
+  thread_local WorkspaceCache cache;
+  const PassShape sh = forward_pass(*this, v, dv, cache);
+  const Workspace& w = *sh.w;
   const int d = sh.d;
   const Eigen::Index Ds = sh.Ds, Do = sh.Do, p = dv.cols();
   const Eigen::Index out = output_width();
@@ -449,8 +486,9 @@ void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine
   Mat<Affine> dvs(dv.rows(), dv.cols());
   for (Eigen::Index i = 0; i < v.size(); ++i) vs[i] = fold_to_affine(v[i], kAffineSymbols);
   for (Eigen::Index i = 0; i < dv.size(); ++i) dvs(i) = fold_to_affine(dv(i), kAffineSymbols);
-  thread_local Workspace w;
-  const PassShape sh = forward_pass(*this, vs, dvs, w);
+  thread_local WorkspaceCache cache;
+  const PassShape sh = forward_pass(*this, vs, dvs, cache);
+  const Workspace& w = *sh.w;
   const Eigen::Index p = dv.cols(), shared = sh.Ds - sh.D0;
   // The global symbol numbers: inputs 0..d-1, then this pass's shared fresh
   // symbols, then each tangent group's own.

@@ -48,7 +48,7 @@ class LongAffine {
   static double abs_sum(const std::vector<double>& v, std::size_t from) {
     if (from >= v.size()) return 0.0;
     const Eigen::Index k = static_cast<Eigen::Index>(v.size() - from);
-    const double s = Eigen::Map<const Eigen::ArrayXd>(v.data() + from, k).abs().sum();
+    const double s = affine_detail::abs_sum(v.data() + from, k);
     // gamma_k <= 2 k u for k u < 1/2; one more ulp for the product's own rounding.
     return s * (1.0 + 2.0 * static_cast<double>(k + 1) * affine_detail::kU);
   }
