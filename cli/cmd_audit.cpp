@@ -26,7 +26,7 @@ struct AuditArgs {
   int cells = 16, dilate = 1, threads = 0;
   std::uint64_t seed = 0;
   double verify_time = -1, search_time = -1;
-  std::size_t samples = 0, verify_boxes = 0, refine_constants = 0;
+  std::size_t samples = 0, verify_boxes = 0, rate_boxes = 0, refine_constants = 0;
 };
 
 void parse_slice(const Model& model, const AuditArgs& a, SliceConfig& c) {
@@ -92,6 +92,9 @@ void add_audit_command(CLI::App& app) {
   sub->add_option("--verify-boxes", a->verify_boxes,
                   "the verifier's box budget (default: the preset's, 2000000); with --verify-time 0 the result does "
                   "not depend on the machine's speed");
+  sub->add_option("--rate-boxes", a->rate_boxes,
+                  "the box budget of each verifier run of the contraction-rate bracket (default: the preset's,\n"
+                  "20000 / 100000 / 2000000 for quick / default / thorough)");
   sub->add_option("--refine-constants", a->refine_constants,
                   "after the verifier's search, bound up to N more boxes halving the certified boxes that set the\n"
                   "worst proven m_lo, m_hi, b_u, b_w (tighter proven ISS constants; default 0)");
@@ -129,6 +132,7 @@ void add_audit_command(CLI::App& app) {
     if (a->verify_time >= 0) c.verify.time_limit = a->verify_time;
     if (a->no_time_limits) c.search.time_limit = c.verify.time_limit = c.rate.verify.time_limit = c.invariance.time_limit = 0;
     if (a->verify_boxes) c.verify.max_boxes = a->verify_boxes;
+    if (a->rate_boxes) c.rate.verify.max_boxes = a->rate_boxes;
     c.verify.refine_boxes = a->refine_constants;
     if (a->search_time >= 0) c.search.time_limit = a->search_time;
     c.run_search = !a->no_search;

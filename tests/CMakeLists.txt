@@ -52,6 +52,11 @@ set_tests_properties(example_verify_demo PROPERTIES PASS_REGULAR_EXPRESSION "cer
 add_test(NAME verify_recheck_resume_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(verify_recheck_resume_cli PROPERTIES TIMEOUT 900)
+if(ASNDE_SANITIZE)
+  # The killed-and-resumed runs at 15000 boxes, not 60000: at 60000 the sanitizers'
+  # build took 691 s of the 900.
+  set_tests_properties(verify_recheck_resume_cli PROPERTIES ENVIRONMENT ASNDE_TEST_BOXES=15000)
+endif()
 # Issue #7's goal for a model with a margin (paper-size networks, sampled max r = -0.225):
 # certified on 100% of its box.
 add_test(NAME verify_margin_model_certified

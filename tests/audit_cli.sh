@@ -63,9 +63,13 @@ assert E.parse('$work/pass.xml').getroot().get('failures') == '0'
 "$exe" gate "$data/report/margin-audit.json" --require-theorem --min-certified-fraction 1 --max-kappa 2 > /dev/null
 check "the margin model passes --require-theorem" "[ $? -eq 0 ]"
 
-# Deterministic without time limits: the same numbers on 1 and 2 threads.
-"$exe" audit "$demo" --quick --no-time-limits --verify-boxes 4000 --samples 2048 --threads 1 --out "$work/t1" 2> /dev/null
-"$exe" audit "$demo" --quick --no-time-limits --verify-boxes 4000 --samples 2048 --threads 2 --out "$work/t2" 2> /dev/null
+# Deterministic without time limits: the same numbers on 1 and 2 threads (the
+# rate bracket's runs at 2000 boxes: at the quick preset's 20000 the sanitizers'
+# build takes 8 minutes on one thread).
+"$exe" audit "$demo" --quick --no-time-limits --verify-boxes 4000 --rate-boxes 2000 --samples 2048 --threads 1 \
+    --out "$work/t1" 2> /dev/null
+"$exe" audit "$demo" --quick --no-time-limits --verify-boxes 4000 --rate-boxes 2000 --samples 2048 --threads 2 \
+    --out "$work/t2" 2> /dev/null
 check "audit --no-time-limits gives the same audit.json on 1 and 2 threads (times aside)" "py \"
 import json
 def strip(v):

@@ -39,9 +39,11 @@ PY
 "$exe" recheck "$demo" "$work/tampered.json" > "$work/tampered.txt"
 check "recheck rejects a box claimed certified that is not (exit 1)" "[ $? -eq 1 ] && grep -q 'NOT confirmed' '$work/tampered.txt'"
 
-# Killed and resumed.
-"$exe" verify "$demo" --max-boxes 60000 --time-limit 0 --out "$work/whole.json" 2>/dev/null
-"$exe" verify "$demo" --max-boxes 60000 --time-limit 0 --state-file "$work/state.json" --checkpoint-every 0.2 \
+# Killed and resumed. ASNDE_TEST_BOXES (the sanitizers' build: 15000) sets the
+# budget; the run is killed 1.5 s in, long before it ends.
+nb=${ASNDE_TEST_BOXES:-60000}
+"$exe" verify "$demo" --max-boxes $nb --time-limit 0 --out "$work/whole.json" 2>/dev/null
+"$exe" verify "$demo" --max-boxes $nb --time-limit 0 --state-file "$work/state.json" --checkpoint-every 0.2 \
     --out "$work/killed.json" 2>/dev/null &
 pid=$!
 sleep 1.5
@@ -49,7 +51,7 @@ kill -9 $pid 2>/dev/null
 wait $pid 2>/dev/null
 check "the killed run left its state file" "[ -s '$work/state.json' ]"
 check "the killed run wrote no certificate" "[ ! -e '$work/killed.json' ]"
-"$exe" verify "$demo" --resume "$work/state.json" --max-boxes 60000 --time-limit 0 --out "$work/resumed.json" 2>/dev/null
+"$exe" verify "$demo" --resume "$work/state.json" --max-boxes $nb --time-limit 0 --out "$work/resumed.json" 2>/dev/null
 for key in certified_fraction violated_fraction undecided_fraction r_upper_bound boxes_bounded leaves; do
   a=$(field "$work/whole.json" $key); b=$(field "$work/resumed.json" $key)
   check "resumed $key = uninterrupted ($a)" "[ '$a' = '$b' ]"
