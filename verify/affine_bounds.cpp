@@ -1003,8 +1003,8 @@ void with_cut_layouts(const Model& model, const ResidualParts<LongAffine>& p, bo
 }
 
 // Upper bound of lambda_max over the part h . eps <= tau of the set, for every
-// layout (n = 2); refined only while it could still come out <= 0 (inf once it
-// cannot).
+// layout (n = 2); refined only while it could still come out <= 0 (once it
+// cannot, the value so far, > 0; inf if not a number).
 double cut_upper(CutLayouts& L, const std::vector<double>& h, double tau) {
   double u = -kInf;
   for (auto& [S, Q] : L.at) {
@@ -1012,14 +1012,16 @@ double cut_upper(CutLayouts& L, const std::vector<double>& h, double tau) {
     Q->cut_tau = tau;
     const double v = lambda_max_upper_2(*Q, 0.0);
     Q->cut_h.clear();
+    if (std::isnan(v)) return kInf;
     u = std::max(u, v);
-    if (!(u <= 0)) return kInf;
+    if (!(u <= 0)) return u;
   }
   return u;
 }
 
 // Lower bound of lambda_max over the part h . eps >= tau: the Rayleigh quotient
-// at w, at its least over that part, for every layout (-inf once it is <= 0).
+// at w, at its least over that part, for every layout (once it is <= 0, the
+// value so far; -inf if not a number).
 double cut_lower(CutLayouts& L, const std::vector<double>& h, double tau) {
   std::vector<double> nh(h.size());
   for (std::size_t k = 0; k < h.size(); ++k) nh[k] = -h[k];
@@ -1030,8 +1032,9 @@ double cut_lower(CutLayouts& L, const std::vector<double>& h, double tau) {
     double lw = -kInf, hw = kInf;
     if (Q->finite) Q->rayleigh(L.w.data(), lw, hw);
     Q->cut_h.clear();
+    if (std::isnan(lw)) return -kInf;
     l = std::min(l, lw);
-    if (!(l > 0)) return -kInf;
+    if (!(l > 0)) return l;
   }
   return l;
 }
@@ -1045,7 +1048,8 @@ bool all_finite(const CutLayouts& L) {
 // The cut over the layouts L of the box [lo, hi] (n = 2: the direction search
 // takes the half-space). With udot at the vertices the parts hold for every udot
 // of the box's range, since each vertex's layout is bounded over the part.
-FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, CutLayouts& L) {
+FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, CutLayouts& L,
+                  double r_upper, double r_lower) {
   FormsCut cut;
   const int n = model.n, nu = model.n + model.m;
   if (n != 2 || !all_finite(L)) return cut;
@@ -1070,30 +1074,49 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
   cut.h = h;
   cut.forms_lo = lo;
   cut.forms_hi = hi;
-  // Each threshold by bisection, from a quarter of the range (a smaller corner
-  // is not worth the bounds). Four steps: on the trained Duffing tube at 60 s,
-  // 6.77% left undecided, against 6.85% with six and 6.96% with three (7.37%
-  // without cuts).
+  // Each threshold from four trials, from a quarter of the range (a smaller
+  // corner is not worth the bounds): six gave 6.85% of the trained Duffing tube
+  // undecided at 60 s and three 6.96%, against 6.77% with four (7.37% without
+  // cuts). g(tau) <= 0 proves tau; each trial is where the line through the
+  // last proven and the last failed trial's values of g crosses 0 (false
+  // position; the box's own bound is the value at its far end, if known),
+  // kept inside the middle 80% of the bracket, else its midpoint. g's values
+  // only steer the search: a threshold is always one that was proven. Against
+  // bisection, on the same tube at 20000 boxes (so at the same cost): 16.37%
+  // undecided against 16.47%; on the demo 5.149% against 5.176%.
   constexpr int kSteps = 4;
-  auto bisect = [&](double good, double bad, auto proves) {
+  auto search = [&](double good, double bad, double fb, auto g) {
+    const double g0 = g(good);
+    if (!(g0 <= 0)) return std::numeric_limits<double>::quiet_NaN();
+    double fg = g0;
     for (int it = 0; it < kSteps; ++it) {
-      const double mid = 0.5 * (good + bad);
-      (proves(mid) ? good : bad) = mid;
+      double t = 0.5 * (good + bad);
+      if (std::isfinite(fb) && fb > 0 && std::isfinite(fg)) {
+        const double f = std::clamp(-fg / (fb - fg), 0.1, 0.9);
+        t = good + f * (bad - good);
+      }
+      const double v = g(t);
+      if (v <= 0) good = t, fg = v;
+      else bad = t, fb = v;
     }
     return good;
   };
-  auto certifies = [&](double tau) { return cut_upper(L, h, tau) <= 0; };
-  auto violates = [&](double tau) { return cut_lower(L, h, tau) > 0; };
-  if (certifies(-0.75 * hs)) cut.certified_below = bisect(-0.75 * hs, hs, certifies);
-  if (violates(0.75 * hs)) cut.violated_above = bisect(0.75 * hs, -hs, violates);
+  const double cb = search(-0.75 * hs, hs, r_upper, [&](double tau) { return cut_upper(L, h, tau); });
+  if (!std::isnan(cb)) cut.certified_below = cb;
+  const double va = search(0.75 * hs, -hs, -r_lower, [&](double tau) {
+    const double l = cut_lower(L, h, tau);  // proves tau where > 0
+    return l > 0 ? -l : std::max(-l, std::numeric_limits<double>::min());
+  });
+  if (!std::isnan(va)) cut.violated_above = va;
   return cut;
 }
 
 }  // namespace
 
-FormsCut LongBoxForms::cut() const {
+FormsCut LongBoxForms::cut(double r_upper, double r_lower) const {
   FormsCut out;
-  with_cut_layouts(model_, p_, vertices_, lo_, hi_, [&](CutLayouts& L) { out = make_cut(model_, lo_, hi_, L); });
+  with_cut_layouts(model_, p_, vertices_, lo_, hi_,
+                   [&](CutLayouts& L) { out = make_cut(model_, lo_, hi_, L, r_upper, r_lower); });
   return out;
 }
 

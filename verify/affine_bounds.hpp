@@ -155,9 +155,11 @@ class LongBoxForms {
                            Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
                            UdotPieceRequest pieces = {}) const;
   /// The box's cut (n = 2; otherwise empty): h from the Rayleigh quotient at the
-  /// centre's top eigenvector, the thresholds by bisection (four steps, from a
-  /// quarter of h . eps's range).
-  FormsCut cut() const;
+  /// centre's top eigenvector, the thresholds by four steps of false position
+  /// from a quarter of h . eps's range, steered by the box's bounds r_upper and
+  /// r_lower if given (they only steer the search).
+  FormsCut cut(double r_upper = std::numeric_limits<double>::quiet_NaN(),
+               double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
   /// Whether these forms (over the cut's forms box) prove the cut's parts.
   bool confirms(const FormsCut& cut) const;
   const Eigen::VectorXd& lo() const { return lo_; }

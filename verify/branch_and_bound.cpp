@@ -573,7 +573,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         o.kids = std::move(kept);
       }
       if (forms && c.cuts && !decided(o.b)) {
-        FormsCut cut = forms->cut();
+        FormsCut cut = forms->cut(o.b.r_upper, o.b.r_lower);
         if (cut.any()) o.cut = std::make_shared<const FormsCut>(std::move(cut));
       }
     }
