@@ -29,21 +29,26 @@ void add_sample_command(CLI::App& app) {
       "its exterior shell and the hull of observed data. Sampled evidence, not a proof.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   sub->add_option("--out", a->out, "the audit JSON (asnde-audit/1) to write")->required();
-  auto* grid = sub->add_option("--grid", a->grid, "interior: full tensor grid with K points per axis of (x, u, udot)");
-  auto* sobol = sub->add_option("--sobol", a->sobol, "interior: N scrambled Sobol points (the default, N = 65536)");
-  auto* uniform = sub->add_option("--uniform", a->uniform, "interior: N independent uniform points");
+  auto* grid = sub->add_option("--grid", a->grid, "interior: full tensor grid with K points per axis of (x, u, udot)")
+      ->check(kNonNegative);
+  auto* sobol = sub->add_option("--sobol", a->sobol, "interior: N scrambled Sobol points (the default, N = 65536)")
+      ->check(kNonNegative);
+  auto* uniform = sub->add_option("--uniform", a->uniform, "interior: N independent uniform points")
+      ->check(kNonNegative);
   grid->excludes(sobol)->excludes(uniform);
   sobol->excludes(uniform);
   sub->add_option("--shell", c.shell_delta,
                   "also sample the exterior shell: points outside the box at normalized distance in (0, DELTA], "
                   "DELTA a fraction of each side (e.g. 0.05)");
-  sub->add_option("--shell-points", c.shell_count, "shell points (default: as many as the interior)");
+  sub->add_option("--shell-points", c.shell_count, "shell points (default: as many as the interior)")
+      ->check(kNonNegative);
   sub->add_option("--hull", c.hull_csv,
                   "also sample the convex hull of observed points: CSV with x1..xn, u1..um[, udot1..udotm]");
-  sub->add_option("--hull-points", c.hull_count, "hull points (default: as many as the interior)");
+  sub->add_option("--hull-points", c.hull_count, "hull points (default: as many as the interior)")
+      ->check(kNonNegative);
   sub->add_option("--seed", c.seed, "seed of every random choice (default: 0)");
   sub->add_option("--threads", c.threads, "OpenMP threads (default: all); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->add_flag("--print-json", a->print_json, "also print the audit JSON on stdout");
   sub->callback([a, grid, uniform] {

@@ -49,17 +49,23 @@ void add_search_command(CLI::App& app) {
                   "ipopt: multi-start Ipopt (default); direct: NLopt DIRECT-L (global, derivative-free); "
                   "mlsl: NLopt MLSL with BOBYQA; NLopt results are polished by Ipopt")
       ->check(CLI::IsMember({"ipopt", "direct", "mlsl"}));
-  sub->add_option("--seed-points", c.seed_points, "scrambled Sobol points evaluated to choose starts (default 16384)");
-  sub->add_option("--starts", c.top_starts, "starts from the best Sobol points (default 12)");
-  sub->add_option("--random-starts", c.random_starts, "uniform random starts (default 4)");
+  sub->add_option("--seed-points", c.seed_points, "scrambled Sobol points evaluated to choose starts (default 16384)")
+      ->check(kNonNegative);
+  sub->add_option("--starts", c.top_starts, "starts from the best Sobol points (default 12)")
+      ->check(kNonNegative);
+  sub->add_option("--random-starts", c.random_starts, "uniform random starts (default 4)")
+      ->check(kNonNegative);
   sub->add_option("--start", a->starts, "a further start x1,..,xn,u1,..,um,udot1,..,udotm (repeatable)");
   sub->add_option("--tol", c.tolerance, "Ipopt tolerance (default 1e-10)");
-  sub->add_option("--max-iter", c.max_iterations, "Ipopt iterations per start (default 500)");
-  sub->add_option("--time-limit", c.time_limit, "wall-clock limit of the search in seconds (default: none)");
-  sub->add_option("--nlopt-evals", c.nlopt_max_evals, "NLopt evaluation budget (default 20000)");
+  sub->add_option("--max-iter", c.max_iterations, "Ipopt iterations per start (default 500)")
+      ->check(kNonNegative);
+  sub->add_option("--time-limit", c.time_limit, "wall-clock limit of the search in seconds (default: none)")
+      ->check(kNonNegative);
+  sub->add_option("--nlopt-evals", c.nlopt_max_evals, "NLopt evaluation budget (default 20000)")
+      ->check(kNonNegative);
   sub->add_option("--seed", c.seed, "seed of the Sobol scramble and the random starts (default 0)");
   sub->add_option("--threads", c.threads, "worker processes (default: all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   sub->add_option("--shell", c.shell_delta,
                   "search the box grown by DELTA of each side (the exterior shell's outer box); default 0");
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");

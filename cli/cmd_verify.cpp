@@ -63,20 +63,25 @@ void add_verify_command(CLI::App& app) {
                 "affine bounder: fold each network's fresh symbols into remainders at its outputs (ablation;\n"
                 "by default they are carried through the rest of the residual: tighter, more volume decided per second)");
   sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
-  sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)");
-  sub->add_option("--time-limit", c.time_limit, "wall-clock limit in seconds, 0 = none (default 60)");
-  sub->add_option("--min-width", c.min_width, "smallest relative box width that is still split (default 1e-6)");
+  sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)")
+      ->check(kNonNegative);
+  sub->add_option("--time-limit", c.time_limit, "wall-clock limit in seconds, 0 = none (default 60)")
+      ->check(kNonNegative);
+  sub->add_option("--min-width", c.min_width, "smallest relative box width that is still split (default 1e-6)")
+      ->check(kNonNegative);
   sub->add_option("--threads", c.threads, "OpenMP threads (default: all); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   sub->add_option("--state-file", c.state_file, "write the frontier here (every --checkpoint-every s and at the end)");
-  sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)");
+  sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)")
+      ->check(kNonNegative);
   sub->add_option("--resume", a->resume, "continue the run whose --state-file this is (same checkpoint)");
   sub->add_flag("--no-look-ahead", [a](std::int64_t) { a->config.look_ahead = false; },
                 "bound every box the splitter makes (by default a box whose centre value shows its bounds\n"
                 "cannot exclude 0 is split again first)");
   sub->add_option("--refine-constants", c.refine_boxes,
                   "after the search, bound up to N more boxes halving the certified boxes that set the worst\n"
-                  "proven m_lo, m_hi, b_u, b_w (tighter proven ISS constants; verdicts unchanged; default 0)");
+                  "proven m_lo, m_hi, b_u, b_w (tighter proven ISS constants; verdicts unchanged; default 0)")
+      ->check(kNonNegative);
   sub->add_flag("--no-udot-pieces", [a](std::int64_t) { a->config.udot_pieces = false; },
                 "bound an undecided box only as a whole (by default it is also bounded on pieces of its udot\n"
                 "range from the same network evaluation, and its decided pieces become leaves)");

@@ -8,6 +8,16 @@
 
 namespace asnde::cli {
 
+/// Validator of a count or a duration: a number >= 0, with an error that says so
+/// (CLI::NonNegativeNumber's names the range up to DBL_MAX in 300 digits).
+inline const CLI::Validator kNonNegative(
+    [](std::string& s) -> std::string {
+      double v = 0;
+      if (CLI::detail::lexical_cast(s, v) && v >= 0) return {};
+      return "expected a number >= 0, found \"" + s + "\"";
+    },
+    ">= 0");
+
 void add_eval_command(CLI::App& app);
 void add_sample_command(CLI::App& app);
 void add_search_command(CLI::App& app);

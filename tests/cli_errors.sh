@@ -45,5 +45,15 @@ printf 'x1,x2,u1\n0,nan,0\n' > "$tmp/bad.csv"
 "$bin" search "$data/valid_small.json" --method newton --out "$tmp/out" 2> /dev/null; s=$?
 [[ $s -eq 2 ]] || { echo "FAIL search --method: $s"; fail=$((fail + 1)); }
 [[ -e "$tmp/out" ]] && { echo "FAIL search wrote output on bad input"; fail=$((fail + 1)); }
+# A negative count is refused (an unsigned option took -5 as 2^64 - 5).
+for args in "verify --max-boxes -5 --out $tmp/out" "verify --time-limit -1 --out $tmp/out" \
+            "audit --rate-boxes -1 --out $tmp/outdir" "audit --verify-boxes -1 --out $tmp/outdir" \
+            "sample --sobol -16 --out $tmp/out" "search --starts -1 --out $tmp/out"; do
+  set -- $args
+  cmd=$1; shift
+  "$bin" $cmd "$data/valid_small.json" "$@" 2> "$tmp/err"; s=$?
+  [[ $s -eq 2 ]] && grep -q 'expected a number >= 0' "$tmp/err" || { echo "FAIL $args: exit status $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+  [[ -e "$tmp/out" || -e "$tmp/outdir" ]] && { echo "FAIL $args wrote output"; fail=$((fail + 1)); }
+done
 echo "$count malformed checkpoints checked"
 if [[ $fail -ne 0 ]]; then echo "$fail failures"; exit 1; fi
