@@ -354,6 +354,15 @@ struct QuadForms {
     hi = (qc + extra).hi();
     lo = (qc - extra).lo();
   }
+  // The centre matrix's top eigenvector (the lower bound's and the cut's direction).
+  Eigen::VectorXd centre_direction() const {
+    Eigen::MatrixXd C(n, n);
+    for (std::size_t p = 0; p < entries.size(); ++p) {
+      const auto [i, j] = entries[p];
+      C(i, j) = C(j, i) = centre[static_cast<Eigen::Index>(p)];
+    }
+    return top_eigenvector(C);
+  }
   // The same divided by ||w||^2: bounds of the Rayleigh quotient.
   void rayleigh(const double* w, double& lo, double& hi) const {
     double l = 0, h = 0;
@@ -439,13 +448,7 @@ double lambda_max_upper_2(const QuadForms& Q, double stop_above) {
 // A lower bound of lambda_max over the set: the Rayleigh quotient at the centre
 // matrix's top eigenvector, at its least over the set.
 double lambda_max_lower_long(const QuadForms& Q) {
-  const Eigen::Index n = Q.n;
-  Eigen::MatrixXd C(n, n);
-  for (std::size_t p = 0; p < Q.entries.size(); ++p) {
-    const auto [i, j] = Q.entries[p];
-    C(i, j) = C(j, i) = Q.centre[static_cast<Eigen::Index>(p)];
-  }
-  const Eigen::VectorXd w = top_eigenvector(C);
+  const Eigen::VectorXd w = Q.centre_direction();
   double lo = 0, hi = 0;
   Q.rayleigh(w.data(), lo, hi);
   return lo;
@@ -993,11 +996,8 @@ void with_cut_layouts(const Model& model, const ResidualParts<LongAffine>& p, bo
     f(L);
   } else {
     QuadForms Q(p.S);
-    Eigen::MatrixXd C(n, n);
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < n; ++j) C(i, j) = p.S(std::min(i, j), std::max(i, j)).c;
     L.at = {{&p.S, &Q}};
-    L.w = top_eigenvector(C);
+    L.w = Q.centre_direction();
     f(L);
   }
 }

@@ -18,6 +18,17 @@ namespace asnde {
 
 namespace {
 
+// Whether the box [lo, hi] (lo <= hi) lies in [mlo, mhi] and that in [olo, ohi]
+// (coordinate by coordinate; NaN fails).
+bool nested(const Eigen::VectorXd& olo, const Eigen::VectorXd& ohi, const Eigen::VectorXd& mlo,
+            const Eigen::VectorXd& mhi, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  if (mlo.size() != lo.size() || mhi.size() != lo.size() || olo.size() != lo.size() || ohi.size() != lo.size())
+    return false;
+  for (Eigen::Index q = 0; q < lo.size(); ++q)
+    if (!(olo[q] <= mlo[q] && mlo[q] <= lo[q] && lo[q] <= hi[q] && hi[q] <= mhi[q] && mhi[q] <= ohi[q])) return false;
+  return true;
+}
+
 Eigen::VectorXd read_vector(const nlohmann::json& j, const std::string& file, const std::string& where, int dim) {
   if (!j.is_array() || static_cast<int>(j.size()) != dim)
     throw InputError(file, where, "expected an array of " + std::to_string(dim) + " numbers",
@@ -157,12 +168,11 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
   for (long i = 0; i < static_cast<long>(N); ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     if (claim[k] == 0) {
-      // A cut: its forms box must hold the box, and its forms prove both parts.
+      // A cut: its forms box (in the domain) must hold the box, and its forms
+      // prove both parts.
       FormsCut& c = cuts[k];
       if (c.h.empty()) continue;
-      bool holds = affine_supported(model);
-      for (int q = 0; q < dim && holds; ++q)
-        holds = c.forms_lo[q] <= lo[k][q] && hi[k][q] <= c.forms_hi[q] && c.forms_lo[q] <= c.forms_hi[q];
+      const bool holds = affine_supported(model) && nested(dom.lo, dom.hi, c.forms_lo, c.forms_hi, lo[k], hi[k]);
       if (!holds || !LongBoxForms(model, c.forms_lo, c.forms_hi, opts).confirms(c)) c.h.clear();
       continue;
     }
@@ -176,11 +186,7 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
     // forms, restricted to it. Sound for any box inside the domain that holds it.
     const bool again = claim[k] == 1 ? bounds[k].r_upper <= 0 : bounds[k].r_lower > 0;
     if (!again && forms_lo[k].size() == dim && affine_supported(model)) {
-      bool holds = true;
-      for (int q = 0; q < dim; ++q)
-        holds = holds && dom.lo[q] <= forms_lo[k][q] && forms_lo[k][q] <= lo[k][q] && hi[k][q] <= forms_hi[k][q] &&
-                forms_hi[k][q] <= dom.hi[q];
-      if (holds)
+      if (nested(dom.lo, dom.hi, forms_lo[k], forms_hi[k], lo[k], hi[k]))
         bounds[k] = tightest(bounds[k], LongBoxForms(model, forms_lo[k], forms_hi[k], opts)
                                             .sub_box_bounds(lo[k], hi[k], BoxBounds{}));
     }
