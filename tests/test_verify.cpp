@@ -3,22 +3,34 @@
 // box a sampled r <= 0), volumes add up, and threads do not change the result.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
 #include <random>
 
-#include <cstdio>
-
+#include "reports/cert_json.hpp"
 #include "tests/bound_checks.hpp"
 #include "tests/random_model.hpp"
-
-#include <fstream>
-
-#include "reports/cert_json.hpp"
 #include "verify/branch_and_bound.hpp"
 #include "verify/recheck.hpp"
 #include "verify/region.hpp"
 
 namespace asnde {
 namespace {
+
+// The box of relative half-width frac around the centre of the model's domain.
+Box centred(const Model& model, double frac) {
+  const Box dom = model.domain.joint();
+  return Box{dom.center() - frac * dom.width(), dom.center() + frac * dom.width()};
+}
+
+// A run on a box budget only (its result does not depend on the machine).
+VerifyConfig budget(std::size_t boxes, int threads) {
+  VerifyConfig c;
+  c.max_boxes = boxes;
+  c.time_limit = 0;
+  c.threads = threads;
+  return c;
+}
 
 Model linear(double a11) {
   testing::RandomModelSpec spec;
@@ -59,13 +71,9 @@ TEST_P(VerifyBounder, VerdictsAgreeWithSampledPointsOnRandomModels) {
     testing::RandomModelSpec spec = testing::all_specs()[static_cast<std::size_t>(5 * t + 1)];
     spec.lambda = 0.05;
     const Model model = testing::random_model(spec, 200 + t);
-    // A small box around a random centre, so that some boxes get decided.
-    const Box dom = model.domain.joint();
-    Box region{dom.center() - 0.004 * dom.width(), dom.center() + 0.004 * dom.width()};
-    VerifyConfig c;
-    c.max_boxes = 3000;
-    c.time_limit = 0;
-    c.threads = 2;
+    // A small box around the domain's centre (of a random model), so that some boxes get decided.
+    const Box region = centred(model, 0.004);
+    VerifyConfig c = budget(3000, 2);
     c.bounder = GetParam();
     const VerifyResult r = verify_region(model, region, c);
     EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
@@ -113,8 +121,7 @@ TEST(Verify, AffineBounderDecidesMoreThanIntervalPropagation) {
   spec.hidden = 16;
   spec.lambda = 0.05;
   const Model model = testing::random_model(spec, 21);
-  const Box dom = model.domain.joint();
-  const Box region{dom.center() - 0.06 * dom.width(), dom.center() + 0.06 * dom.width()};
+  const Box region = centred(model, 0.06);
   VerifyConfig c;
   c.max_boxes = 1500;
   c.time_limit = 0;
@@ -130,8 +137,7 @@ TEST(Verify, ResumedRunReachesTheSameResultAsAnUninterruptedOne) {
   testing::RandomModelSpec spec;
   spec.lambda = 0.05;
   const Model model = testing::random_model(spec, 23);
-  const Box dom = model.domain.joint();
-  const Box region{dom.center() - 0.2 * dom.width(), dom.center() + 0.2 * dom.width()};
+  const Box region = centred(model, 0.2);
   VerifyConfig c;
   c.max_boxes = 2500;
   c.time_limit = 0;
@@ -194,12 +200,8 @@ TEST(Verify, TubeHoldsTheVisitedCellsDilated) {
 TEST(Verify, SameResultForOneAndTwoThreads) {
   testing::RandomModelSpec spec;
   const Model model = testing::random_model(spec, 9);
-  const Box dom = model.domain.joint();
-  const Box region{dom.center() - 0.05 * dom.width(), dom.center() + 0.05 * dom.width()};
-  VerifyConfig c;
-  c.max_boxes = 2000;
-  c.time_limit = 0;
-  c.threads = 1;
+  const Box region = centred(model, 0.05);
+  VerifyConfig c = budget(2000, 1);
   const VerifyResult a = verify_region(model, region, c);
   c.threads = 2;
   const VerifyResult b = verify_region(model, region, c);
@@ -217,8 +219,7 @@ TEST(Verify, RefiningTheConstantsTightensThemAndKeepsTheVerdicts) {
   testing::RandomModelSpec spec;
   spec.lambda = -4;  // a margin: certified everywhere
   const Model model = testing::random_model(spec, 12);
-  const Box dom = model.domain.joint();
-  const Box region{dom.center() - 0.3 * dom.width(), dom.center() + 0.3 * dom.width()};
+  const Box region = centred(model, 0.3);
   VerifyConfig c;
   c.time_limit = 0;
   c.threads = 2;
@@ -266,12 +267,8 @@ TEST(Verify, ParentFormsLeavesHoldTheirVerdictsAndRecheck) {
   testing::RandomModelSpec spec;
   spec.lambda = -1;
   const Model model = testing::random_model(spec, 31);
-  const Box dom = model.domain.joint();
-  const Box region{dom.center() - 0.2 * dom.width(), dom.center() + 0.2 * dom.width()};
-  VerifyConfig c;
-  c.max_boxes = 3000;
-  c.time_limit = 0;
-  c.threads = 2;
+  const Box region = centred(model, 0.2);
+  VerifyConfig c = budget(3000, 2);
   const VerifyResult r = verify_region(model, region, c);
   EXPECT_GT(r.sub_boxes, 0u);
   const ResidualEvaluator eval(model);
@@ -371,12 +368,8 @@ TEST(Verify, CutPartsCountAndRecheck) {
   spec.lambda = -1;
   const Model model = testing::random_model(spec, 31);
   ASSERT_EQ(model.n, 2);
-  const Box dom = model.domain.joint();
-  const Box region{dom.center() - 0.2 * dom.width(), dom.center() + 0.2 * dom.width()};
-  VerifyConfig c;
-  c.max_boxes = 3000;
-  c.time_limit = 0;
-  c.threads = 2;
+  const Box region = centred(model, 0.2);
+  VerifyConfig c = budget(3000, 2);
   const VerifyResult r = verify_region(model, region, c);
   EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
   EXPECT_GT(r.cut_certified_fraction, 0);
