@@ -1077,7 +1077,8 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
   // Each threshold from four trials, from a quarter of the range (a smaller
   // corner is not worth the bounds): six gave 6.85% of the trained Duffing tube
   // undecided at 60 s and three 6.96%, against 6.77% with four (7.37% without
-  // cuts). g(tau) <= 0 proves tau; each trial is where the line through the
+  // cuts). g is the upper bound over the part (proving tau where <= 0) or minus
+  // the lower bound (proving it where < 0); each trial is where the line through the
   // last proven and the last failed trial's values of g crosses 0 (false
   // position; the box's own bound is the value at its far end, if known),
   // kept inside the middle 80% of the bracket, else its midpoint. g's values
@@ -1085,9 +1086,9 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
   // bisection, on the same tube at 20000 boxes (so at the same cost): 16.37%
   // undecided against 16.47%; on the demo 5.149% against 5.176%.
   constexpr int kSteps = 4;
-  auto search = [&](double good, double bad, double fb, auto g) {
+  auto search = [&](double good, double bad, double fb, auto g, auto proves) {
     const double g0 = g(good);
-    if (!(g0 <= 0)) return std::numeric_limits<double>::quiet_NaN();
+    if (!proves(g0)) return std::numeric_limits<double>::quiet_NaN();
     double fg = g0;
     for (int it = 0; it < kSteps; ++it) {
       double t = 0.5 * (good + bad);
@@ -1096,17 +1097,16 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
         t = good + f * (bad - good);
       }
       const double v = g(t);
-      if (v <= 0) good = t, fg = v;
+      if (proves(v)) good = t, fg = v;
       else bad = t, fb = v;
     }
     return good;
   };
-  const double cb = search(-0.75 * hs, hs, r_upper, [&](double tau) { return cut_upper(L, h, tau); });
+  const double cb = search(
+      -0.75 * hs, hs, r_upper, [&](double tau) { return cut_upper(L, h, tau); }, [](double v) { return v <= 0; });
   if (!std::isnan(cb)) cut.certified_below = cb;
-  const double va = search(0.75 * hs, -hs, -r_lower, [&](double tau) {
-    const double l = cut_lower(L, h, tau);  // proves tau where > 0
-    return l > 0 ? -l : std::max(-l, std::numeric_limits<double>::min());
-  });
+  const double va = search(
+      0.75 * hs, -hs, -r_lower, [&](double tau) { return -cut_lower(L, h, tau); }, [](double v) { return v < 0; });
   if (!std::isnan(va)) cut.violated_above = va;
   return cut;
 }
