@@ -50,7 +50,7 @@ void add_verify_command(CLI::App& app) {
                   "affine (default), best (affine, then interval where undecided), or interval")
       ->check(CLI::IsMember({"best", "affine", "interval"}));
   sub->add_option("--order", a->order,
-                  "queue order: decide (default: largest volume per closeness to a verdict), volume, worst")
+                  "queue order: decide (default: largest undecided volume per closeness to a verdict), volume, worst")
       ->check(CLI::IsMember({"decide", "volume", "worst"}));
   sub->add_option("--fresh-symbols", a->fresh,
                   "affine bounder: which nonlinear errors inside a network get their own symbol: all (default),\n"

@@ -374,9 +374,24 @@ TEST(Verify, CutPartsCountAndRecheck) {
   EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
   EXPECT_GT(r.cut_certified_fraction, 0);
   EXPECT_GT(r.cut_violated_fraction, 0);
+  // The cut parts are the undecided leaves' shares, on top of the decided leaves.
+  double leaves_certified = 0, leaves_violated = 0, cut_certified = 0, cut_violated = 0;
+  for (const LeafBox& l : r.leaves) {
+    if (l.verdict == Verdict::kCertified) leaves_certified += l.volume;
+    if (l.verdict == Verdict::kViolated) leaves_violated += l.volume;
+    if (l.verdict == Verdict::kUndecided) cut_certified += l.volume * l.cut_certified, cut_violated += l.volume * l.cut_violated;
+  }
+  EXPECT_NEAR(r.certified_fraction - r.cut_certified_fraction, leaves_certified, 1e-12);
+  EXPECT_NEAR(r.violated_fraction - r.cut_violated_fraction, leaves_violated, 1e-12);
+  EXPECT_NEAR(r.cut_certified_fraction, cut_certified, 1e-12);
+  EXPECT_NEAR(r.cut_violated_fraction, cut_violated, 1e-12);
   c.cuts = false;
   const VerifyResult without = verify_region(model, region, c);
-  EXPECT_NEAR(r.certified_fraction - r.cut_certified_fraction, without.certified_fraction, 1e-12);
+  EXPECT_EQ(without.cut_certified_fraction, 0);
+  EXPECT_EQ(without.cut_violated_fraction, 0);
+  // Cuts steer the queue (a box goes by the volume its cut leaves undecided), and
+  // at the same budget they decide more.
+  EXPECT_LT(r.undecided_fraction, without.undecided_fraction);
   const std::string path = ::testing::TempDir() + "cuts_cert.json";
   nlohmann::json doc = cert_json(model, r, true);
   std::ofstream(path) << doc.dump();

@@ -56,9 +56,19 @@ struct Node {
   std::uint64_t id;    // creation order, to break ties deterministically
   double volume;
   BoxBounds parent;    // the parent's bounds (hold on this box too)
-  double urgency = 0;  // kDecide: volume / closeness of the parent's bounds to a verdict
+  double urgency = 0;  // kDecide: residual / closeness of the parent's bounds to a verdict
   std::shared_ptr<const FormsCut> cut;  // the parent's (or an ancestor's) cut, if any
+  double residual = 0;  // kVolume: the volume its cut leaves undecided (all of it without a cut)
 };
+
+// The volume of a box that its cut leaves undecided (all of it without a cut).
+double residual_volume(const std::shared_ptr<const FormsCut>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                       double volume) {
+  if (!cut) return volume;
+  double c = 0, v = 0;
+  cut_shares(*cut, lo, hi, c, v);
+  return volume * std::max(0.0, 1 - c - std::min(v, 1 - c));
+}
 
 // How far the bounds [r_lower, r_upper] (r_lower <= 0 < r_upper) are from a
 // verdict, relative to their width: min(r_upper, -r_lower) / (r_upper - r_lower),
@@ -75,7 +85,7 @@ double closeness(const BoxBounds& b) {
 struct NodeOrder {
   QueueOrder order = QueueOrder::kVolume;
   bool operator()(const Node& a, const Node& b) const {
-    if (order == QueueOrder::kVolume && a.volume != b.volume) return a.volume < b.volume;
+    if (order == QueueOrder::kVolume && a.residual != b.residual) return a.residual < b.residual;
     if (order == QueueOrder::kDecide && a.urgency != b.urgency) return a.urgency < b.urgency;
     if (a.priority != b.priority) return a.priority < b.priority;
     return a.id > b.id;
@@ -295,9 +305,12 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
       if (leaf.verdict == Verdict::kCertified) s.certified += leaf.volume;
       if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
     }
-    for (const auto& n : j["queue"])
-      s.queue.push({vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6]),
-                    n.size() > 7 ? cut_from(n[7]) : nullptr});
+    for (const auto& n : j["queue"]) {
+      Node q{vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6]),
+             n.size() > 7 ? cut_from(n[7]) : nullptr};
+      q.residual = residual_volume(q.cut, q.lo, q.hi, q.volume);
+      s.queue.push(std::move(q));
+    }
     for (const LeafBox& l : s.res.leaves)
       if (l.verdict == Verdict::kUndecided) s.add_cut(l.cut, l.lo, l.hi, l.volume, 1);
     for (auto q = s.queue; !q.empty(); q.pop()) s.add_cut(q.top().cut, q.top().lo, q.top().hi, q.top().volume, 1);
@@ -613,7 +626,8 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       }
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
-        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, vol * (1 / closeness(k.bounds)), cut});
+        const double rest = residual_volume(cut, k.lo, k.hi, vol);
+        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), cut, rest});
         s.add_cut(cut, k.lo, k.hi, vol, 1);
       }
     }
@@ -726,7 +740,7 @@ VerifyResult verify(const Model& model, const Region& region, const VerifyConfig
   for (const Box& b : region.cells)
   {
     const double v = total > 0 ? box_volume(b) / total : 1.0 / region.cells.size();
-    s.queue.push({b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5, nullptr});
+    s.queue.push(Node{b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5, nullptr, v});
   }
   return run(model, s, cfg);
 }

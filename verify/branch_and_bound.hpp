@@ -88,7 +88,8 @@ struct VerifyConfig {
   /// Which box next: decide (default): the largest volume per closeness of the
   /// parent's bounds to a verdict, min(r_upper, -r_lower) / (r_upper - r_lower);
   /// volume: the largest box; worst: the largest upper bound (r_upper_bound drops
-  /// fastest). bench_verify measures them.
+  /// fastest). bench_verify measures them. With cuts, decide and volume count only
+  /// the volume the box's cut leaves undecided (what bounding it can still gain).
   QueueOrder order = QueueOrder::kDecide;
   /// Look-ahead splitting: a child whose centre value |r(c)| is below a quarter
   /// of its parent's bound gap (r_upper - r_lower) is split again at once instead
