@@ -700,6 +700,56 @@ TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
 }
 
 
+// A udot piece's cut from the box's forms is the cut the piece's own forms make
+// (the networks do not see udot): the same normal and thresholds, bit for bit,
+// and the piece's forms confirm it; its forms box is the piece. A "piece" whose
+// (x, u) differ from the box's, or whose udot leaves the box's range, gets none.
+TEST(Cuts, PieceCutIsThePieceOwnFormsCut) {
+  int cuts = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    Model model = testing::random_model(specs[si], 8300 + static_cast<int>(si));
+    if (model.n != 2 || model.m < 1 || !model.metric.is_network()) continue;  // else udot is not at the vertices
+    const Box dom = model.domain.joint();
+    const Eigen::Index dim = dom.size();
+    const int nu = model.n + model.m;
+    std::mt19937_64 rng(70 + si);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (double frac : {0.003, 0.01, 0.03}) {
+      Eigen::VectorXd c(dim);
+      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+      {
+        const ResidualEvaluator eval(model);
+        const PointSummary ps = eval.summarize(eval.detail(c.data()));
+        model.lambda -= ps.r / (2 * ps.metric_eig_max);
+      }
+      const LongBoxForms forms(model, lo, hi);
+      Eigen::VectorXd plo = lo, phi = hi;
+      phi[nu] = lo[nu] + 0.375 * (hi[nu] - lo[nu]);
+      const FormsCut cut = forms.piece_cut(plo, phi);
+      const LongBoxForms own(model, plo, phi);
+      const FormsCut ref = own.cut();
+      EXPECT_EQ(cut.h, ref.h) << "spec " << si;
+      EXPECT_EQ(cut.certified_below, ref.certified_below) << "spec " << si;
+      EXPECT_EQ(cut.violated_above, ref.violated_above) << "spec " << si;
+      if (!cut.any()) continue;
+      ASSERT_EQ(cut.forms_lo.size(), dim);
+      ASSERT_EQ(cut.forms_hi.size(), dim);
+      EXPECT_TRUE(cut.forms_lo == plo && cut.forms_hi == phi) << "the piece is the cut's forms box";
+      ++cuts;
+      EXPECT_TRUE(own.confirms(cut)) << "spec " << si;
+      Eigen::VectorXd xlo = plo;
+      xlo[0] = 0.5 * (lo[0] + hi[0]);
+      EXPECT_TRUE(forms.piece_cut(xlo, phi).h.empty());
+      Eigen::VectorXd uhi = phi;
+      uhi[nu] = hi[nu] + (hi[nu] - lo[nu]);
+      EXPECT_TRUE(forms.piece_cut(plo, uhi).h.empty());
+    }
+  }
+  EXPECT_GE(cuts, 5);
+}
+
 // The forms of a box are bit-identical whatever the thread evaluated before (a
 // larger network, another box): the verifier's results may not depend on the
 // thread schedule or on earlier runs in the process.

@@ -1120,6 +1120,19 @@ FormsCut LongBoxForms::cut(double r_upper, double r_lower) const {
   return out;
 }
 
+FormsCut LongBoxForms::piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double r_upper,
+                                 double r_lower) const {
+  const int nu = model_.n + model_.m;
+  if (!vertices_ || lo.size() != lo_.size() || hi.size() != hi_.size()) return {};
+  for (Eigen::Index k = 0; k < lo.size(); ++k) {
+    const bool same = k < nu ? lo[k] == lo_[k] && hi[k] == hi_[k] : lo_[k] <= lo[k] && hi[k] <= hi_[k];
+    if (!same) return {};
+  }
+  FormsCut out;
+  with_cut_layouts(model_, p_, vertices_, lo, hi, [&](CutLayouts& L) { out = make_cut(model_, lo, hi, L, r_upper, r_lower); });
+  return out;
+}
+
 bool LongBoxForms::confirms(const FormsCut& c) const {
   const int nu = model_.n + model_.m;
   if (static_cast<int>(c.h.size()) != nu || model_.n != 2) return false;

@@ -160,6 +160,13 @@ class LongBoxForms {
   /// r_lower if given (they only steer the search).
   FormsCut cut(double r_upper = std::numeric_limits<double>::quiet_NaN(),
                double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
+  /// The cut of the udot piece [lo, hi] of the box ((x, u) the box's, udot inside
+  /// its range; with udot at the vertices): the forms over the piece are these,
+  /// since the networks do not see udot, so the cut is the one the piece's own
+  /// forms make, and its forms box is the piece.
+  FormsCut piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                     double r_upper = std::numeric_limits<double>::quiet_NaN(),
+                     double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
   /// Whether these forms (over the cut's forms box) prove the cut's parts.
   bool confirms(const FormsCut& cut) const;
   const Eigen::VectorXd& lo() const { return lo_; }

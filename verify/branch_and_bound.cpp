@@ -101,6 +101,7 @@ struct Outcome {
     Eigen::VectorXd lo, hi;
     double volume_share;  // of the box's volume
     BoxBounds bounds;     // proven over the kid (its parent's, or its udot piece's)
+    std::shared_ptr<const FormsCut> cut;  // its udot piece's cut, if any
   };
   std::vector<Kid> kids;  // the boxes that go to the queue in its place (its halves, or with look-ahead finer)
   struct Piece {
@@ -394,7 +395,7 @@ void look_ahead_split(const Node& b, int axis, const BoxBounds& bounds, const Ei
       if (a2 >= 0)
         stack.push_back({std::move(half), a2, it.depth + 1, share, g, std::move(sc)});
       else
-        kids.push_back({std::move(half.lo), std::move(half.hi), share, bounds});
+        kids.push_back({std::move(half.lo), std::move(half.hi), share, bounds, nullptr});
     }
   }
 }
@@ -555,8 +556,15 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
           }
           std::vector<Outcome::Kid> kids;
           look_ahead_split(piece, axis, pb, sc, s.res.region.domain, c, evaluator, kids);
+          // The piece's own cut (udot at its vertices): tighter than the box's.
+          std::shared_ptr<const FormsCut> piece_cut;
+          if (forms && c.cuts) {
+            FormsCut cut = forms->piece_cut(piece.lo, piece.hi, pb.r_upper, pb.r_lower);
+            if (cut.any()) piece_cut = std::make_shared<const FormsCut>(std::move(cut));
+          }
           for (Outcome::Kid& kid : kids) {
             kid.volume_share *= share;
+            kid.cut = piece_cut;
             o.kids.push_back(std::move(kid));
           }
         }
@@ -585,7 +593,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         }
         o.kids = std::move(kept);
       }
-      if (forms && c.cuts && !decided(o.b)) {
+      if (forms && c.cuts && !decided(o.b) && pieces.empty()) {
         FormsCut cut = forms->cut(o.b.r_upper, o.b.r_lower);
         if (cut.any()) o.cut = std::make_shared<const FormsCut>(std::move(cut));
       }
@@ -626,9 +634,10 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       }
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
-        const double rest = residual_volume(cut, k.lo, k.hi, vol);
-        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), cut, rest});
-        s.add_cut(cut, k.lo, k.hi, vol, 1);
+        const std::shared_ptr<const FormsCut>& kc = k.cut ? k.cut : cut;
+        const double rest = residual_volume(kc, k.lo, k.hi, vol);
+        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest});
+        s.add_cut(kc, k.lo, k.hi, vol, 1);
       }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
