@@ -630,6 +630,21 @@ TEST(Cuts, HalfspaceFractionIsTheCubesShareBelowThePlane) {
   }
 }
 
+// A random box of `frac` of the domain's width per side (clamped to it), with
+// the model's lambda shifted so that r = 0 at the box's centre: r changes sign
+// in the box.
+void straddled_box(Model& model, double frac, std::mt19937_64& rng, Eigen::VectorXd& lo, Eigen::VectorXd& hi) {
+  const Box dom = model.domain.joint();
+  std::uniform_real_distribution<double> w(0, 1);
+  Eigen::VectorXd c(dom.size());
+  for (Eigen::Index i = 0; i < dom.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+  lo = (c - frac * dom.width()).cwiseMax(dom.lo);
+  hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+  const ResidualEvaluator eval(model);
+  const PointSummary ps = eval.summarize(eval.detail(c.data()));
+  model.lambda -= ps.r / (2 * ps.metric_eig_max);
+}
+
 // LongBoxForms::cut on random boxes of random models (n = 2, every network and
 // metric kind), lambda shifted so that r changes sign in the box: at points
 // sampled in the box, every point in the certified part has r <= 0 and every
@@ -647,14 +662,8 @@ TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
     std::mt19937_64 rng(40 + si);
     std::uniform_real_distribution<double> w(0, 1);
     for (double frac : {0.003, 0.01, 0.03}) {
-      Eigen::VectorXd c(dim);
-      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
-      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
-      {
-        const ResidualEvaluator eval(model);
-        const PointSummary ps = eval.summarize(eval.detail(c.data()));
-        model.lambda -= ps.r / (2 * ps.metric_eig_max);
-      }
+      Eigen::VectorXd lo, hi;
+      straddled_box(model, frac, rng, lo, hi);
       const ResidualEvaluator eval(model);
       const LongBoxForms forms(model, lo, hi);
       const BoxBounds box = forms.bounds();
@@ -714,16 +723,9 @@ TEST(Cuts, PieceCutIsThePieceOwnFormsCut) {
     const Eigen::Index dim = dom.size();
     const int nu = model.n + model.m;
     std::mt19937_64 rng(70 + si);
-    std::uniform_real_distribution<double> w(0, 1);
     for (double frac : {0.003, 0.01, 0.03}) {
-      Eigen::VectorXd c(dim);
-      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
-      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
-      {
-        const ResidualEvaluator eval(model);
-        const PointSummary ps = eval.summarize(eval.detail(c.data()));
-        model.lambda -= ps.r / (2 * ps.metric_eig_max);
-      }
+      Eigen::VectorXd lo, hi;
+      straddled_box(model, frac, rng, lo, hi);
       const LongBoxForms forms(model, lo, hi);
       Eigen::VectorXd plo = lo, phi = hi;
       phi[nu] = lo[nu] + 0.375 * (hi[nu] - lo[nu]);
