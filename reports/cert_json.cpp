@@ -49,6 +49,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"udot_pieces", c.udot_pieces},
                      {"parent_forms", c.parent_forms},
                      {"cuts", c.cuts},
+                     {"cut_slices", c.cut_slices},
                      {"refine_constants", c.refine_boxes},
                      {"batch", c.batch},
                      {"threads", res.threads},
@@ -94,11 +95,13 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                        {"r_upper", bound_or_null(l.bounds.r_upper)}});
       if (l.forms_lo.size() > 0) boxes.back()["forms_box"] = {{"lo", vector_json(l.forms_lo)}, {"hi", vector_json(l.forms_hi)}};
       if (l.cut && (l.cut_certified > 0 || l.cut_violated > 0)) {
-        const FormsCut& k = *l.cut;
-        boxes.back()["cut"] = {{"forms_box", {{"lo", vector_json(k.forms_lo)}, {"hi", vector_json(k.forms_hi)}}},
-                               {"normal", k.h},
-                               {"certified_below", bound_or_null(k.certified_below)},
-                               {"violated_above", bound_or_null(k.violated_above)},
+        nlohmann::json slices = nlohmann::json::array();
+        for (const FormsCut& k : *l.cut)
+          slices.push_back({{"forms_box", {{"lo", vector_json(k.forms_lo)}, {"hi", vector_json(k.forms_hi)}}},
+                            {"normal", k.h},
+                            {"certified_below", bound_or_null(k.certified_below)},
+                            {"violated_above", bound_or_null(k.violated_above)}});
+        boxes.back()["cut"] = {{"slices", slices},
                                {"certified_share", l.cut_certified},
                                {"violated_share", l.cut_violated}};
       }

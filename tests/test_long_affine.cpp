@@ -752,6 +752,57 @@ TEST(Cuts, PieceCutIsThePieceOwnFormsCut) {
   EXPECT_GE(cuts, 5);
 }
 
+// slice_cuts: the slices' udot ranges tile the box's along one coordinate, each
+// slice's cut is the piece cut of its slice, and the shares of a sub-box are
+// the slices' shares weighted by the sub-box's udot overlap with each.
+TEST(Cuts, SlicesTileTheUdotRangeAndTheirSharesAdd) {
+  int sliced = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    Model model = testing::random_model(specs[si], 8500 + static_cast<int>(si));
+    if (model.n != 2 || model.m != 1 || !model.metric.is_network()) continue;
+    const int nu = model.n + model.m;
+    std::mt19937_64 rng(90 + si);
+    for (double frac : {0.003, 0.01, 0.03}) {
+      Eigen::VectorXd lo, hi;
+      straddled_box(model, frac, rng, lo, hi);
+      const LongBoxForms forms(model, lo, hi);
+      const Box dom = model.domain.joint();
+      const CutSlices cuts = forms.slice_cuts(lo, hi, 4, dom.width());
+      if (cuts.empty()) continue;
+      ++sliced;
+      for (const FormsCut& c : cuts) {
+        for (int k = 0; k < nu; ++k) EXPECT_TRUE(c.forms_lo[k] == lo[k] && c.forms_hi[k] == hi[k]);
+        EXPECT_LE(lo[nu], c.forms_lo[nu]);
+        EXPECT_LE(c.forms_hi[nu], hi[nu]);
+        const FormsCut again = forms.piece_cut(c.forms_lo, c.forms_hi);
+        EXPECT_EQ(again.h, c.h);
+        EXPECT_EQ(again.certified_below, c.certified_below);
+        EXPECT_EQ(again.violated_above, c.violated_above);
+      }
+      for (std::size_t a = 1; a < cuts.size(); ++a) EXPECT_LE(cuts[a - 1].forms_hi[nu], cuts[a].forms_lo[nu]);
+      // A sub-box: the lower half in x_0, udot from a quarter to the top.
+      Eigen::VectorXd slo = lo, shi = hi;
+      shi[0] = 0.5 * (lo[0] + hi[0]);
+      slo[nu] = lo[nu] + 0.25 * (hi[nu] - lo[nu]);
+      double cs = 0, vs = 0, want_c = 0, want_v = 0;
+      cut_shares(cuts, slo, shi, cs, vs);
+      for (const FormsCut& c : cuts) {
+        const double o = (std::min(shi[nu], c.forms_hi[nu]) - std::max(slo[nu], c.forms_lo[nu])) / (shi[nu] - slo[nu]);
+        if (!(o > 0)) continue;
+        double a = 0, b = 0;
+        cut_shares(c, slo, shi, a, b);
+        want_c += o * a;
+        want_v += o * std::min(b, 1 - a);
+      }
+      EXPECT_NEAR(cs, want_c, 1e-9);
+      EXPECT_NEAR(vs, std::min(want_v, 1 - want_c), 1e-9);
+      EXPECT_LE(cs, want_c);
+    }
+  }
+  EXPECT_GE(sliced, 5);
+}
+
 // The forms of a box are bit-identical whatever the thread evaluated before (a
 // larger network, another box): the verifier's results may not depend on the
 // thread schedule or on earlier runs in the process.

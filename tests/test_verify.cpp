@@ -402,15 +402,17 @@ TEST(Verify, CutPartsCountAndRecheck) {
   std::size_t first = 0;
   while (first < doc["boxes"].size() && !doc["boxes"][first].contains("cut")) ++first;
   ASSERT_LT(first, doc["boxes"].size());
-  for (int tamper = 0; tamper < 2; ++tamper) {
+  for (int tamper = 0; tamper < 3; ++tamper) {
     nlohmann::json bad = doc;
     nlohmann::json& cut = bad["boxes"][first]["cut"];
     if (tamper == 0) {
       cut["certified_share"] = cut["certified_share"].get<double>() + 0.1;
-    } else if (cut["certified_below"].is_number()) {
-      cut["certified_below"] = 2.5;  // the whole box, which is undecided
+    } else if (tamper == 2) {
+      cut["slices"].push_back(cut["slices"][0]);  // two slices over the same volume
+    } else if (cut["slices"][0]["certified_below"].is_number()) {
+      cut["slices"][0]["certified_below"] = 2.5;  // the whole box, which is undecided
     } else {
-      cut["violated_above"] = -2.5;
+      cut["slices"][0]["violated_above"] = -2.5;
     }
     std::ofstream(path) << bad.dump();
     const RecheckResult no = recheck_certificate(model, path);

@@ -1133,6 +1133,31 @@ FormsCut LongBoxForms::piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorX
   return out;
 }
 
+CutSlices LongBoxForms::slice_cuts(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int slices,
+                                   const Eigen::VectorXd& domain_width, double r_upper, double r_lower) const {
+  const int nu = model_.n + model_.m;
+  CutSlices out;
+  Eigen::Index axis = -1;
+  double widest = 0;
+  for (Eigen::Index k = nu; vertices_ && k < lo.size(); ++k) {
+    const double w = k < domain_width.size() && domain_width[k] > 0 ? (hi[k] - lo[k]) / domain_width[k] : 0.0;
+    if (w > widest) widest = w, axis = k;
+  }
+  if (axis < 0 || slices <= 1) {
+    FormsCut c = lo == lo_ && hi == hi_ ? cut(r_upper, r_lower) : piece_cut(lo, hi, r_upper, r_lower);
+    if (c.any()) out.push_back(std::move(c));
+    return out;
+  }
+  Eigen::VectorXd slo = lo, shi = hi;
+  for (int q = 0; q < slices; ++q) {
+    slo[axis] = q == 0 ? lo[axis] : shi[axis];
+    shi[axis] = q + 1 == slices ? hi[axis] : lo[axis] + (hi[axis] - lo[axis]) * (q + 1) / slices;
+    FormsCut c = piece_cut(slo, shi, r_upper, r_lower);
+    if (c.any()) out.push_back(std::move(c));
+  }
+  return out;
+}
+
 bool LongBoxForms::confirms(const FormsCut& c) const {
   const int nu = model_.n + model_.m;
   if (static_cast<int>(c.h.size()) != nu || model_.n != 2) return false;
@@ -1173,6 +1198,39 @@ void cut_shares(const FormsCut& c, const Eigen::VectorXd& lo, const Eigen::Vecto
     for (std::size_t k = 0; k < d; ++k) na[k] = -a[k];
     violated = halfspace_fraction(na, -(c.violated_above - base + margin));
   }
+}
+
+double udot_overlap(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const Eigen::VectorXd& flo,
+                    const Eigen::VectorXd& fhi, Eigen::Index first) {
+  double share = 1;
+  for (Eigen::Index k = first; k < lo.size(); ++k) {
+    const double w = hi[k] - lo[k];
+    if (!(w > 0)) {
+      if (!(flo[k] <= lo[k] && hi[k] <= fhi[k])) return 0;
+      continue;
+    }
+    const double o = std::min(hi[k], fhi[k]) - std::max(lo[k], flo[k]);
+    if (!(o > 0)) return 0;
+    share *= std::min(1.0, o / w);
+  }
+  // Each quotient and product within a few ulps: 1e-12 covers them.
+  return share * (1 - 1e-12);
+}
+
+void cut_shares(const CutSlices& cuts, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double& certified,
+                double& violated) {
+  certified = violated = 0;
+  for (const FormsCut& c : cuts) {
+    if (c.h.empty()) continue;
+    const double o = udot_overlap(lo, hi, c.forms_lo, c.forms_hi, static_cast<Eigen::Index>(c.h.size()));
+    if (!(o > 0)) continue;
+    double cs = 0, vs = 0;
+    cut_shares(c, lo, hi, cs, vs);
+    certified += o * cs;
+    violated += o * std::min(vs, 1 - cs);
+  }
+  certified = std::min(certified, 1.0);
+  violated = std::min(violated, 1 - certified);
 }
 
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,

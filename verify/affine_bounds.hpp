@@ -129,6 +129,10 @@ struct FormsCut {
                             violated_above < std::numeric_limits<double>::infinity(); }
 };
 
+/// The cuts of one box: one over the whole box, or one per slice of its udot
+/// range (the slices' udot ranges do not overlap; their (x, u) are the box's).
+using CutSlices = std::vector<FormsCut>;
+
 /// The fraction of [0, 1]^d where a . y <= b (d small; the closed form over the
 /// cube's vertices), reduced by a relative 1e-9 and with coefficients below 1e-3
 /// of the largest taken at their worst, so that it does not exceed the exact one.
@@ -137,6 +141,17 @@ double halfspace_fraction(const std::vector<double>& a, double b);
 /// coordinates) in the cut's certified and violated parts.
 void cut_shares(const FormsCut& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double& certified,
                 double& violated);
+/// The shares of the box [lo, hi] ((x, u) inside the cuts' forms boxes) in the
+/// slices' parts: each slice's shares (the violated one at most 1 minus the
+/// certified one) times the share of the box's udot range in the slice's,
+/// reduced by a relative 1e-12, summed.
+void cut_shares(const CutSlices& cuts, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double& certified,
+                double& violated);
+/// The share of the box [lo, hi]'s udot range (coordinates from `first` on) in
+/// [flo, fhi]'s (a degenerate coordinate counts 1 inside, 0 outside), rounded
+/// down by a relative 1e-12.
+double udot_overlap(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const Eigen::VectorXd& flo,
+                    const Eigen::VectorXd& fhi, Eigen::Index first);
 
 class LongBoxForms {
  public:
@@ -167,6 +182,14 @@ class LongBoxForms {
   FormsCut piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                      double r_upper = std::numeric_limits<double>::quiet_NaN(),
                      double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
+  /// The cuts of `slices` equal slices of the udot piece [lo, hi]'s range along
+  /// its widest udot coordinate (relative to `domain_width`), each piece_cut's;
+  /// those that cut nothing are left out. Without udot at the vertices, or with
+  /// one slice, the piece's own cut.
+  CutSlices slice_cuts(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int slices,
+                       const Eigen::VectorXd& domain_width,
+                       double r_upper = std::numeric_limits<double>::quiet_NaN(),
+                       double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
   /// Whether these forms (over the cut's forms box) prove the cut's parts.
   bool confirms(const FormsCut& cut) const;
   const Eigen::VectorXd& lo() const { return lo_; }

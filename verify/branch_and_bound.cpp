@@ -57,12 +57,12 @@ struct Node {
   double volume;
   BoxBounds parent;    // the parent's bounds (hold on this box too)
   double urgency = 0;  // kDecide: residual / closeness of the parent's bounds to a verdict
-  std::shared_ptr<const FormsCut> cut;  // the parent's (or an ancestor's) cut, if any
+  std::shared_ptr<const CutSlices> cut;  // the parent's (or an ancestor's) cut, if any
   double residual = 0;  // kVolume: the volume its cut leaves undecided (all of it without a cut)
 };
 
 // The volume of a box that its cut leaves undecided (all of it without a cut).
-double residual_volume(const std::shared_ptr<const FormsCut>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+double residual_volume(const std::shared_ptr<const CutSlices>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                        double volume) {
   if (!cut) return volume;
   double c = 0, v = 0;
@@ -101,7 +101,7 @@ struct Outcome {
     Eigen::VectorXd lo, hi;
     double volume_share;  // of the box's volume
     BoxBounds bounds;     // proven over the kid (its parent's, or its udot piece's)
-    std::shared_ptr<const FormsCut> cut;  // its udot piece's cut, if any
+    std::shared_ptr<const CutSlices> cut;  // its udot piece's cut, if any
   };
   std::vector<Kid> kids;  // the boxes that go to the queue in its place (its halves, or with look-ahead finer)
   struct Piece {
@@ -113,7 +113,7 @@ struct Outcome {
   };
   std::vector<Piece> leaf_pieces;  // udot pieces that are leaves: decided, or too narrow to split (the rest are among the kids)
   std::size_t sub_boxes = 0;  // kids bounded from the box's forms
-  std::shared_ptr<const FormsCut> cut;  // an undecided box's own cut
+  std::shared_ptr<const CutSlices> cut;  // an undecided box's own cut
   bool centre_violates = false;
   double centre_r_lower = 0;
   Eigen::VectorXd centre;
@@ -173,19 +173,26 @@ BoxBounds bounds_from(const nlohmann::json& j) {
   return b;
 }
 
-nlohmann::json cut_json(const std::shared_ptr<const FormsCut>& c) {
-  if (!c) return nullptr;
-  return {vec(c->forms_lo), vec(c->forms_hi), c->h, num(c->certified_below), num(c->violated_above)};
+nlohmann::json cut_json(const std::shared_ptr<const CutSlices>& cuts) {
+  if (!cuts) return nullptr;
+  nlohmann::json a = nlohmann::json::array();
+  for (const FormsCut& c : *cuts)
+    a.push_back({vec(c.forms_lo), vec(c.forms_hi), c.h, num(c.certified_below), num(c.violated_above)});
+  return a;
 }
-std::shared_ptr<const FormsCut> cut_from(const nlohmann::json& j) {
+std::shared_ptr<const CutSlices> cut_from(const nlohmann::json& j) {
   if (j.is_null()) return nullptr;
-  FormsCut c;
-  c.forms_lo = vec(j[0]);
-  c.forms_hi = vec(j[1]);
-  c.h = j[2].get<std::vector<double>>();
-  c.certified_below = num(j[3]);
-  c.violated_above = num(j[4]);
-  return std::make_shared<const FormsCut>(std::move(c));
+  CutSlices cuts;
+  for (const auto& s : j) {
+    FormsCut c;
+    c.forms_lo = vec(s[0]);
+    c.forms_hi = vec(s[1]);
+    c.h = s[2].get<std::vector<double>>();
+    c.certified_below = num(s[3]);
+    c.violated_above = num(s[4]);
+    cuts.push_back(std::move(c));
+  }
+  return std::make_shared<const CutSlices>(std::move(cuts));
 }
 
 // The loop's state.
@@ -198,7 +205,7 @@ struct State {
   // The cut parts of the queued boxes and undecided leaves (running, for progress:
   // what a run stopped now would count).
   double cut_certified = 0, cut_violated = 0;
-  void add_cut(const std::shared_ptr<const FormsCut>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+  void add_cut(const std::shared_ptr<const CutSlices>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                double volume, double sign) {
     if (!cut) return;
     double c = 0, v = 0;
@@ -495,6 +502,14 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   res.stop_reason = "complete";
   double last_write = 0;
   const ResidualEvaluator evaluator(model, opts);
+  // An undecided box's (or udot piece's) cuts, one per udot slice; null if none cuts anything.
+  const Eigen::VectorXd domain_width = s.res.region.domain.hi - s.res.region.domain.lo;
+  auto cuts_of = [&](const LongBoxForms& forms, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                     const BoxBounds& b) -> std::shared_ptr<const CutSlices> {
+    CutSlices cuts = forms.slice_cuts(lo, hi, c.cut_slices, domain_width, b.r_upper, b.r_lower);
+    if (cuts.empty()) return nullptr;
+    return std::make_shared<const CutSlices>(std::move(cuts));
+  };
 
   while (!s.queue.empty()) {
     if (res.boxes >= cfg.max_boxes) {
@@ -557,11 +572,8 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
           std::vector<Outcome::Kid> kids;
           look_ahead_split(piece, axis, pb, sc, s.res.region.domain, c, evaluator, kids);
           // The piece's own cut (udot at its vertices): tighter than the box's.
-          std::shared_ptr<const FormsCut> piece_cut;
-          if (forms && c.cuts) {
-            FormsCut cut = forms->piece_cut(piece.lo, piece.hi, pb.r_upper, pb.r_lower);
-            if (cut.any()) piece_cut = std::make_shared<const FormsCut>(std::move(cut));
-          }
+          std::shared_ptr<const CutSlices> piece_cut;
+          if (forms && c.cuts) piece_cut = cuts_of(*forms, piece.lo, piece.hi, pb);
           for (Outcome::Kid& kid : kids) {
             kid.volume_share *= share;
             kid.cut = piece_cut;
@@ -593,10 +605,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         }
         o.kids = std::move(kept);
       }
-      if (forms && c.cuts && !decided(o.b) && pieces.empty()) {
-        FormsCut cut = forms->cut(o.b.r_upper, o.b.r_lower);
-        if (cut.any()) o.cut = std::make_shared<const FormsCut>(std::move(cut));
-      }
+      if (forms && c.cuts && !decided(o.b) && pieces.empty()) o.cut = cuts_of(*forms, b.lo, b.hi, o.b);
     }
     res.boxes += batch.size();
     for (const Outcome& o : out) res.sub_boxes += o.sub_boxes;
@@ -614,7 +623,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       else if (o.b.r_lower > 0)
         v = Verdict::kViolated;
       if (v != Verdict::kUndecided) (o.decided_by == 2 ? res.decided_by_interval : res.decided_by_affine) += 1;
-      const std::shared_ptr<const FormsCut> cut = o.cut ? o.cut : b.cut;
+      const std::shared_ptr<const CutSlices> cut = o.cut ? o.cut : b.cut;
       auto add_leaf = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Verdict verdict,
                           const BoxBounds& bounds, double vol, bool from_forms = false) {
         res.leaves.push_back({lo, hi, verdict, bounds, vol, {}, {}, nullptr, 0, 0});
@@ -634,7 +643,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       }
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
-        const std::shared_ptr<const FormsCut>& kc = k.cut ? k.cut : cut;
+        const std::shared_ptr<const CutSlices>& kc = k.cut ? k.cut : cut;
         const double rest = residual_volume(kc, k.lo, k.hi, vol);
         s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest});
         s.add_cut(kc, k.lo, k.hi, vol, 1);

@@ -119,6 +119,11 @@ struct VerifyConfig {
   /// certified and violated volume. For n = 2 with the carried affine bounder.
   /// Default: true (measured against --no-cuts in the README).
   bool cuts = true;
+  /// Each box's cut is made per slice of its udot range (this many equal slices
+  /// along the widest udot coordinate, udot at each slice's vertices), so that a
+  /// box whose r changes sign with udot is cut too. 1: one cut over the whole
+  /// range. Measured in the README.
+  int cut_slices = 4;
   /// After the search, up to this many boxes are bounded to tighten the proven
   /// ISS constants: the certified leaves that set (or come closest to) the worst
   /// m_lo, m_hi, b_u or b_w are halved along their widest (x, u) axis, and the
@@ -146,7 +151,7 @@ struct LeafBox {
   /// An undecided leaf's cut (its own, or its parent's for a box never bounded;
   /// VerifyConfig::cuts), and the shares of its volume in the cut's certified
   /// and violated parts, which count as certified and violated volume.
-  std::shared_ptr<const FormsCut> cut;
+  std::shared_ptr<const CutSlices> cut;
   double cut_certified = 0, cut_violated = 0;
 };
 

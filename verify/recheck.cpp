@@ -74,7 +74,7 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
   std::vector<Eigen::VectorXd> lo(N), hi(N);
   std::vector<int> claim(N);  // 0 undecided, 1 certified, 2 violated
   std::vector<Eigen::VectorXd> forms_lo(N), forms_hi(N);  // the box whose forms decided it, if any
-  std::vector<FormsCut> cuts(N);                           // an undecided box's cut, if any
+  std::vector<CutSlices> cuts(N);                          // an undecided box's cuts, if any
   std::vector<double> claimed_cert_share(N, 0.0), claimed_viol_share(N, 0.0);
   for (std::size_t i = 0; i < N; ++i) {
     const std::string where = "/boxes/" + std::to_string(i);
@@ -102,22 +102,32 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
       const nlohmann::json& c = b["cut"];
       const std::string cw = where + "/cut";
       const std::string fix = "give a certificate written by `asnde-audit verify --boxes`";
-      if (!c.is_object() || !c.contains("forms_box") || !c["forms_box"].is_object())
-        throw InputError(file, cw, "expected an object with forms_box, normal, certified_below, violated_above", fix);
-      FormsCut& k = cuts[i];
-      k.forms_lo = read_vector(c["forms_box"].value("lo", nlohmann::json()), file, cw + "/forms_box/lo", dim);
-      k.forms_hi = read_vector(c["forms_box"].value("hi", nlohmann::json()), file, cw + "/forms_box/hi", dim);
-      const Eigen::VectorXd h =
-          read_vector(c.value("normal", nlohmann::json()), file, cw + "/normal", model.n + model.m);
-      k.h.assign(h.data(), h.data() + h.size());
-      auto threshold = [&](const char* key, double none) {
-        const nlohmann::json& t = c.value(key, nlohmann::json());
-        if (t.is_null()) return none;
-        if (!t.is_number()) throw InputError(file, cw + "/" + key, "expected a number or null", fix);
-        return t.get<double>();
-      };
-      k.certified_below = threshold("certified_below", -std::numeric_limits<double>::infinity());
-      k.violated_above = threshold("violated_above", std::numeric_limits<double>::infinity());
+      // {slices: [...], shares}, or (certificates before slices) one slice with the shares.
+      const bool one = c.is_object() && c.contains("forms_box");
+      if (!c.is_object() || (!one && !(c.contains("slices") && c["slices"].is_array())))
+        throw InputError(file, cw, "expected an object with slices (forms_box, normal, certified_below, violated_above), certified_share, violated_share", fix);
+      const nlohmann::json slices = one ? nlohmann::json::array({c}) : c["slices"];
+      for (std::size_t q = 0; q < slices.size(); ++q) {
+        const nlohmann::json& sl = slices[q];
+        const std::string sw = one ? cw : cw + "/slices/" + std::to_string(q);
+        if (!sl.is_object() || !sl.contains("forms_box") || !sl["forms_box"].is_object())
+          throw InputError(file, sw, "expected an object with forms_box, normal, certified_below, violated_above", fix);
+        FormsCut k;
+        k.forms_lo = read_vector(sl["forms_box"].value("lo", nlohmann::json()), file, sw + "/forms_box/lo", dim);
+        k.forms_hi = read_vector(sl["forms_box"].value("hi", nlohmann::json()), file, sw + "/forms_box/hi", dim);
+        const Eigen::VectorXd h =
+            read_vector(sl.value("normal", nlohmann::json()), file, sw + "/normal", model.n + model.m);
+        k.h.assign(h.data(), h.data() + h.size());
+        auto threshold = [&](const char* key, double none) {
+          const nlohmann::json& t = sl.value(key, nlohmann::json());
+          if (t.is_null()) return none;
+          if (!t.is_number()) throw InputError(file, sw + "/" + key, "expected a number or null", fix);
+          return t.get<double>();
+        };
+        k.certified_below = threshold("certified_below", -std::numeric_limits<double>::infinity());
+        k.violated_above = threshold("violated_above", std::numeric_limits<double>::infinity());
+        cuts[i].push_back(std::move(k));
+      }
       claimed_cert_share[i] = c.value("certified_share", 0.0);
       claimed_viol_share[i] = c.value("violated_share", 0.0);
     }
@@ -168,12 +178,26 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
   for (long i = 0; i < static_cast<long>(N); ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     if (claim[k] == 0) {
-      // A cut: its forms box (in the domain) must hold the box, and its forms
-      // prove both parts.
-      FormsCut& c = cuts[k];
-      if (c.h.empty()) continue;
-      const bool holds = affine_supported(model) && nested(dom.lo, dom.hi, c.forms_lo, c.forms_hi, lo[k], hi[k]);
-      if (!holds || !LongBoxForms(model, c.forms_lo, c.forms_hi, opts).confirms(c)) c.h.clear();
+      // A cut: each slice's forms box lies in the domain, holds the box's (x, u)
+      // and proves both parts; no two slices share volume of the box (some udot
+      // coordinate of positive width in the box along which their ranges share no
+      // interior). Any slice that fails voids them all.
+      CutSlices& cs = cuts[k];
+      const int nu = model.n + model.m;
+      bool ok = !cs.empty() && affine_supported(model);
+      for (std::size_t a = 0; ok && a < cs.size(); ++a) {
+        const FormsCut& c = cs[a];
+        ok = nested(dom.lo, dom.hi, c.forms_lo, c.forms_hi, c.forms_lo, c.forms_hi);  // in the domain
+        for (int q = 0; ok && q < nu; ++q) ok = c.forms_lo[q] <= lo[k][q] && hi[k][q] <= c.forms_hi[q];
+        for (std::size_t b2 = 0; ok && b2 < a; ++b2) {
+          bool apart = false;
+          for (int q = nu; q < dim && !apart; ++q)
+            apart = hi[k][q] > lo[k][q] && !(cs[b2].forms_lo[q] < c.forms_hi[q] && c.forms_lo[q] < cs[b2].forms_hi[q]);
+          ok = apart;
+        }
+        ok = ok && LongBoxForms(model, c.forms_lo, c.forms_hi, opts).confirms(c);
+      }
+      if (!ok) cs.clear();
       continue;
     }
     bounds[k] = bound_box(model, lo[k], hi[k], Bounder::kBest, opts);
@@ -205,9 +229,9 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
       if (claimed_cert_share[i] > 0 || claimed_viol_share[i] > 0) {
         ++r.cuts_claimed;
         double cs = 0, vs = 0;
-        if (!cuts[i].h.empty()) cut_shares(cuts[i], lo[i], hi[i], cs, vs);
+        if (!cuts[i].empty()) cut_shares(cuts[i], lo[i], hi[i], cs, vs);
         // The shares recomputed here; the claimed ones may not exceed them.
-        const bool ok = inside[i] && !overlapped[i] && !cuts[i].h.empty() && claimed_cert_share[i] <= cs + 1e-12 &&
+        const bool ok = inside[i] && !overlapped[i] && !cuts[i].empty() && claimed_cert_share[i] <= cs + 1e-12 &&
                         claimed_viol_share[i] <= vs + 1e-12;
         if (ok) {
           ++r.cuts_confirmed;
