@@ -61,14 +61,6 @@ struct Node {
   double residual = 0;  // kVolume: the volume its cut leaves undecided (all of it without a cut)
 };
 
-// The volume of a box that its cut leaves undecided (all of it without a cut).
-double residual_volume(const std::shared_ptr<const CutSlices>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                       double volume) {
-  if (!cut) return volume;
-  double c = 0, v = 0;
-  cut_shares(*cut, lo, hi, c, v);
-  return volume * std::max(0.0, 1 - c - std::min(v, 1 - c));
-}
 
 // How far the bounds [r_lower, r_upper] (r_lower <= 0 < r_upper) are from a
 // verdict, relative to their width: min(r_upper, -r_lower) / (r_upper - r_lower),
@@ -205,13 +197,16 @@ struct State {
   // The cut parts of the queued boxes and undecided leaves (running, for progress:
   // what a run stopped now would count).
   double cut_certified = 0, cut_violated = 0;
-  void add_cut(const std::shared_ptr<const CutSlices>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-               double volume, double sign) {
-    if (!cut) return;
+  // Adds (sign 1) or removes (-1) a box's cut parts; returns the volume its cut
+  // leaves undecided (all of it without a cut).
+  double add_cut(const std::shared_ptr<const CutSlices>& cut, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                 double volume, double sign) {
+    if (!cut) return volume;
     double c = 0, v = 0;
-    cut_shares(*cut, lo, hi, c, v);
+    cut_shares(*cut, lo, hi, c, v);  // v <= 1 - c
     cut_certified += sign * volume * c;
-    cut_violated += sign * volume * std::min(v, 1 - c);
+    cut_violated += sign * volume * v;
+    return volume * std::max(0.0, 1 - c - v);
   }
 };
 
@@ -316,12 +311,11 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
     for (const auto& n : j["queue"]) {
       Node q{vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6]),
              n.size() > 7 ? cut_from(n[7]) : nullptr};
-      q.residual = residual_volume(q.cut, q.lo, q.hi, q.volume);
+      q.residual = s.add_cut(q.cut, q.lo, q.hi, q.volume, 1);
       s.queue.push(std::move(q));
     }
     for (const LeafBox& l : s.res.leaves)
       if (l.verdict == Verdict::kUndecided) s.add_cut(l.cut, l.lo, l.hi, l.volume, 1);
-    for (auto q = s.queue; !q.empty(); q.pop()) s.add_cut(q.top().cut, q.top().lo, q.top().hi, q.top().volume, 1);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, "", std::string("damaged verifier state file: ") + e.what(),
                      "start the run again without --resume");
@@ -644,7 +638,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       for (const Outcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
         const std::shared_ptr<const CutSlices>& kc = k.cut ? k.cut : cut;
-        const double rest = residual_volume(kc, k.lo, k.hi, vol);
+        const double rest = s.add_cut(kc, k.lo, k.hi, vol, 1);
         s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest});
         s.add_cut(kc, k.lo, k.hi, vol, 1);
       }
