@@ -57,6 +57,7 @@ endif()
 # ---------------------------------------------------------------------------
 add_library(asnde
   models/activation.cpp
+  models/allocator.cpp
   models/checkpoint.cpp
   models/json_source.cpp
   models/batched_residual.cpp

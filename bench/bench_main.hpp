@@ -5,9 +5,12 @@
 #include <cstdio>
 #include <exception>
 
+#include "models/allocator.hpp"
+
 int run_bench(int argc, char** argv);
 
 int main(int argc, char** argv) {
+  asnde::tune_allocator();
   try {
     return run_bench(argc, argv);
   } catch (const std::exception& e) {

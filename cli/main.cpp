@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "models/allocator.hpp"
 #include "models/error.hpp"
 
 namespace asnde::cli {
@@ -29,6 +30,7 @@ void Progress::finish() {
 }  // namespace asnde::cli
 
 int main(int argc, char** argv) {
+  asnde::tune_allocator();
   CLI::App app{"asnde-audit " ASNDE_VERSION
                ": audit and certify the contraction of learned models x' = f(x, u) with a metric M(x, u).\n"
                "Exit status: 0 done, 1 a check failed, 2 bad input, 3 internal error."};
