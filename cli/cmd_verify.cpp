@@ -23,7 +23,7 @@ struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "decide", resume;
   int cells = 16, dilate = 1, fresh_budget = 2048;
   std::string fresh = "all";
-  bool boxes = false, fold = false;
+  bool boxes = false, fold = false, first_order = false;
   VerifyConfig config;
 };
 
@@ -62,6 +62,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_flag("--fold-fresh-symbols", a->fold,
                 "affine bounder: fold each network's fresh symbols into remainders at its outputs (ablation;\n"
                 "by default they are carried through the rest of the residual: tighter, more volume decided per second)");
+  sub->add_flag("--first-order", a->first_order,
+                "affine bounder: give every nonlinear error of a network its own symbol (ablation; by default\n"
+                "the second-order terms of the box's (x, u) symbols are kept as monomial symbols: tighter)");
   sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
   sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)")
       ->check(kNonNegative);
@@ -105,6 +108,7 @@ void add_verify_command(CLI::App& app) {
                                                                                      : FreshSymbols::kNone);
     set_fresh_symbol_budget(a->fresh_budget);
     set_carry_fresh_symbols(!a->fold);
+    set_second_order(!a->first_order);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     if (tty)

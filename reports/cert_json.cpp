@@ -59,7 +59,8 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                                        : fresh_symbols() == FreshSymbols::kValues ? "values"
                                                                                   : "none"},
                      {"fresh_symbol_budget", fresh_symbol_budget()},
-                     {"carry_fresh_symbols", carry_fresh_symbols()}};
+                     {"carry_fresh_symbols", carry_fresh_symbols()},
+                     {"second_order", second_order()}};
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;

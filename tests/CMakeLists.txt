@@ -48,7 +48,7 @@ add_test(NAME trained_table_reproduces
 add_test(NAME example_verify_demo
          COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json
                  --max-boxes 20000 --time-limit 0 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-cert.json)
-set_tests_properties(example_verify_demo PROPERTIES PASS_REGULAR_EXPRESSION "certified (91\\.[0-9]+|92(\\.[0-9]+)?)%, violated 5\\.[0-9]+%")
+set_tests_properties(example_verify_demo PROPERTIES PASS_REGULAR_EXPRESSION "certified 92\\.[0-9]+%, violated 6\\.[0-9]+%")
 add_test(NAME verify_recheck_resume_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(verify_recheck_resume_cli PROPERTIES TIMEOUT 900)

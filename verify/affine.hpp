@@ -136,6 +136,42 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
   r.rad = std::max((Interval(hi) - Interval(r.mid)).hi(), (Interval(r.mid) - Interval(lo)).hi());
   return r;
 }
+/// Second-order terms as monomial symbols of the first d input symbols:
+/// eta_kl = eps_k eps_l (k < l) and eta_kk = 2 eps_k^2 - 1, all in [-1, 1], so
+/// that a form may carry them as any other symbol. monomial_index numbers them
+/// (k <= l) from 0 to monomial_count(d) - 1.
+inline Eigen::Index monomial_count(Eigen::Index d) { return d * (d + 1) / 2; }
+/// The most monomials a product keeps (of 16 input symbols).
+constexpr Eigen::Index kMaxMonomials = 136;
+inline Eigen::Index monomial_index(Eigen::Index k, Eigen::Index l, Eigen::Index d) {
+  return k * d - k * (k - 1) / 2 + (l - k);
+}
+/// a (sum_k x_k eps_k)(sum_l y_l eps_l) over the first d coefficients, as
+///   sum_k a x_k y_k (1 + eta_kk) / 2 + sum_{k<l} a (x_k y_l + x_l y_k) eta_kl:
+/// adds to mono[monomial_index(k, l, d)] and to centre. Returns a bound of the
+/// magnitudes of the values computed (the caller's rounding term is u times it)
+/// and adds to mag the magnitudes of the added coefficients.
+inline double add_monomials(const double* x, const double* y, Eigen::Index d, double a, double* mono, double& centre,
+                            double& mag) {
+  double acc = 0;
+  for (Eigen::Index k = 0; k < d; ++k)
+    for (Eigen::Index l = k; l < d; ++l) {
+      double& m = mono[monomial_index(k, l, d)];
+      if (k == l) {
+        const double t = 0.5 * (a * (x[k] * y[k]));
+        m += t;
+        centre += t;
+        acc += 3 * std::fabs(t) + std::fabs(m) + std::fabs(centre);
+        mag += std::fabs(t);
+      } else {
+        const double t = a * (x[k] * y[l] + x[l] * y[k]);
+        m += t;
+        acc += 4 * std::fabs(a) * (std::fabs(x[k] * y[l]) + std::fabs(x[l] * y[k])) + std::fabs(m);
+        mag += std::fabs(t);
+      }
+    }
+  return acc;
+}
 }  // namespace affine_detail
 
 class Affine {
@@ -299,6 +335,11 @@ struct TanhFns {
     return {T, Interval(1.0) - sqr(T), second(T)};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
+  /// tanh''' = (1 - T^2)(6 T^2 - 2) over X (the second-order forms' remainder).
+  static Interval g3_over_x(const Interval& X) {
+    const Interval T2 = sqr(tanh(X));
+    return (Interval(1.0) - T2) * (Interval(6.0) * T2 - Interval(2.0));
+  }
   static Interval range() { return Interval(-1.0, 1.0); }
 };
 struct SigmoidFns {
@@ -311,6 +352,11 @@ struct SigmoidFns {
     return {s, first(s), second(s)};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
+  /// sigmoid''' = s (1 - s)(1 - 6 s + 6 s^2) over X.
+  static Interval third(const Interval& s) {
+    return first(s) * (Interval(1.0) - Interval(6.0) * s + Interval(6.0) * sqr(s));
+  }
+  static Interval g3_over_x(const Interval& X) { return third(sigmoid(X)); }
   static Interval range() { return Interval(0.0, 1.0); }
 };
 /// tanh' = 1 - tanh^2 itself, for the slope of a tanh neuron: g = 1 - T^2,
@@ -353,6 +399,8 @@ struct SoftplusFns {
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) {
     return SigmoidFns::first(join(lo.g1, hi.g1));
   }
+  /// softplus''' = sigmoid'' over X.
+  static Interval g3_over_x(const Interval& X) { return SigmoidFns::second(sigmoid(X)); }
   static Interval range() { return Interval::entire(); }
 };
 

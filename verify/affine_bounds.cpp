@@ -229,7 +229,11 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
   Vec<LongAffine> x(n), u(m), udot(m);
   for (int i = 0; i < n; ++i) x[i] = coordinate(i);
   for (int j = 0; j < m; ++j) u[j] = coordinate(n + j), udot[j] = coordinate(n + m + j);
-  set_next_long_symbol(static_cast<std::size_t>(n + 2 * m));
+  // Symbols: x, u, udot; the monomials of (x, u) (second order); the networks' fresh ones.
+  const std::size_t nu = static_cast<std::size_t>(n + m), base = static_cast<std::size_t>(n + 2 * m);
+  const std::size_t monomials = second_order() ? static_cast<std::size_t>(affine_detail::monomial_count(n + m)) : 0;
+  set_long_monomials(monomials > 0 ? LongMonomials{base, nu} : LongMonomials{});
+  set_next_long_symbol(base + monomials);
   ResidualParts<LongAffine> parts;
   assemble_residual<LongAffine>(model, options, x, u, udot, parts);
   return parts;

@@ -43,6 +43,10 @@ enum class FreshSymbols { kNone, kValues, kAll };
 /// Process-wide setting (benchmarks); thread-safe.
 void set_fresh_symbols(FreshSymbols mode);
 FreshSymbols fresh_symbols();
+/// Whether the networks' passes keep second-order terms of the box's (x, u)
+/// symbols as monomial symbols (affine_network.cpp; default on).
+void set_second_order(bool on);
+bool second_order();
 /// How many fresh symbols a network's forms keep after each layer (the rest are
 /// folded into the remainders: zonotope order reduction). Default 2048 (more
 /// than a paper-size network makes: 4 x 64 tanh layers with 3 tangents, 1028).

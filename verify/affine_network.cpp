@@ -40,6 +40,7 @@ using affine_detail::abs_sum;
 using affine_detail::up;
 
 std::atomic<FreshSymbols> g_fresh{FreshSymbols::kAll};
+std::atomic<bool> g_second_order{true};
 
 double gamma(double k) { return k * kU / (1 - k * kU); }
 
@@ -110,7 +111,7 @@ void multiply_split(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const
 struct Workspace {
   Forms V, Vn, P;
   std::vector<Split> T, Tn, dP;
-  std::vector<double> slope, score, alt;
+  std::vector<double> slope, score, alt, alt2, tmpS;
   std::vector<Eigen::Index> order;
   std::vector<char> keep;
 };
@@ -255,6 +256,119 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
   return up(rem + kU * acc);
 }
 
+// ---------------------------------------------------------------------------
+// Second-order forms. Rows 1..d are the input symbols (L), rows d+1..d+Md their
+// monomials (affine_detail::monomial_index), the rest fresh symbols; R is every
+// row after L. The products of the input parts are kept as monomials instead of
+// going to a fresh symbol, so that the curvature of all neurons is carried with
+// its sign and what remains for fresh symbols is of third order.
+
+// g(x) for the activation Fns by its second-order Taylor expansion at the centre
+// c: with delta = x - c = L + R + E (|delta| <= D),
+//   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(xi) delta^3 / 6
+// (gk the k-th derivative, xi in x's range), and
+// delta^2 = L^2 + 2 L (R + E) + (R + E)^2: kept g(c) + g1(c) (L + R) + g2(c) L^2 / 2,
+// the rest bounded. Returns the remainder (inf where not finite) and adds to
+// mono_mag the magnitudes of the monomials added.
+template <class Fns>
+double activation_second(const Long& x, Eigen::Index d, double* out, double& mono_mag) {
+  const double l = abs_sum(x.a + 1, d), q = abs_sum(x.a + 1 + d, x.D - 1 - d);
+  const double R = up(l + q + x.e);
+  const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
+  if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) return std::numeric_limits<double>::infinity();
+  const affine_detail::Derivatives F = Fns::eval(Interval(x.a[0]));
+  const Interval F3 = Fns::g3_over_x(X);
+  const double a0 = F.g.mid(), a1 = F.g1.mid(), a2 = 0.5 * F.g2.mid();
+  const double r0 = std::max((F.g - Interval(a0)).hi(), (Interval(a0) - F.g).hi());
+  const double r1 = std::max((F.g1 - Interval(a1)).hi(), (Interval(a1) - F.g1).hi());
+  const Interval H2 = Interval(0.5) * F.g2;
+  const double r2 = std::max((H2 - Interval(a2)).hi(), (Interval(a2) - H2).hi());
+  const double g3 = std::max(std::fabs(F3.lo()), std::fabs(F3.hi()));
+  VMap(out, x.D) = a1 * CMap(x.a, x.D);
+  double acc = product_magnitude(a1, l + q);
+  double centre = a0;
+  acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre, mono_mag);
+  out[0] = centre;
+  acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
+  const double qe = q + x.e;
+  const double rem = r0 + r1 * (l + q) + std::fabs(a1) * x.e + r2 * (l * l) +
+                     (std::fabs(a2) + r2) * (2 * l * qe + qe * qe) + g3 * (R * R * R) / 6;
+  // At most 16 roundings in each term of rem; the magnitudes' sums within gamma.
+  return up(rem * (1 + gamma(static_cast<double>(x.D + 16))) + 2 * kU * acc);
+}
+
+// out = 1 - t^2 (tanh') or t - t^2 (sigmoid') from the value t, with L_t^2 as
+// monomials: t^2 = c^2 + 2 c (L + R) + L^2 + 2 L R + R^2 + [2 (c + L + R) E + E^2],
+// R^2 in [0, r^2] centred. Returns the remainder.
+double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form, double* out, double& mono_mag) {
+  const Eigen::Index n = t.D - 1;
+  const double c = t.a[0];
+  const double l = abs_sum(t.a + 1, d), rq = abs_sum(t.a + 1 + d, n - d);
+  const double g = gamma(static_cast<double>(n + 2));
+  const double ru = (Interval(rq) / Interval(1.0 - g)).hi(), lu = (Interval(l) / Interval(1.0 - g)).hi();
+  const double h = 0.5 * (ru * ru);
+  const double quad = std::max(h, ((Interval(ru) * Interval(ru)) - Interval(h)).hi());
+  double centre = -(c * c + h);
+  double acc = c * c + h + std::fabs(centre);
+  if (sigmoid_form) {
+    VMap(out + 1, n) = CMap(t.a + 1, n) - (2.0 * c) * CMap(t.a + 1, n);
+    acc += product_magnitude(2.0 * c, l + rq) + l + rq;
+    centre += c;
+  } else {
+    VMap(out + 1, n) = (-2.0 * c) * CMap(t.a + 1, n);
+    centre += 1.0;
+  }
+  acc += std::fabs(centre);
+  acc += affine_detail::add_monomials(t.a + 1, t.a + 1, d, -1.0, out + 1 + d, centre, mono_mag);
+  out[0] = centre;
+  acc += std::fabs(out[0]) + abs_sum(out + 1, n);
+  const double rem = quad + 2 * lu * ru + 2.0 * (std::fabs(c) + lu + ru) * t.e + t.e * t.e;
+  return up(rem + (sigmoid_form ? t.e : 0.0) + 2 * kU * acc);
+}
+
+// split_product with L_s L_y as monomials: the bilinear rest is
+// L_s (R_y + E_y) + (R_s + E_s)(L_y + R_y + E_y), the last product by
+// polarization. Returns the remainder; mono_mag receives the monomials' magnitudes.
+double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
+                            Eigen::Index d, double* outS, double* outO, double& mono_mag) {
+  const double sc = s.a[0], yc = yS[0];
+  const Eigen::Index n = s.D - 1;
+  const double ls = abs_sum(s.a + 1, d), rs = abs_sum(s.a + 1 + d, n - d);
+  const double ly = abs_sum(yS + 1, d), ryS = abs_sum(yS + 1 + d, n - d);
+  const double syO = Do > 0 ? abs_sum(yO, Do) : 0.0;
+  double centre = sc * yc;
+  VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
+  double acc = std::fabs(centre) + product_magnitude(sc, ly + ryS) + product_magnitude(yc, ls + rs);
+  if (Do > 0) {
+    VMap(outO, Do) = sc * CMap(yO, Do);
+    acc += product_magnitude(sc, syO);
+  }
+  acc += abs_sum(outS + 1, n);
+  acc += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre, mono_mag);
+  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+      s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
+  centre += bl.mid;
+  outS[0] = centre;
+  acc += 2 * std::fabs(centre) + std::fabs(bl.mid) + abs_sum(outS + 1, n);
+  const double g = 1 + gamma(static_cast<double>(n + Do + 4));
+  const double cross = ls * g * (ryS + syO + ye) * g + (rs + s.e) * g * ly * g;
+  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + cross;
+  return up(rem * (1 + 8 * kU) + 2 * kU * acc);
+}
+
+// The second-order form of the activation Fns into scratch; it replaces the
+// first-order one in out (remainder rem) where its remainder and monomials
+// together are smaller.
+template <class Fns>
+void second_order_into(const Long& pre, Eigen::Index d, double* out, double* scratch, double& rem) {
+  double mono = 0;
+  const double e2 = activation_second<Fns>(pre, d, scratch, mono);
+  if (e2 < rem) {
+    std::copy(scratch, scratch + pre.D, out);
+    rem = e2;
+  }
+}
+
 // A short form from a long one: the first d symbols kept, the rest folded in.
 Affine fold(const double* a, Eigen::Index D, int d, double e, double scale, double offset) {
   Affine x;
@@ -276,6 +390,8 @@ int active_symbols(const Affine& x) {
 }  // namespace
 
 void set_fresh_symbols(FreshSymbols mode) { g_fresh.store(mode); }
+void set_second_order(bool on) { g_second_order.store(on); }
+bool second_order() { return g_second_order.load(); }
 void set_fresh_symbol_budget(int budget) { g_budget.store(std::max(0, budget)); }
 int fresh_symbol_budget() { return g_budget.load(); }
 FreshSymbols fresh_symbols() { return g_fresh.load(); }
@@ -316,7 +432,10 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
   int d = 0;
   for (Eigen::Index i = 0; i < v.size(); ++i) d = std::max(d, active_symbols(v[i]));
   for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
-  const Eigen::Index D0 = 1 + d;
+  // Second order: the inputs' monomials follow them (rows d+1..d+Md).
+  const bool so = g_second_order.load();
+  const Eigen::Index Md = so ? affine_detail::monomial_count(d) : 0;
+  const Eigen::Index D0 = 1 + d + Md;
 
   // Row capacities: shared rows (D0 and the activations' fresh symbols), own rows
   // of each tangent group (its products' fresh symbols).
@@ -340,11 +459,16 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
       f->O.reserve(std::max<Eigen::Index>(Omax, 1), kmax);
     }
   w.slope.resize(static_cast<std::size_t>(Smax));
+  if (so) {
+    w.alt2.resize(static_cast<std::size_t>(Smax));
+    w.tmpS.resize(static_cast<std::size_t>(Smax));
+  }
 
   // z_0 = (v - mean) / std and its tangents dv / std.
   auto put = [&](const Affine& a, Forms& f, Eigen::Index col) {
     f.C(0, col) = a.c;
     for (int j = 0; j < d; ++j) f.C(1 + j, col) = a.a[j];
+    for (Eigen::Index j = 1 + d; j < D0; ++j) f.C(j, col) = 0.0;
     f.e[col] = a.e;
   };
   for (Eigen::Index i = 0; i < k0; ++i) {
@@ -387,10 +511,22 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         case Activation::kTanh:
         case Activation::kSigmoid: {
           const bool sg = layer.activation == Activation::kSigmoid;
-          const double rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
-                                : activation_long<affine_detail::TanhFns>(pre, out);
+          double rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
+                          : activation_long<affine_detail::TanhFns>(pre, out);
+          if (so) {
+            if (sg) second_order_into<affine_detail::SigmoidFns>(pre, d, out, w.alt2.data(), rem);
+            else second_order_into<affine_detail::TanhFns>(pre, d, out, w.alt2.data(), rem);
+          }
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
+          if (so) {
+            double mono = 0;
+            const double e2 = slope_from_value_second(Long{out, Dsn, out_e}, d, sg, w.alt2.data(), mono);
+            if (e2 < slope_e) {
+              std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
+              slope_e = e2;
+            }
+          }
           {
             // The slope linearized directly over the pre-activation's range: a
             // smaller remainder where the centre is moderate (for tanh about 0.3 to
@@ -406,9 +542,11 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
           break;
         }
         case Activation::kSoftplus: {
-          const double rem = activation_long<affine_detail::SoftplusFns>(pre, out);
+          double rem = activation_long<affine_detail::SoftplusFns>(pre, out);
+          if (so) second_order_into<affine_detail::SoftplusFns>(pre, d, out, w.alt2.data(), rem);
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = activation_long<affine_detail::SigmoidFns>(pre, slope);
+          if (so) second_order_into<affine_detail::SigmoidFns>(pre, d, slope, w.alt2.data(), slope_e);
           break;
         }
       }
@@ -418,7 +556,16 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         Split& dst = w.Tn[q];
         double* oS = dst.S.C.col(i).data();
         double* oO = dst.O.C.col(i).data();
-        const double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
+        double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
+        if (so) {
+          double mono = 0;
+          const double e2 = split_product_second(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], d,
+                                                 w.tmpS.data(), oO, mono);
+          if (e2 < rem) {
+            std::copy(w.tmpS.data(), w.tmpS.data() + Dsn, oS);
+            rem = e2;
+          }
+        }
         if (fresh_tangents) {
           oO[Do + i] = rem;
           dst.S.e[i] = 0;
@@ -449,11 +596,14 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
 }
 
 thread_local std::size_t t_next_long_symbol = 0;
+thread_local LongMonomials t_long_monomials;
 
 }  // namespace
 
 void set_next_long_symbol(std::size_t next) { t_next_long_symbol = next; }
 std::size_t next_long_symbol() { return t_next_long_symbol; }
+void set_long_monomials(LongMonomials layout) { t_long_monomials = layout; }
+const LongMonomials& long_monomials() { return t_long_monomials; }
 
 template <>
 void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
@@ -496,28 +646,47 @@ void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine
   if (static_cast<std::size_t>(sh.d) > base)
     throw InternalError("Network::forward<LongAffine>: set_next_long_symbol below the input symbols");
   t_next_long_symbol = base + static_cast<std::size_t>(shared + p * sh.Do);
+  // The pass's monomials (of its d input symbols) go to the global monomial
+  // symbols (of the layout's nu); without a layout they are folded into the remainder.
+  const LongMonomials& ml = t_long_monomials;
+  const Eigen::Index Md = sh.D0 - 1 - sh.d;
+  const bool place = Md > 0 && ml.nu >= static_cast<std::size_t>(sh.d) &&
+                     ml.base + affine_detail::monomial_count(static_cast<Eigen::Index>(ml.nu)) <= base;
+  if (Md > 0 && !place && ml.nu > 0)
+    throw InternalError("Network::forward<LongAffine>: the monomial layout does not hold the pass's inputs");
   auto shared_part = [&](const double* col, std::size_t len, LongAffine& out) {
     out.c = col[0];
     out.a.assign(len, 0.0);
     for (int j = 0; j < sh.d; ++j) out.a[static_cast<std::size_t>(j)] = col[1 + j];
     for (Eigen::Index r = 0; r < shared; ++r) out.a[base + static_cast<std::size_t>(r)] = col[sh.D0 + r];
+    double folded = 0;
+    for (Eigen::Index k = 0; k < sh.d; ++k)
+      for (Eigen::Index l = k; l < sh.d; ++l) {
+        const double v = col[1 + sh.d + affine_detail::monomial_index(k, l, sh.d)];
+        if (place)
+          out.a[ml.base + static_cast<std::size_t>(
+                              affine_detail::monomial_index(k, l, static_cast<Eigen::Index>(ml.nu)))] = v;
+        else
+          folded += std::fabs(v);
+      }
+    return folded;
   };
   const Eigen::Index out = output_width();
   y.resize(out);
   dy.resize(out, p);
   for (Eigen::Index i = 0; i < out; ++i) {
     LongAffine t;
-    shared_part(w.V.C.col(i).data(), base + static_cast<std::size_t>(shared), t);
-    t.e = w.V.e[i];
+    const double fv = shared_part(w.V.C.col(i).data(), base + static_cast<std::size_t>(shared), t);
+    t.e = fv > 0 ? up(w.V.e[i] + fv) : w.V.e[i];
     t = scaled(t, output_scale[i]);
     y[i] = output_offset[i] != 0 ? t + LongAffine(output_offset[i]) : t;
     for (Eigen::Index q = 0; q < p; ++q) {
       const Split& g = w.T[static_cast<std::size_t>(q)];
       const std::size_t own = base + static_cast<std::size_t>(shared + q * sh.Do);
       LongAffine dt;
-      shared_part(g.S.C.col(i).data(), own + static_cast<std::size_t>(sh.Do), dt);
+      const double ft = shared_part(g.S.C.col(i).data(), own + static_cast<std::size_t>(sh.Do), dt);
       for (Eigen::Index j = 0; j < sh.Do; ++j) dt.a[own + static_cast<std::size_t>(j)] = g.O.C(j, i);
-      dt.e = g.S.e[i];
+      dt.e = ft > 0 ? up(g.S.e[i] + ft) : g.S.e[i];
       dy(i, q) = scaled(dt, output_scale[i]);
     }
   }
