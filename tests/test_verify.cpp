@@ -336,8 +336,11 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
           auto recheck = [&](const nlohmann::json& forms_box) {
             nlohmann::json b = {{"lo", vec(slo)}, {"hi", vec(shi)}, {"verdict", certified ? "certified" : "violated"}};
             if (!forms_box.is_null()) b["forms_box"] = forms_box;
+            // The forms were the default (second-order) bounder's; recheck takes
+            // the order from the settings (absent: first order, as older runs).
             const nlohmann::json doc = {{"format", "asnde-cert/1"},
                                         {"checkpoint", {{"sha256", model.sha256}}},
+                                        {"settings", {{"second_order", second_order()}}},
                                         {"boxes", nlohmann::json::array({b})}};
             const std::string path = ::testing::TempDir() + "forms_box_cert.json";
             std::ofstream(path) << doc.dump();
@@ -363,6 +366,25 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
 // Cuts: undecided leaves' cut parts count as certified and violated volume (the
 // fractions still add up to 1), recheck proves them again, and rejects a cut
 // whose threshold or claimed share was raised.
+// The running sums that progress (and bench_verify's table) report are what a
+// run stopped there counts: at the end they equal the result's fractions.
+TEST(Verify, ProgressEndsAtTheResult) {
+  testing::RandomModelSpec spec;
+  spec.lambda = -1;
+  const Model model = testing::random_model(spec, 31);
+  const Box region = centred(model, 0.2);
+  VerifyConfig c = budget(3000, 2);
+  VerifyProgress last;
+  int calls = 0;
+  c.progress = [&](const VerifyProgress& p) { last = p, ++calls; };
+  const VerifyResult r = verify_region(model, region, c);
+  ASSERT_GT(calls, 1);
+  EXPECT_GT(r.cut_certified_fraction, 0);
+  EXPECT_NEAR(last.certified, r.certified_fraction, 1e-9);
+  EXPECT_NEAR(last.violated, r.violated_fraction, 1e-9);
+  EXPECT_NEAR(last.undecided, r.undecided_fraction, 1e-9);
+}
+
 TEST(Verify, CutPartsCountAndRecheck) {
   testing::RandomModelSpec spec;
   spec.lambda = -1;

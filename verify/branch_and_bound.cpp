@@ -640,7 +640,6 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         const std::shared_ptr<const CutSlices>& kc = k.cut ? k.cut : cut;
         const double rest = s.add_cut(kc, k.lo, k.hi, vol, 1);
         s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest});
-        s.add_cut(kc, k.lo, k.hi, vol, 1);
       }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {

@@ -65,6 +65,20 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
                      "recheck with the checkpoint it was made for");
   bool drop = false;
   if (doc.contains("settings") && doc["settings"].is_object()) drop = doc["settings"].value("drop_dMdu_udot", false);
+  // The bounder's order as the run that made the certificate had it (older
+  // certificates, without the key, were made by the first-order one): its
+  // forms are the ones a cut or a parent-forms box was proven from.
+  bool order2 = false;
+  if (doc.contains("settings") && doc["settings"].is_object() && doc["settings"].contains("second_order")) {
+    const nlohmann::json& v = doc["settings"]["second_order"];
+    if (!v.is_boolean()) throw InputError(file, "/settings/second_order", "expected true or false", "");
+    order2 = v.get<bool>();
+  }
+  struct RestoreOrder {
+    bool was = second_order();
+    ~RestoreOrder() { set_second_order(was); }
+  } restore;
+  set_second_order(order2);
   r.claimed_certified_fraction = doc.value("certified_fraction", 0.0);
   const int dim = model.point_dim();
   const Box dom = model.domain.joint();
