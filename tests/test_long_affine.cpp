@@ -830,4 +830,61 @@ TEST(LongBounds, SameFormsWhateverTheThreadEvaluatedBefore) {
 }
 
 }  // namespace
+
+// The same with monomial symbols of the first nu input symbols (second order):
+// at every eta, the restricted form's monomials are those of eta, the original's
+// those of eps = mid + half eta, and the values agree within the remainder.
+TEST(LongAffineScalar, RestrictedMonomialsHoldTheirValuesOnTheSubCube) {
+  std::mt19937_64 rng(78);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  const std::size_t nu = 3, d = 5, base = 5;
+  const LongMonomials layout{base, nu};
+  auto monomial = [](const std::vector<long double>& z, std::size_t k, std::size_t l) {
+    return k == l ? 2 * z[k] * z[k] - 1 : z[k] * z[l];
+  };
+  for (int t = 0; t < 2000; ++t) {
+    LongAffine x((t % 3 ? 1.0 : 1e3) * g(rng));
+    x.a.resize(t % 2 ? 11 : 30);
+    for (double& v : x.a) v = g(rng) * (t % 5 == 0 ? 1e-8 : 1.0);
+    x.e = 0.01 * std::fabs(g(rng));
+    std::vector<double> mid(d), half(d);
+    for (std::size_t k = 0; k < d; ++k) {
+      double a = w(rng), b = w(rng);
+      if (a > b) std::swap(a, b);
+      if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
+      if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
+      mid[k] = 0.5 * a + 0.5 * b;
+      half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
+    }
+    const LongAffine r = restricted(x, mid, half, layout);
+    ASSERT_EQ(r.a.size(), x.a.size());
+    for (int s = 0; s < 8; ++s) {
+      std::vector<long double> eta(x.a.size()), eps(x.a.size());
+      for (std::size_t k = 0; k < eta.size(); ++k) {
+        eta[k] = s == 0 ? 1.0L : s == 1 ? -1.0L : static_cast<long double>(w(rng));
+        eps[k] = k < d ? static_cast<long double>(mid[k]) + static_cast<long double>(half[k]) * eta[k] : eta[k];
+      }
+      long double orig = x.c, rest = r.c, mag = std::fabs(x.c);
+      for (std::size_t k = 0; k < x.a.size(); ++k) {
+        long double ve = eps[k], vt = eta[k];
+        if (k >= base && k < base + 6) {
+          // monomial (p, q) in monomial_index order over nu = 3
+          std::size_t p = 0, q = 0, i = k - base;
+          for (std::size_t pp = 0, n = 0; pp < nu; ++pp)
+            for (std::size_t qq = pp; qq < nu; ++qq, ++n)
+              if (n == i) p = pp, q = qq;
+          ve = monomial(eps, p, q);
+          vt = monomial(eta, p, q);
+        }
+        orig += static_cast<long double>(x.a[k]) * ve;
+        rest += static_cast<long double>(r.a[k]) * vt;
+        mag += std::fabs(static_cast<long double>(x.a[k]) * ve) + std::fabs(static_cast<long double>(r.a[k]) * vt);
+      }
+      EXPECT_LE(std::fabs(static_cast<double>(orig - rest)) + x.e, r.e + 1e-15 * static_cast<double>(mag))
+          << "t " << t << " s " << s;
+    }
+  }
+}
+
 }  // namespace asnde

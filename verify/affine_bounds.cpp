@@ -869,7 +869,8 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
 
 }  // namespace
 
-LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half) {
+LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half,
+                      const LongMonomials& monomials) {
   LongAffine r = x;
   // Each product and sum errs by at most u times its computed magnitude (plus
   // underflow, which up() covers); a coefficient's error multiplies |eta_k| <= 1.
@@ -884,6 +885,43 @@ LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const
     acc += std::fabs(t) + std::fabs(r.c) + std::fabs(r.a[k]);
     changed = true;
   }
+  // The monomials of eps_k = m_k + h_k eta_k, exactly in the eta_k and their own
+  // monomials (zeta_kl = eta_k eta_l, zeta_kk = 2 eta_k^2 - 1):
+  //   eps_k eps_l = m_k m_l + m_k h_l eta_l + m_l h_k eta_k + h_k h_l zeta_kl,
+  //   2 eps_k^2 - 1 = 2 m_k^2 - 1 + h_k^2 + 4 m_k h_k eta_k + h_k^2 zeta_kk.
+  const std::size_t nu = std::min(monomials.nu, d);
+  if (nu == monomials.nu && nu > 0) {
+    const Eigen::Index nn = static_cast<Eigen::Index>(nu);
+    for (std::size_t k = 0; k < nu; ++k)
+      for (std::size_t l = k; l < nu; ++l) {
+        const std::size_t i = monomials.base + static_cast<std::size_t>(affine_detail::monomial_index(
+                                                   static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(l), nn));
+        if (i >= x.a.size() || x.a[i] == 0) continue;
+        const double a = x.a[i], mk = mid[k], hk = half[k], ml = mid[l], hl = half[l];
+        if (mk == 0 && hk == 1 && ml == 0 && hl == 1) continue;
+        double c0, ck, cl, cm;
+        if (k == l) {
+          c0 = a * ((2 * (mk * mk) - 1) + hk * hk);
+          ck = a * (4 * (mk * hk));
+          cl = 0;
+          cm = a * (hk * hk);
+        } else {
+          c0 = a * (mk * ml);
+          ck = a * (ml * hk);
+          cl = a * (mk * hl);
+          cm = a * (hk * hl);
+        }
+        r.c += c0;
+        r.a[k] += ck;
+        r.a[l] += cl;
+        r.a[i] = cm;
+        // Up to five roundings in each term, each within u of its magnitude.
+        const double mag0 = std::fabs(a) * (k == l ? 2 * (mk * mk) + 1 + hk * hk : std::fabs(mk * ml));
+        acc += 6 * mag0 + 6 * (std::fabs(ck) + std::fabs(cl) + std::fabs(cm)) +
+               std::fabs(r.c) + std::fabs(r.a[k]) + std::fabs(r.a[l]) + std::fabs(r.a[i]);
+        changed = true;
+      }
+  }
   if (changed) r.e = up(x.e + kU * acc);
   return r;
 }
@@ -894,6 +932,7 @@ LongBoxForms::LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const 
   EvalOptions without = options;
   if (vertices_) without.drop_dMdu_udot = true;
   p_ = long_affine_residual(model, lo, hi, without);
+  monomials_ = long_monomials();
 }
 
 BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
@@ -927,11 +966,11 @@ BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::V
   }
   ResidualParts<LongAffine> sub;
   sub.S = p_.S;
-  for (Eigen::Index i = 0; i < sub.S.size(); ++i) sub.S(i) = restricted(p_.S(i), mid, half);
+  for (Eigen::Index i = 0; i < sub.S.size(); ++i) sub.S(i) = restricted(p_.S(i), mid, half, monomials_);
   if (vertices_) {
     sub.dM_du = p_.dM_du;
     for (Mat<LongAffine>& D : sub.dM_du)
-      for (Eigen::Index i = 0; i < D.size(); ++i) D(i) = restricted(D(i), mid, half);
+      for (Eigen::Index i = 0; i < D.size(); ++i) D(i) = restricted(D(i), mid, half, monomials_);
   }
   BoxBounds b = inherited;
   r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);

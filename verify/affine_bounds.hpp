@@ -204,9 +204,13 @@ class LongBoxForms {
   Eigen::VectorXd lo_, hi_;
   bool vertices_;
   ResidualParts<LongAffine> p_;
+  LongMonomials monomials_;  ///< where p_ holds the (x, u) monomials (long_affine_residual's)
 };
 /// x with the symbols k < mid.size() restricted: eps_k = mid_k + half_k eta_k.
-LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half);
+/// With `monomials`, the monomial symbols of the first monomials.nu symbols are
+/// restricted too (exactly, into the eta_k and the eta's own monomials).
+LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half,
+                      const LongMonomials& monomials = {});
 
 /// The splitter's score from per-coordinate sensitivities s and the nonlinear
 /// part rem of S: rem is shared among the first nu coordinates (x, u) by their
