@@ -54,8 +54,9 @@ add_test(NAME verify_recheck_resume_cli
 set_tests_properties(verify_recheck_resume_cli PROPERTIES TIMEOUT 900)
 if(ASNDE_SANITIZE)
   # The killed-and-resumed runs at 15000 boxes, not 60000: at 60000 the sanitizers'
-  # build took 691 s of the 900.
-  set_tests_properties(verify_recheck_resume_cli PROPERTIES ENVIRONMENT ASNDE_TEST_BOXES=15000)
+  # build took 691 s of the 900. With the second-order bounder 15000 took 591 s
+  # (next to another test): 1500 s leaves room.
+  set_tests_properties(verify_recheck_resume_cli PROPERTIES ENVIRONMENT ASNDE_TEST_BOXES=15000 TIMEOUT 1500)
 endif()
 # Issue #7's goal for a model with a margin (paper-size networks, sampled max r = -0.225):
 # certified on 100% of its box.
