@@ -149,10 +149,8 @@ inline Eigen::Index monomial_index(Eigen::Index k, Eigen::Index l, Eigen::Index 
 /// a (sum_k x_k eps_k)(sum_l y_l eps_l) over the first d coefficients, as
 ///   sum_k a x_k y_k (1 + eta_kk) / 2 + sum_{k<l} a (x_k y_l + x_l y_k) eta_kl:
 /// adds to mono[monomial_index(k, l, d)] and to centre. Returns a bound of the
-/// magnitudes of the values computed (the caller's rounding term is u times it)
-/// and adds to mag the magnitudes of the added coefficients.
-inline double add_monomials(const double* x, const double* y, Eigen::Index d, double a, double* mono, double& centre,
-                            double& mag) {
+/// magnitudes of the values computed (the caller's rounding term is u times it).
+inline double add_monomials(const double* x, const double* y, Eigen::Index d, double a, double* mono, double& centre) {
   double acc = 0;
   for (Eigen::Index k = 0; k < d; ++k)
     for (Eigen::Index l = k; l < d; ++l) {
@@ -162,12 +160,10 @@ inline double add_monomials(const double* x, const double* y, Eigen::Index d, do
         m += t;
         centre += t;
         acc += 3 * std::fabs(t) + std::fabs(m) + std::fabs(centre);
-        mag += std::fabs(t);
       } else {
         const double t = a * (x[k] * y[l] + x[l] * y[k]);
         m += t;
         acc += 4 * std::fabs(a) * (std::fabs(x[k] * y[l]) + std::fabs(x[l] * y[k])) + std::fabs(m);
-        mag += std::fabs(t);
       }
     }
   return acc;

@@ -268,10 +268,9 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
 //   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(xi) delta^3 / 6
 // (gk the k-th derivative, xi in x's range), and
 // delta^2 = L^2 + 2 L (R + E) + (R + E)^2: kept g(c) + g1(c) (L + R) + g2(c) L^2 / 2,
-// the rest bounded. Returns the remainder (inf where not finite) and adds to
-// mono_mag the magnitudes of the monomials added.
+// the rest bounded. Returns the remainder (inf where not finite).
 template <class Fns>
-double activation_second(const Long& x, Eigen::Index d, double* out, double& mono_mag) {
+double activation_second(const Long& x, Eigen::Index d, double* out) {
   const double l = abs_sum(x.a + 1, d), q = abs_sum(x.a + 1 + d, x.D - 1 - d);
   const double R = up(l + q + x.e);
   const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
@@ -287,7 +286,7 @@ double activation_second(const Long& x, Eigen::Index d, double* out, double& mon
   VMap(out, x.D) = a1 * CMap(x.a, x.D);
   double acc = product_magnitude(a1, l + q);
   double centre = a0;
-  acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre, mono_mag);
+  acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre);
   out[0] = centre;
   acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
   const double qe = q + x.e;
@@ -300,7 +299,7 @@ double activation_second(const Long& x, Eigen::Index d, double* out, double& mon
 // out = 1 - t^2 (tanh') or t - t^2 (sigmoid') from the value t, with L_t^2 as
 // monomials: t^2 = c^2 + 2 c (L + R) + L^2 + 2 L R + R^2 + [2 (c + L + R) E + E^2],
 // R^2 in [0, r^2] centred. Returns the remainder.
-double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form, double* out, double& mono_mag) {
+double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form, double* out) {
   const Eigen::Index n = t.D - 1;
   const double c = t.a[0];
   const double l = abs_sum(t.a + 1, d), rq = abs_sum(t.a + 1 + d, n - d);
@@ -319,7 +318,7 @@ double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form,
     centre += 1.0;
   }
   acc += std::fabs(centre);
-  acc += affine_detail::add_monomials(t.a + 1, t.a + 1, d, -1.0, out + 1 + d, centre, mono_mag);
+  acc += affine_detail::add_monomials(t.a + 1, t.a + 1, d, -1.0, out + 1 + d, centre);
   out[0] = centre;
   acc += std::fabs(out[0]) + abs_sum(out + 1, n);
   const double rem = quad + 2 * lu * ru + 2.0 * (std::fabs(c) + lu + ru) * t.e + t.e * t.e;
@@ -328,9 +327,9 @@ double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form,
 
 // split_product with L_s L_y as monomials: the bilinear rest is
 // L_s (R_y + E_y) + (R_s + E_s)(L_y + R_y + E_y), the last product by
-// polarization. Returns the remainder; mono_mag receives the monomials' magnitudes.
+// polarization. Returns the remainder.
 double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                            Eigen::Index d, double* outS, double* outO, double& mono_mag) {
+                            Eigen::Index d, double* outS, double* outO) {
   const double sc = s.a[0], yc = yS[0];
   const Eigen::Index n = s.D - 1;
   const double ls = abs_sum(s.a + 1, d), rs = abs_sum(s.a + 1 + d, n - d);
@@ -344,7 +343,7 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
     acc += product_magnitude(sc, syO);
   }
   acc += abs_sum(outS + 1, n);
-  acc += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre, mono_mag);
+  acc += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre);
   const affine_detail::Bilinear bl = affine_detail::bilinear_part(
       s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
   centre += bl.mid;
@@ -357,12 +356,10 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
 }
 
 // The second-order form of the activation Fns into scratch; it replaces the
-// first-order one in out (remainder rem) where its remainder and monomials
-// together are smaller.
+// first-order one in out (remainder rem) where its remainder is smaller.
 template <class Fns>
 void second_order_into(const Long& pre, Eigen::Index d, double* out, double* scratch, double& rem) {
-  double mono = 0;
-  const double e2 = activation_second<Fns>(pre, d, scratch, mono);
+  const double e2 = activation_second<Fns>(pre, d, scratch);
   if (e2 < rem) {
     std::copy(scratch, scratch + pre.D, out);
     rem = e2;
@@ -520,8 +517,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
           if (so) {
-            double mono = 0;
-            const double e2 = slope_from_value_second(Long{out, Dsn, out_e}, d, sg, w.alt2.data(), mono);
+            const double e2 = slope_from_value_second(Long{out, Dsn, out_e}, d, sg, w.alt2.data());
             if (e2 < slope_e) {
               std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
               slope_e = e2;
@@ -558,9 +554,8 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         double* oO = dst.O.C.col(i).data();
         double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
         if (so) {
-          double mono = 0;
           const double e2 = split_product_second(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], d,
-                                                 w.tmpS.data(), oO, mono);
+                                                 w.tmpS.data(), oO);
           if (e2 < rem) {
             std::copy(w.tmpS.data(), w.tmpS.data() + Dsn, oS);
             rem = e2;

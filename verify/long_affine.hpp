@@ -145,43 +145,37 @@ inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
       x.a.data(), y.a.data(), static_cast<Eigen::Index>(common), x.linear_radius_from(common),
       y.linear_radius_from(common), sx, sy, x.e, y.e, len + 2);
   double mid = bl.mid, rad = bl.rad;
-  // Second order (long_monomials() set): the product of the (x, u) parts Lx Ly
-  // as monomial symbols, and only the rest of the bilinear part,
-  //   Lx (Ry + ey) + (Rx + ex)(Ly + Ry + ey), Rx: the coefficients after Lx,
-  // bounded; taken where the monomials and that bound are together smaller.
+  // Second order (long_monomials() set, both forms holding all its nu input
+  // symbols): the product of the (x, u) parts Lx Ly as monomial symbols, and only
+  // the rest of the bilinear part, Lx (Ry + ey) + (Rx + ex)(Ly + Ry + ey) (Rx: the
+  // coefficients after Lx), bounded; taken where that bound is below the
+  // first-order one.
   const LongMonomials& ml = long_monomials();
-  const std::size_t nu = std::min(ml.nu, common);
-  if (nu > 0 && ml.base >= ml.nu) {
-    const Eigen::Index M = affine_detail::monomial_count(static_cast<Eigen::Index>(ml.nu));
-    double mono[affine_detail::kMaxMonomials] = {};
-    if (M <= affine_detail::kMaxMonomials) {
-      double shift = 0, mag = 0;
-      double acc2 = affine_detail::add_monomials(x.a.data(), y.a.data(), static_cast<Eigen::Index>(nu), 1.0, mono,
-                                                 shift, mag);
-      // add_monomials numbers the monomials of its nu symbols; the layout's are
-      // of ml.nu >= nu: the same numbers when nu == ml.nu (else no second order).
-      if (nu == ml.nu) {
-        const double Lx = affine_detail::abs_sum(x.a.data(), static_cast<Eigen::Index>(nu));
-        const double Ly = affine_detail::abs_sum(y.a.data(), static_cast<Eigen::Index>(nu));
-        const double Rx = x.linear_radius_from(nu), Ry = y.linear_radius_from(nu);
-        const affine_detail::Bilinear br = affine_detail::bilinear_part(
-            x.a.data() + nu, y.a.data() + nu, static_cast<Eigen::Index>(common - nu), x.linear_radius_from(common),
-            y.linear_radius_from(common), Rx, Ry, x.e, y.e, len + 2);
-        const double g = 1 + 2 * static_cast<double>(len + 4) * kU;
-        const double cross = (Lx * g) * (Ry + y.e) * g + (Rx + x.e) * (Ly * g) * g;
-        const double rad2 = br.rad + cross * (1 + 4 * kU);
-        if (rad2 < rad) {
-          if (r.a.size() < ml.base + static_cast<std::size_t>(M)) r.a.resize(ml.base + static_cast<std::size_t>(M), 0.0);
-          for (Eigen::Index k = 0; k < M; ++k) {
-            double& t = r.a[ml.base + static_cast<std::size_t>(k)];
-            t += mono[k];
-            acc2 += std::fabs(t);
-          }
-          mid = br.mid + shift;
-          rad = rad2;
-          acc += 2 * acc2 + std::fabs(br.mid) + std::fabs(shift);
-        }
+  const std::size_t nu = ml.nu;
+  const Eigen::Index M = affine_detail::monomial_count(static_cast<Eigen::Index>(nu));
+  if (nu > 0 && nu <= common && ml.base >= nu && M <= affine_detail::kMaxMonomials) {
+    const double Lx = affine_detail::abs_sum(x.a.data(), static_cast<Eigen::Index>(nu));
+    const double Ly = affine_detail::abs_sum(y.a.data(), static_cast<Eigen::Index>(nu));
+    const double Rx = x.linear_radius_from(nu), Ry = y.linear_radius_from(nu);
+    const affine_detail::Bilinear br = affine_detail::bilinear_part(
+        x.a.data() + nu, y.a.data() + nu, static_cast<Eigen::Index>(common - nu), x.linear_radius_from(common),
+        y.linear_radius_from(common), Rx, Ry, x.e, y.e, len + 2);
+    const double g = 1 + 2 * static_cast<double>(len + 4) * kU;
+    const double cross = (Lx * g) * (Ry + y.e) * g + (Rx + x.e) * (Ly * g) * g;
+    const double rad2 = br.rad + cross * (1 + 4 * kU);
+    if (rad2 < rad) {
+      double mono[affine_detail::kMaxMonomials] = {};
+      double shift = 0;
+      double acc2 = affine_detail::add_monomials(x.a.data(), y.a.data(), static_cast<Eigen::Index>(nu), 1.0, mono, shift);
+      if (r.a.size() < ml.base + static_cast<std::size_t>(M)) r.a.resize(ml.base + static_cast<std::size_t>(M), 0.0);
+      for (Eigen::Index k = 0; k < M; ++k) {
+        double& t = r.a[ml.base + static_cast<std::size_t>(k)];
+        t += mono[k];
+        acc2 += std::fabs(t);
       }
+      mid = br.mid + shift;
+      rad = rad2;
+      acc += 2 * acc2 + std::fabs(br.mid) + std::fabs(shift);
     }
   }
   r.c += mid;
@@ -218,7 +212,6 @@ inline LongAffine softplus(const LongAffine& x) { return affine_detail::softplus
 /// box's symbol count before the residual is assembled.
 void set_next_long_symbol(std::size_t next);
 std::size_t next_long_symbol();
-
 
 // The network's forward pass on long forms (verify/affine_network.cpp): the same
 // zonotope pass as for Affine, with the fresh symbols handed out instead of folded.
