@@ -96,9 +96,9 @@ void add_verify_command(CLI::App& app) {
                 "give undecided boxes no cuts (by default each is also bounded on the two sides of a plane\n"
                 "across the surface r = 0, and the parts proven there count as certified and violated)");
   sub->add_option("--cut-slices", c.cut_slices,
-                  "cut each undecided box per slice of its udot range, this many equal slices (default 4;\n"
-                  "1: one cut over the whole range)")
-      ->check(CLI::Range(1, 64));
+                  "0 (default): cut each undecided box by a plane in (x, u, udot); N >= 1: by a plane in\n"
+                  "(x, u) per slice of its udot range, N equal slices (1: one cut over the whole range)")
+      ->check(CLI::Range(0, 64));
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);

@@ -646,66 +646,75 @@ void straddled_box(Model& model, double frac, std::mt19937_64& rng, Eigen::Vecto
 }
 
 // LongBoxForms::cut on random boxes of random models (n = 2, every network and
-// metric kind), lambda shifted so that r changes sign in the box: at points
-// sampled in the box, every point in the certified part has r <= 0 and every
-// point in the violated part r > 0; confirms() proves the cut again and not a
-// raised threshold; the shares of the box are those of the sampled points.
+// metric kind), lambda shifted so that r changes sign in the box, both kinds of
+// cut (sliced: a plane in (x, u); joint: in (x, u, udot), where udot is at the
+// vertices): at points sampled in the box, every point in the certified part has
+// r <= 0 and every point in the violated part r > 0; confirms() proves the cut
+// again and not a raised threshold; the shares of the box are those of the
+// sampled points.
 TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
-  int cuts = 0, certified_points = 0, violated_points = 0;
-  const auto specs = testing::all_specs();
-  for (std::size_t si = 0; si < specs.size(); ++si) {
-    Model model = testing::random_model(specs[si], 8100 + static_cast<int>(si));
-    if (model.n != 2) continue;
-    const Box dom = model.domain.joint();
-    const Eigen::Index dim = dom.size();
-    const int nu = model.n + model.m;
-    std::mt19937_64 rng(40 + si);
-    std::uniform_real_distribution<double> w(0, 1);
-    for (double frac : {0.003, 0.01, 0.03}) {
-      Eigen::VectorXd lo, hi;
-      straddled_box(model, frac, rng, lo, hi);
-      const ResidualEvaluator eval(model);
-      const LongBoxForms forms(model, lo, hi);
-      const BoxBounds box = forms.bounds();
-      if (box.r_upper <= 0 || box.r_lower > 0) continue;  // cuts are for undecided boxes
-      const FormsCut cut = forms.cut();
-      if (!cut.any()) continue;
-      ++cuts;
-      EXPECT_TRUE(forms.confirms(cut));
-      FormsCut raised = cut;
-      if (raised.certified_below > -1e300) raised.certified_below = 2.5;  // the whole box, which is undecided
-      else raised.violated_above = -2.5;
-      EXPECT_FALSE(forms.confirms(raised));
-      double cs = 0, vs = 0;
-      cut_shares(cut, lo, hi, cs, vs);
-      int in_c = 0, in_v = 0;
-      const int N = 400;
-      for (int s = 0; s < N; ++s) {
-        Eigen::VectorXd z(dim);
-        for (Eigen::Index i = 0; i < dim; ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
-        if (s % 4 == 0) z[nu] = w(rng) < 0.5 ? lo[nu] : hi[nu];  // udot at its ends too
-        double he = 0;
-        for (int k = 0; k < nu; ++k) {
-          const Affine sym = Affine::symbol(lo[k], hi[k], k);
-          if (sym.a[k] > 0) he += cut.h[static_cast<std::size_t>(k)] * (z[k] - sym.c) / sym.a[k];
+  for (bool joint : {false, true}) {
+    SCOPED_TRACE(joint ? "joint" : "sliced");
+    int cuts = 0, certified_points = 0, violated_points = 0;
+    const auto specs = testing::all_specs();
+    for (std::size_t si = 0; si < specs.size(); ++si) {
+      Model model = testing::random_model(specs[si], 8100 + static_cast<int>(si));
+      if (model.n != 2) continue;
+      const Box dom = model.domain.joint();
+      const Eigen::Index dim = dom.size();
+      const int nu = model.n + model.m;
+      const bool vertices = model.m >= 1 && model.metric.is_network();  // udot at the vertices
+      std::mt19937_64 rng(40 + si);
+      std::uniform_real_distribution<double> w(0, 1);
+      for (double frac : {0.003, 0.01, 0.03}) {
+        Eigen::VectorXd lo, hi;
+        straddled_box(model, frac, rng, lo, hi);
+        const ResidualEvaluator eval(model);
+        const LongBoxForms forms(model, lo, hi);
+        const BoxBounds box = forms.bounds();
+        if (box.r_upper <= 0 || box.r_lower > 0) continue;  // cuts are for undecided boxes
+        const FormsCut cut = forms.cut(std::numeric_limits<double>::quiet_NaN(),
+                                       std::numeric_limits<double>::quiet_NaN(), joint);
+        if (!cut.any()) continue;
+        const int hd = static_cast<int>(cut.h.size());
+        EXPECT_EQ(hd, joint && vertices ? static_cast<int>(dim) : nu) << "spec " << si;
+        ++cuts;
+        EXPECT_TRUE(forms.confirms(cut));
+        FormsCut raised = cut;
+        if (raised.certified_below > -1e300) raised.certified_below = 2.5;  // the whole box, which is undecided
+        else raised.violated_above = -2.5;
+        EXPECT_FALSE(forms.confirms(raised));
+        double cs = 0, vs = 0;
+        cut_shares(cut, lo, hi, cs, vs);
+        int in_c = 0, in_v = 0;
+        const int N = 400;
+        for (int s = 0; s < N; ++s) {
+          Eigen::VectorXd z(dim);
+          for (Eigen::Index i = 0; i < dim; ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
+          if (s % 4 == 0) z[nu] = w(rng) < 0.5 ? lo[nu] : hi[nu];  // udot at its ends too
+          double he = 0;
+          for (int k = 0; k < hd; ++k) {
+            const Affine sym = Affine::symbol(lo[k], hi[k], k);
+            if (sym.a[k] > 0) he += cut.h[static_cast<std::size_t>(k)] * (z[k] - sym.c) / sym.a[k];
+          }
+          const double r = eval.summarize(eval.detail(z.data())).r;
+          if (he <= cut.certified_below) {
+            ++in_c, ++certified_points;
+            EXPECT_LE(r, 1e-12) << "spec " << si << ": r > 0 in the certified part";
+          }
+          if (he >= cut.violated_above) {
+            ++in_v, ++violated_points;
+            EXPECT_GT(r, -1e-12) << "spec " << si << ": r <= 0 in the violated part";
+          }
         }
-        const double r = eval.summarize(eval.detail(z.data())).r;
-        if (he <= cut.certified_below) {
-          ++in_c, ++certified_points;
-          EXPECT_LE(r, 1e-12) << "spec " << si << ": r > 0 in the certified part";
-        }
-        if (he >= cut.violated_above) {
-          ++in_v, ++violated_points;
-          EXPECT_GT(r, -1e-12) << "spec " << si << ": r <= 0 in the violated part";
-        }
+        EXPECT_NEAR(cs, static_cast<double>(in_c) / N, 0.1) << "spec " << si;
+        EXPECT_NEAR(vs, static_cast<double>(in_v) / N, 0.1) << "spec " << si;
       }
-      EXPECT_NEAR(cs, static_cast<double>(in_c) / N, 0.1) << "spec " << si;
-      EXPECT_NEAR(vs, static_cast<double>(in_v) / N, 0.1) << "spec " << si;
     }
+    EXPECT_GE(cuts, 10);
+    EXPECT_GE(certified_points, 100);
+    EXPECT_GE(violated_points, 100);
   }
-  EXPECT_GE(cuts, 10);
-  EXPECT_GE(certified_points, 100);
-  EXPECT_GE(violated_points, 100);
 }
 
 
@@ -735,6 +744,17 @@ TEST(Cuts, PieceCutIsThePieceOwnFormsCut) {
       EXPECT_EQ(cut.h, ref.h) << "spec " << si;
       EXPECT_EQ(cut.certified_below, ref.certified_below) << "spec " << si;
       EXPECT_EQ(cut.violated_above, ref.violated_above) << "spec " << si;
+      // The same for the joint cut (a plane in (x, u, udot) over the piece's udot range).
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      const FormsCut joint = forms.piece_cut(plo, phi, nan, nan, true);
+      const FormsCut joint_ref = own.cut(nan, nan, true);
+      EXPECT_EQ(joint.h, joint_ref.h) << "spec " << si;
+      EXPECT_EQ(joint.certified_below, joint_ref.certified_below) << "spec " << si;
+      EXPECT_EQ(joint.violated_above, joint_ref.violated_above) << "spec " << si;
+      if (joint.any()) {
+        EXPECT_EQ(static_cast<Eigen::Index>(joint.h.size()), dim);
+        EXPECT_TRUE(own.confirms(joint)) << "spec " << si;
+      }
       if (!cut.any()) continue;
       ASSERT_EQ(cut.forms_lo.size(), dim);
       ASSERT_EQ(cut.forms_hi.size(), dim);

@@ -385,63 +385,84 @@ TEST(Verify, ProgressEndsAtTheResult) {
   EXPECT_NEAR(last.undecided, r.undecided_fraction, 1e-9);
 }
 
+// Cuts of both kinds (joint: a plane in (x, u, udot), the default; sliced: a
+// plane in (x, u) per udot slice) count as the undecided leaves' shares, decide
+// more at the same budget than no cuts, and recheck; a tampered cut does not.
 TEST(Verify, CutPartsCountAndRecheck) {
   testing::RandomModelSpec spec;
   spec.lambda = -1;
   const Model model = testing::random_model(spec, 31);
   ASSERT_EQ(model.n, 2);
   const Box region = centred(model, 0.2);
-  VerifyConfig c = budget(3000, 2);
-  const VerifyResult r = verify_region(model, region, c);
-  EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
-  EXPECT_GT(r.cut_certified_fraction, 0);
-  EXPECT_GT(r.cut_violated_fraction, 0);
-  // The cut parts are the undecided leaves' shares, on top of the decided leaves.
-  double leaves_certified = 0, leaves_violated = 0, cut_certified = 0, cut_violated = 0;
-  for (const LeafBox& l : r.leaves) {
-    if (l.verdict == Verdict::kCertified) leaves_certified += l.volume;
-    if (l.verdict == Verdict::kViolated) leaves_violated += l.volume;
-    if (l.verdict == Verdict::kUndecided) cut_certified += l.volume * l.cut_certified, cut_violated += l.volume * l.cut_violated;
-  }
-  EXPECT_NEAR(r.certified_fraction - r.cut_certified_fraction, leaves_certified, 1e-12);
-  EXPECT_NEAR(r.violated_fraction - r.cut_violated_fraction, leaves_violated, 1e-12);
-  EXPECT_NEAR(r.cut_certified_fraction, cut_certified, 1e-12);
-  EXPECT_NEAR(r.cut_violated_fraction, cut_violated, 1e-12);
-  c.cuts = false;
-  const VerifyResult without = verify_region(model, region, c);
-  EXPECT_EQ(without.cut_certified_fraction, 0);
-  EXPECT_EQ(without.cut_violated_fraction, 0);
-  // Cuts steer the queue (a box goes by the volume its cut leaves undecided), and
-  // at the same budget they decide more.
-  EXPECT_LT(r.undecided_fraction, without.undecided_fraction);
-  const std::string path = ::testing::TempDir() + "cuts_cert.json";
-  nlohmann::json doc = cert_json(model, r, true);
-  std::ofstream(path) << doc.dump();
-  const RecheckResult ok = recheck_certificate(model, path);
-  EXPECT_TRUE(ok.confirmed);
-  EXPECT_GT(ok.cuts_claimed, 10u);
-  EXPECT_EQ(ok.cuts_confirmed, ok.cuts_claimed);
-  std::size_t first = 0;
-  while (first < doc["boxes"].size() && !doc["boxes"][first].contains("cut")) ++first;
-  ASSERT_LT(first, doc["boxes"].size());
-  for (int tamper = 0; tamper < 3; ++tamper) {
-    nlohmann::json bad = doc;
-    nlohmann::json& cut = bad["boxes"][first]["cut"];
-    if (tamper == 0) {
-      cut["certified_share"] = cut["certified_share"].get<double>() + 0.1;
-    } else if (tamper == 2) {
-      cut["slices"].push_back(cut["slices"][0]);  // two slices over the same volume
-    } else if (cut["slices"][0]["certified_below"].is_number()) {
-      cut["slices"][0]["certified_below"] = 2.5;  // the whole box, which is undecided
-    } else {
-      cut["slices"][0]["violated_above"] = -2.5;
+  const int dim = model.n + 2 * model.m, nu = model.n + model.m;
+  for (int slices : {0, 4}) {
+    SCOPED_TRACE("cut_slices " + std::to_string(slices));
+    VerifyConfig c = budget(3000, 2);
+    c.cut_slices = slices;
+    const VerifyResult r = verify_region(model, region, c);
+    EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
+    EXPECT_GT(r.cut_certified_fraction, 0);
+    EXPECT_GT(r.cut_violated_fraction, 0);
+    // The cut parts are the undecided leaves' shares, on top of the decided leaves.
+    double leaves_certified = 0, leaves_violated = 0, cut_certified = 0, cut_violated = 0;
+    for (const LeafBox& l : r.leaves) {
+      if (l.verdict == Verdict::kCertified) leaves_certified += l.volume;
+      if (l.verdict == Verdict::kViolated) leaves_violated += l.volume;
+      if (l.verdict == Verdict::kUndecided) cut_certified += l.volume * l.cut_certified, cut_violated += l.volume * l.cut_violated;
+      if (l.cut) {
+        for (const FormsCut& k : *l.cut) EXPECT_EQ(static_cast<int>(k.h.size()), slices == 0 ? dim : nu);
+        if (slices == 0) {
+          EXPECT_EQ(l.cut->size(), 1u);
+        }
+      }
     }
-    std::ofstream(path) << bad.dump();
-    const RecheckResult no = recheck_certificate(model, path);
-    EXPECT_FALSE(no.confirmed) << "tamper " << tamper;
-    EXPECT_EQ(no.cuts_confirmed + 1, no.cuts_claimed) << "tamper " << tamper;
+    EXPECT_NEAR(r.certified_fraction - r.cut_certified_fraction, leaves_certified, 1e-12);
+    EXPECT_NEAR(r.violated_fraction - r.cut_violated_fraction, leaves_violated, 1e-12);
+    EXPECT_NEAR(r.cut_certified_fraction, cut_certified, 1e-12);
+    EXPECT_NEAR(r.cut_violated_fraction, cut_violated, 1e-12);
+    c.cuts = false;
+    const VerifyResult without = verify_region(model, region, c);
+    EXPECT_EQ(without.cut_certified_fraction, 0);
+    EXPECT_EQ(without.cut_violated_fraction, 0);
+    // Cuts steer the queue (a box goes by the volume its cut leaves undecided), and
+    // at the same budget they decide more.
+    EXPECT_LT(r.undecided_fraction, without.undecided_fraction);
+    const std::string path = ::testing::TempDir() + "cuts_cert.json";
+    nlohmann::json doc = cert_json(model, r, true);
+    std::ofstream(path) << doc.dump();
+    const RecheckResult ok = recheck_certificate(model, path);
+    EXPECT_TRUE(ok.confirmed);
+    EXPECT_GT(ok.cuts_claimed, 10u);
+    EXPECT_EQ(ok.cuts_confirmed, ok.cuts_claimed);
+    std::size_t first = 0;
+    while (first < doc["boxes"].size() && !doc["boxes"][first].contains("cut")) ++first;
+    ASSERT_LT(first, doc["boxes"].size());
+    for (int tamper = 0; tamper < 4; ++tamper) {
+      nlohmann::json bad = doc;
+      nlohmann::json& cut = bad["boxes"][first]["cut"];
+      nlohmann::json& s0 = cut["slices"][0];
+      if (tamper == 0) {
+        cut["certified_share"] = cut["certified_share"].get<double>() + 0.1;
+      } else if (tamper == 2) {
+        cut["slices"].push_back(s0);  // two slices over the same volume
+      } else if (tamper == 3) {
+        // A forms box that does not hold the box: along udot for a joint cut
+        // (whose plane runs in udot), along x_0 for a sliced one.
+        const std::size_t q = slices == 0 ? static_cast<std::size_t>(nu) : 0;
+        const double blo = bad["boxes"][first]["lo"][q], bhi = bad["boxes"][first]["hi"][q];
+        s0["forms_box"]["hi"][q] = 0.5 * (blo + bhi);
+      } else if (s0["certified_below"].is_number()) {
+        s0["certified_below"] = 2.5;  // the whole box, which is undecided
+      } else {
+        s0["violated_above"] = -2.5;
+      }
+      std::ofstream(path) << bad.dump();
+      const RecheckResult no = recheck_certificate(model, path);
+      EXPECT_FALSE(no.confirmed) << "tamper " << tamper;
+      EXPECT_EQ(no.cuts_confirmed + 1, no.cuts_claimed) << "tamper " << tamper;
+    }
+    std::remove(path.c_str());
   }
-  std::remove(path.c_str());
 }
 
 }  // namespace

@@ -1022,14 +1022,65 @@ namespace {
 struct CutLayouts {
   std::vector<std::pair<const Mat<LongAffine>*, QuadForms*>> at;
   Eigen::VectorXd w;
+  int hdim = 0;  ///< the cut's normal is over the first hdim symbols
 };
+
+// eta_j D for the udot symbol eta_j (index `symbol`), udot_j = c + r eta_j:
+// (r D.c) eta_j, and the products eta_j eps_k, each in [-1, 1], as symbols of
+// their own from `products` on (products + k for D's symbol k), with
+// coefficients r a_k; r eta_j [-e, e] in the remainder. Every entry's eta_j eps_k
+// is the same symbol, so they keep their signs across the entries.
+LongAffine times_udot_symbol(const LongAffine& D, std::size_t symbol, double r, std::size_t products) {
+  using affine_detail::kU;
+  using affine_detail::up;
+  LongAffine t;
+  t.a.assign(products + D.a.size(), 0.0);
+  t.a[symbol] = r * D.c;
+  double acc = std::fabs(t.a[symbol]);
+  for (std::size_t k = 0; k < D.a.size(); ++k) {
+    t.a[products + k] = r * D.a[k];
+    acc += std::fabs(t.a[products + k]);
+  }
+  // Each coefficient within u of its magnitude; r e rounded up.
+  t.e = up(up(r * D.e) * (1 + 4 * kU) + kU * acc);
+  return t;
+}
 
 // Calls f(L) with the layouts of the forms p over the box [lo, hi].
 template <class F>
 void with_cut_layouts(const Model& model, const ResidualParts<LongAffine>& p, bool vertices,
-                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, F f) {
+                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, bool joint, F f) {
   const int n = model.n, m = model.m;
   CutLayouts L;
+  L.hdim = n + m;
+  if (vertices && joint) {
+    // S = S0 + sum_j udot_j D_j with udot_j = c_j + r_j eta_j over the box's udot
+    // range (Affine::symbol's centre and radius, as cut_shares maps a kid), so
+    // the cut is a plane in the (x, u, udot) symbols.
+    Mat<LongAffine> S = p.S;
+    // The products eta_j eps_k from K (j + 1) on, K beyond every form's symbols.
+    std::size_t K = 0;
+    for (Eigen::Index i = 0; i < S.size(); ++i) K = std::max(K, S(i).a.size());
+    for (const Mat<LongAffine>& D : p.dM_du)
+      for (Eigen::Index i = 0; i < D.size(); ++i) K = std::max(K, D(i).a.size());
+    for (int j = 0; j < m; ++j) {
+      const std::size_t products = K * static_cast<std::size_t>(j + 1);
+      const int k = n + m + j;
+      const Affine sym = Affine::symbol(lo[k], hi[k], k);
+      const double r = sym.a[k];
+      for (Eigen::Index i = 0; i < S.size(); ++i) {
+        const LongAffine& D = p.dM_du[static_cast<std::size_t>(j)](i);
+        S(i) += scaled(D, sym.c);
+        if (r > 0) S(i) += times_udot_symbol(D, static_cast<std::size_t>(k), r, products);
+      }
+    }
+    QuadForms Q(S);
+    L.at = {{&S, &Q}};
+    L.w = Q.centre_direction();
+    L.hdim = n + 2 * m;
+    f(L);
+    return;
+  }
   if (vertices) {
     UdotVertexBounder V(p, n, m);
     std::vector<double> ulo, uhi;
@@ -1094,13 +1145,13 @@ bool all_finite(const CutLayouts& L) {
 FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, CutLayouts& L,
                   double r_upper, double r_lower) {
   FormsCut cut;
-  const int n = model.n, nu = model.n + model.m;
+  const int n = model.n;
   if (n != 2 || !all_finite(L)) return cut;
   // The normal: the Rayleigh quotient's coefficients of the (x, u) symbols at w,
   // summed over the layouts (the direction in which r grows).
-  std::vector<double> h(static_cast<std::size_t>(nu), 0.0);
+  std::vector<double> h(static_cast<std::size_t>(L.hdim), 0.0);
   for (auto& [S, Q] : L.at)
-    for (int k = 0; k < nu; ++k) {
+    for (int k = 0; k < L.hdim; ++k) {
       double t = 0;
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) t += L.w[i] * L.w[j] * (*S)(i, j).coef(static_cast<std::size_t>(k));
@@ -1156,15 +1207,15 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
 
 }  // namespace
 
-FormsCut LongBoxForms::cut(double r_upper, double r_lower) const {
+FormsCut LongBoxForms::cut(double r_upper, double r_lower, bool joint) const {
   FormsCut out;
-  with_cut_layouts(model_, p_, vertices_, lo_, hi_,
+  with_cut_layouts(model_, p_, vertices_, lo_, hi_, joint,
                    [&](CutLayouts& L) { out = make_cut(model_, lo_, hi_, L, r_upper, r_lower); });
   return out;
 }
 
 FormsCut LongBoxForms::piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, double r_upper,
-                                 double r_lower) const {
+                                 double r_lower, bool joint) const {
   const int nu = model_.n + model_.m;
   if (!vertices_ || lo.size() != lo_.size() || hi.size() != hi_.size()) return {};
   for (Eigen::Index k = 0; k < lo.size(); ++k) {
@@ -1172,7 +1223,7 @@ FormsCut LongBoxForms::piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorX
     if (!same) return {};
   }
   FormsCut out;
-  with_cut_layouts(model_, p_, vertices_, lo, hi, [&](CutLayouts& L) { out = make_cut(model_, lo, hi, L, r_upper, r_lower); });
+  with_cut_layouts(model_, p_, vertices_, lo, hi, joint, [&](CutLayouts& L) { out = make_cut(model_, lo, hi, L, r_upper, r_lower); });
   return out;
 }
 
@@ -1187,7 +1238,8 @@ CutSlices LongBoxForms::slice_cuts(const Eigen::VectorXd& lo, const Eigen::Vecto
     if (w > widest) widest = w, axis = k;
   }
   if (axis < 0 || slices <= 1) {
-    FormsCut c = lo == lo_ && hi == hi_ ? cut(r_upper, r_lower) : piece_cut(lo, hi, r_upper, r_lower);
+    const bool joint = slices == 0 && vertices_;
+    FormsCut c = lo == lo_ && hi == hi_ ? cut(r_upper, r_lower, joint) : piece_cut(lo, hi, r_upper, r_lower, joint);
     if (c.any()) out.push_back(std::move(c));
     return out;
   }
@@ -1203,10 +1255,11 @@ CutSlices LongBoxForms::slice_cuts(const Eigen::VectorXd& lo, const Eigen::Vecto
 
 bool LongBoxForms::confirms(const FormsCut& c) const {
   const int nu = model_.n + model_.m;
-  if (static_cast<int>(c.h.size()) != nu || model_.n != 2) return false;
+  const int d = static_cast<int>(c.h.size());
+  if ((d != nu && d != nu + model_.m) || model_.n != 2) return false;
   bool ok = false;
-  with_cut_layouts(model_, p_, vertices_, lo_, hi_, [&](CutLayouts& L) {
-    ok = all_finite(L);
+  with_cut_layouts(model_, p_, vertices_, lo_, hi_, d > nu, [&](CutLayouts& L) {
+    ok = all_finite(L) && L.hdim == d;
     if (ok && c.certified_below > -kInf) ok = cut_upper(L, c.h, c.certified_below) <= 0;
     if (ok && c.violated_above < kInf) ok = cut_lower(L, c.h, c.violated_above) > 0;
   });

@@ -116,17 +116,22 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
 /// to its remainder). The fresh symbols and remainders keep their whole-box size,
 /// so a sub-box's bounds from these forms are looser than its own evaluation
 /// would give by about the nonlinear part, and they cost no network evaluation.
-/// A half-space cut of an undecided box, in the (x, u) input symbols of the box
-/// whose forms made it (eps_k = (z_k - c_k) / r_k, Affine::symbol's centre and
-/// radius over forms_lo, forms_hi): at every point of that box with
-/// h . eps <= certified_below, lambda_max(S) <= 0 for every udot of its range
-/// (certified), and at every point with h . eps >= violated_above,
-/// lambda_max(S) > 0 (violated). -inf / +inf: no such part. h is the direction
-/// in which r grows (the Rayleigh quotient's coefficients), so the two parts lie
-/// on either side of the surface r = 0 that such a box straddles.
+/// A half-space cut of an undecided box, in the input symbols of the box whose
+/// forms made it (eps_k = (z_k - c_k) / r_k, Affine::symbol's centre and radius
+/// over forms_lo, forms_hi): at every point of that box with
+/// h . eps <= certified_below, lambda_max(S) <= 0 (certified), and at every
+/// point with h . eps >= violated_above, lambda_max(S) > 0 (violated).
+/// -inf / +inf: no such part. h is the direction in which r grows (the Rayleigh
+/// quotient's coefficients), so the two parts lie on either side of the surface
+/// r = 0 that such a box straddles. Two kinds, told apart by h's length:
+///  * joint (n + 2m symbols, the default): a plane in (x, u, udot). With udot at
+///    the vertices, S = S0 + sum_j (c_j + r_j eta_j) dM/du_j over the forms box's
+///    udot range, the products eta_j eps_k as symbols of their own;
+///  * sliced (n + m symbols): a plane in (x, u) that holds for every udot of the
+///    forms box's range (udot at that range's vertices).
 struct FormsCut {
   Eigen::VectorXd forms_lo, forms_hi;
-  std::vector<double> h;  ///< over the n + m (x, u) symbols; empty: no cut
+  std::vector<double> h;  ///< over the n + 2m or n + m first symbols; empty: no cut
   double certified_below = -std::numeric_limits<double>::infinity();
   double violated_above = std::numeric_limits<double>::infinity();
   bool any() const { return certified_below > -std::numeric_limits<double>::infinity() ||
@@ -177,19 +182,20 @@ class LongBoxForms {
   /// centre's top eigenvector, the thresholds by four steps of false position
   /// from a quarter of h . eps's range, steered by the box's bounds r_upper and
   /// r_lower if given (they only steer the search).
+  /// With `joint` (and udot at the vertices) a joint cut, else a sliced one.
   FormsCut cut(double r_upper = std::numeric_limits<double>::quiet_NaN(),
-               double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
+               double r_lower = std::numeric_limits<double>::quiet_NaN(), bool joint = false) const;
   /// The cut of the udot piece [lo, hi] of the box ((x, u) the box's, udot inside
   /// its range; with udot at the vertices): the forms over the piece are these,
   /// since the networks do not see udot, so the cut is the one the piece's own
   /// forms make, and its forms box is the piece.
   FormsCut piece_cut(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                      double r_upper = std::numeric_limits<double>::quiet_NaN(),
-                     double r_lower = std::numeric_limits<double>::quiet_NaN()) const;
+                     double r_lower = std::numeric_limits<double>::quiet_NaN(), bool joint = false) const;
   /// The cuts of `slices` equal slices of the udot piece [lo, hi]'s range along
   /// its widest udot coordinate (relative to `domain_width`), each piece_cut's;
   /// those that cut nothing are left out. Without udot at the vertices, or with
-  /// one slice, the piece's own cut.
+  /// one slice, the piece's own sliced cut; with 0 slices its joint cut.
   CutSlices slice_cuts(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int slices,
                        const Eigen::VectorXd& domain_width,
                        double r_upper = std::numeric_limits<double>::quiet_NaN(),

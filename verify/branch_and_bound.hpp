@@ -119,11 +119,12 @@ struct VerifyConfig {
   /// certified and violated volume. For n = 2 with the carried affine bounder.
   /// Default: true (measured against --no-cuts in the README).
   bool cuts = true;
-  /// Each box's cut is made per slice of its udot range (this many equal slices
-  /// along the widest udot coordinate, udot at each slice's vertices), so that a
-  /// box whose r changes sign with udot is cut too. 1: one cut over the whole
-  /// range. Measured in the README.
-  int cut_slices = 4;
+  /// 0 (default): each box's cut is a plane in (x, u, udot) (a joint cut,
+  /// FormsCut), so that a box whose r changes sign with udot is cut too. N >= 1:
+  /// sliced cuts, a plane in (x, u) per slice of the udot range (N equal slices
+  /// along the widest udot coordinate, udot at each slice's vertices); 1: one
+  /// over the whole range. Measured in the README.
+  int cut_slices = 0;
   /// After the search, up to this many boxes are bounded to tighten the proven
   /// ISS constants: the certified leaves that set (or come closest to) the worst
   /// m_lo, m_hi, b_u or b_w are halved along their widest (x, u) axis, and the

@@ -129,8 +129,10 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
         FormsCut k;
         k.forms_lo = read_vector(sl["forms_box"].value("lo", nlohmann::json()), file, sw + "/forms_box/lo", dim);
         k.forms_hi = read_vector(sl["forms_box"].value("hi", nlohmann::json()), file, sw + "/forms_box/hi", dim);
-        const Eigen::VectorXd h =
-            read_vector(sl.value("normal", nlohmann::json()), file, sw + "/normal", model.n + model.m);
+        // A joint cut's normal is over (x, u, udot), a sliced cut's over (x, u).
+        const nlohmann::json& nj = sl.value("normal", nlohmann::json());
+        const int hdim = nj.is_array() && static_cast<int>(nj.size()) == dim ? dim : model.n + model.m;
+        const Eigen::VectorXd h = read_vector(nj, file, sw + "/normal", hdim);
         k.h.assign(h.data(), h.data() + h.size());
         auto threshold = [&](const char* key, double none) {
           const nlohmann::json& t = sl.value(key, nlohmann::json());
@@ -193,19 +195,21 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file) {
     const std::size_t k = static_cast<std::size_t>(i);
     if (claim[k] == 0) {
       // A cut: each slice's forms box lies in the domain, holds the box's (x, u)
-      // and proves both parts; no two slices share volume of the box (some udot
-      // coordinate of positive width in the box along which their ranges share no
-      // interior). Any slice that fails voids them all.
+      // (a joint cut's: the whole box, and it is the only slice) and proves both
+      // parts; no two slices share volume of the box (some udot coordinate of
+      // positive width in the box along which their ranges share no interior).
+      // Any slice that fails voids them all.
       CutSlices& cs = cuts[k];
-      const int nu = model.n + model.m;
       bool ok = !cs.empty() && affine_supported(model);
       for (std::size_t a = 0; ok && a < cs.size(); ++a) {
         const FormsCut& c = cs[a];
+        const int hdim = static_cast<int>(c.h.size());
         ok = nested(dom.lo, dom.hi, c.forms_lo, c.forms_hi, c.forms_lo, c.forms_hi);  // in the domain
-        for (int q = 0; ok && q < nu; ++q) ok = c.forms_lo[q] <= lo[k][q] && hi[k][q] <= c.forms_hi[q];
+        if (hdim == dim) ok = ok && cs.size() == 1;
+        for (int q = 0; ok && q < hdim; ++q) ok = c.forms_lo[q] <= lo[k][q] && hi[k][q] <= c.forms_hi[q];
         for (std::size_t b2 = 0; ok && b2 < a; ++b2) {
           bool apart = false;
-          for (int q = nu; q < dim && !apart; ++q)
+          for (int q = model.n + model.m; q < dim && !apart; ++q)
             apart = hi[k][q] > lo[k][q] && !(cs[b2].forms_lo[q] < c.forms_hi[q] && c.forms_lo[q] < cs[b2].forms_hi[q]);
           ok = apart;
         }
