@@ -119,7 +119,7 @@ int run_bench(int argc, char** argv) {
   }
   std::string data;
   double seconds = 120;
-  std::vector<QueueOrder> orders = {QueueOrder::kDecide};
+  std::vector<QueueOrder> orders = {QueueOrder::kVolume};
   for (int a = 2; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
     if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);

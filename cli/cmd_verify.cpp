@@ -1,5 +1,5 @@
 // asnde-audit verify CKPT --out cert.json [--region box|tube --data CSV --cells K --dilate D]
-//                       [--bounder affine|best|interval] [--order decide|volume|worst] [--boxes] [--max-boxes N] [--time-limit S]
+//                       [--bounder affine|best|interval] [--order volume|decide|worst] [--boxes] [--max-boxes N] [--time-limit S]
 //                       [--state-file F --checkpoint-every S] [--resume F]
 // asnde-audit recheck CKPT cert.json
 #include <unistd.h>
@@ -20,7 +20,7 @@ namespace asnde::cli {
 
 namespace {
 struct VerifyArgs {
-  std::string checkpoint, out, region = "box", data, bounder = "affine", order = "decide", resume;
+  std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume;
   int cells = 16, dilate = 1, fresh_budget = 2048;
   std::string fresh = "all";
   bool boxes = false, fold = false, first_order = false;
@@ -50,7 +50,8 @@ void add_verify_command(CLI::App& app) {
                   "affine (default), best (affine, then interval where undecided), or interval")
       ->check(CLI::IsMember({"best", "affine", "interval"}));
   sub->add_option("--order", a->order,
-                  "queue order: decide (default: largest undecided volume per closeness to a verdict), volume, worst")
+                  "queue order: volume (default: largest undecided volume), decide (that per closeness of the\n"
+                  "parent's bounds to a verdict), worst")
       ->check(CLI::IsMember({"decide", "volume", "worst"}));
   sub->add_option("--fresh-symbols", a->fresh,
                   "affine bounder: which nonlinear errors inside a network get their own symbol: all (default),\n"

@@ -1168,9 +1168,12 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
   cut.h = h;
   cut.forms_lo = lo;
   cut.forms_hi = hi;
-  // Each threshold from four trials, from a quarter of the range (a smaller
-  // corner is not worth the bounds): six gave 6.85% of the trained Duffing tube
-  // undecided at 60 s and three 6.96%, against 6.77% with four (7.37% without
+  // Each threshold from six trials, from a quarter of the range (a smaller
+  // corner is not worth the bounds). With joint cuts (one layout instead of a
+  // sliced cut's eight), on the trained Duffing box at 30000 boxes: 2.901% left
+  // undecided with four, 2.743% with six, 2.657% with ten (8% more time). With
+  // sliced cuts four were best at 60 s: six gave 6.85% of the trained Duffing
+  // tube undecided and three 6.96%, against 6.77% with four (7.37% without
   // cuts). g is the upper bound over the part (proving tau where <= 0) or minus
   // the lower bound (proving it where < 0); each trial is where the line through the
   // last proven and the last failed trial's values of g crosses 0 (false
@@ -1179,7 +1182,7 @@ FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::Ve
   // only steer the search: a threshold is always one that was proven. Against
   // bisection, on the same tube at 20000 boxes (so at the same cost): 16.37%
   // undecided against 16.47%; on the demo 5.149% against 5.176%.
-  constexpr int kSteps = 4;
+  constexpr int kSteps = 6;
   auto search = [&](double good, double bad, double fb, auto g, auto proves) {
     const double g0 = g(good);
     if (!proves(g0)) return std::numeric_limits<double>::quiet_NaN();

@@ -12,9 +12,9 @@
 //    partial derivative), the nonlinear remainder shared among the (x, u)
 //    coordinates by relative width; with the interval bounder alone, the widest
 //    coordinate relative to the domain;
-//  * the queue order: the box whose parent was closest to a verdict per volume
-//    (default), the largest box, or the largest proven upper bound; ties by
-//    creation order.
+//  * the queue order: the largest box (default; the volume its cut leaves
+//    undecided), the box whose parent was closest to a verdict per volume, or
+//    the largest proven upper bound; ties by creation order.
 // Work proceeds in rounds: the next batch of boxes is taken from the queue,
 // bounded in parallel, and the outcomes are applied serially in batch order, so
 // the result is identical for any thread count. A box whose centre is a proven
@@ -85,12 +85,14 @@ struct VerifyConfig {
   /// checkpoints interval propagation never decided a box the affine bounder left
   /// undecided, and costs time; `best` runs both).
   Bounder bounder = Bounder::kAffine;
-  /// Which box next: decide (default): the largest volume per closeness of the
-  /// parent's bounds to a verdict, min(r_upper, -r_lower) / (r_upper - r_lower);
-  /// volume: the largest box; worst: the largest upper bound (r_upper_bound drops
-  /// fastest). bench_verify measures them. With cuts, decide and volume count only
+  /// Which box next: volume (default): the largest box; decide: the largest
+  /// volume per closeness of the parent's bounds to a verdict,
+  /// min(r_upper, -r_lower) / (r_upper - r_lower); worst: the largest upper
+  /// bound (r_upper_bound drops fastest). With cuts, decide and volume count only
   /// the volume the box's cut leaves undecided (what bounding it can still gain).
-  QueueOrder order = QueueOrder::kDecide;
+  /// With joint cuts, on the trained Duffing box at 30000 boxes, volume left
+  /// 2.901% undecided against decide's 3.022% (README).
+  QueueOrder order = QueueOrder::kVolume;
   /// Look-ahead splitting: a child whose centre value |r(c)| is below a quarter
   /// of its parent's bound gap (r_upper - r_lower) is split again at once instead
   /// of being bounded, since bounds over it cannot be expected to exclude 0
