@@ -809,6 +809,48 @@ bool udot_at_vertices(const Model& model, const EvalOptions& options) {
   return model.m > 0 && model.m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
 }
 
+// The splitter's score with udot at the vertices and second-order forms: per
+// (x, u) coordinate k, how much halving it shrinks the nonlinear part of S (the
+// part that no cut or bound over the box can get past), and 0 for udot.
+// Halving k (eps_k = +-1/2 + eta_k / 2) takes 3/4 of a monomial eps_k^2's
+// coefficient and half of each eps_k eps_l's into the kids' linear parts; the
+// rest of the nonlinear part (fresh symbols, remainders) is shared by relative
+// width. The linear part does not count: halving along it moves a kid's centre
+// by what it takes off its radius, so the worse kid's bound stays where it was,
+// and a box the surface r = 0 crosses keeps its slab of undecided volume, whose
+// thickness the nonlinear part sets. udot does not count either: S is affine in
+// udot and bounded exactly at its vertices (joint cuts carry it as a symbol).
+// On the trained Duffing box at 90 s (2 threads), 1.07% left undecided against
+// 1.85% with width x sensitivity (udot's weight 1/4: 1.50%, 1/8: 1.10%). Empty
+// when the nonlinear part is 0 or not finite (the caller's fallback).
+Eigen::VectorXd curvature_split_score(const Mat<LongAffine>& S, const LongMonomials& ml, double rem,
+                                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n, int m) {
+  const int nu = n + m, d = n + 2 * m;
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(d);
+  double mono = 0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j)
+      for (int k = 0; k < nu; ++k)
+        for (int l = k; l < nu; ++l) {
+          const std::size_t q = ml.base + static_cast<std::size_t>(affine_detail::monomial_index(k, l, nu));
+          const double c = std::fabs(S(i, j).coef(q));
+          mono += c;
+          if (k == l) {
+            t[k] += 0.75 * c;
+          } else {
+            t[k] += 0.5 * c;
+            t[l] += 0.5 * c;
+          }
+        }
+  double wsum = 0;
+  for (int k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
+  const double rest = std::max(0.0, rem - mono);  // rem holds the monomials' magnitudes too
+  if (wsum > 0)
+    for (int k = 0; k < nu; ++k) t[k] += rest * (hi[k] - lo[k]) / wsum;
+  const double total = t.sum();
+  return std::isfinite(total) && total > 0 ? t : Eigen::VectorXd();
+}
+
 // r's bounds over the box [lo, hi] from forms p that hold on it (S, and with
 // udot at the vertices S without its dM/du udot term and dM/du), into b; the
 // splitter's score and the udot pieces if asked.
@@ -816,7 +858,8 @@ bool udot_at_vertices(const Model& model, const EvalOptions& options) {
 // and not computed when the lower bound proves a violation (b's r_upper is kept).
 void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool vertices, const Eigen::VectorXd& lo,
               const Eigen::VectorXd& hi, BoxBounds& b, Eigen::VectorXd* split_score, const UdotPieceRequest& pieces,
-              bool decide_only = false, Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr) {
+              bool decide_only = false, Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
+              const LongMonomials* monomials = nullptr) {
   const int n = model.n, m = model.m, d = n + 2 * m;
   std::optional<UdotVertexBounder> V;
   std::vector<double> ulo, uhi;
@@ -854,7 +897,12 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
       }
   }
   if (linear) *linear = s, *nonlinear = rem;
-  if (split_score) *split_score = finish_split_score(s, rem, lo, hi, n + m);
+  if (split_score) {
+    *split_score = vertices && monomials && monomials->nu == static_cast<std::size_t>(n + m)
+                       ? curvature_split_score(V->at(ulo), *monomials, rem, lo, hi, n, m)
+                       : Eigen::VectorXd();
+    if (split_score->size() == 0) *split_score = finish_split_score(s, rem, lo, hi, n + m);
+  }
   if (pieces.out) {
     pieces.out->clear();
     if (vertices && undecided(b.r_lower, b.r_upper)) {
@@ -938,7 +986,7 @@ LongBoxForms::LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const 
 BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
   BoxBounds b;
   long_metric_bounds(model_, p_, b);
-  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces);
+  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces, false, nullptr, nullptr, &monomials_);
   return b;
 }
 
