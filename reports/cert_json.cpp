@@ -45,6 +45,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"max_boxes", c.max_boxes},
                      {"time_limit_s", c.time_limit},
                      {"min_width", c.min_width},
+                     {"order", queue_order_name(c.order)},
                      {"look_ahead", c.look_ahead},
                      {"udot_pieces", c.udot_pieces},
                      {"parent_forms", c.parent_forms},

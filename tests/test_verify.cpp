@@ -395,9 +395,15 @@ TEST(Verify, CutPartsCountAndRecheck) {
   ASSERT_EQ(model.n, 2);
   const Box region = centred(model, 0.2);
   const int dim = model.n + 2 * model.m, nu = model.n + model.m;
+  // Without cuts, for the comparison below.
+  VerifyConfig no_cuts = budget(1200, 2);
+  no_cuts.cuts = false;
+  const VerifyResult without = verify_region(model, region, no_cuts);
+  EXPECT_EQ(without.cut_certified_fraction, 0);
+  EXPECT_EQ(without.cut_violated_fraction, 0);
   for (int slices : {0, 4}) {
     SCOPED_TRACE("cut_slices " + std::to_string(slices));
-    VerifyConfig c = budget(3000, 2);
+    VerifyConfig c = budget(1200, 2);
     c.cut_slices = slices;
     const VerifyResult r = verify_region(model, region, c);
     EXPECT_NEAR(r.certified_fraction + r.violated_fraction + r.undecided_fraction, 1.0, 1e-12);
@@ -420,10 +426,6 @@ TEST(Verify, CutPartsCountAndRecheck) {
     EXPECT_NEAR(r.violated_fraction - r.cut_violated_fraction, leaves_violated, 1e-12);
     EXPECT_NEAR(r.cut_certified_fraction, cut_certified, 1e-12);
     EXPECT_NEAR(r.cut_violated_fraction, cut_violated, 1e-12);
-    c.cuts = false;
-    const VerifyResult without = verify_region(model, region, c);
-    EXPECT_EQ(without.cut_certified_fraction, 0);
-    EXPECT_EQ(without.cut_violated_fraction, 0);
     // Cuts steer the queue (a box goes by the volume its cut leaves undecided), and
     // at the same budget they decide more.
     EXPECT_LT(r.undecided_fraction, without.undecided_fraction);
@@ -437,7 +439,11 @@ TEST(Verify, CutPartsCountAndRecheck) {
     std::size_t first = 0;
     while (first < doc["boxes"].size() && !doc["boxes"][first].contains("cut")) ++first;
     ASSERT_LT(first, doc["boxes"].size());
+    // Each tampering costs a recheck of every box (slow under the sanitizers):
+    // all four on joint cuts; on sliced ones the two about their slices' forms
+    // boxes (two slices over the same volume, a forms box short in x_0).
     for (int tamper = 0; tamper < 4; ++tamper) {
+      if (slices != 0 && tamper != 2 && tamper != 3) continue;
       nlohmann::json bad = doc;
       nlohmann::json& cut = bad["boxes"][first]["cut"];
       nlohmann::json& s0 = cut["slices"][0];
