@@ -881,6 +881,7 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
   // is); for udot_j, |dM/du_j| times its half-width.
   Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
   double rem = 0;
+  if (split_score) split_score->resize(0);
   if (split_score || linear || (pieces.out && vertices)) {
     const Mat<LongAffine> S = vertices ? V->at(ulo) : p.S;
     for (Eigen::Index i = 0; i < n; ++i)
@@ -895,14 +896,11 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
             s[n + m + k] += (std::fabs(D.c) + D.linear_radius() + D.e) * 0.5 * (hi[n + m + k] - lo[n + m + k]);
           }
       }
+    if (split_score && vertices && monomials && monomials->nu == static_cast<std::size_t>(n + m))
+      *split_score = curvature_split_score(S, *monomials, rem, lo, hi, n, m);
   }
   if (linear) *linear = s, *nonlinear = rem;
-  if (split_score) {
-    *split_score = vertices && monomials && monomials->nu == static_cast<std::size_t>(n + m)
-                       ? curvature_split_score(V->at(ulo), *monomials, rem, lo, hi, n, m)
-                       : Eigen::VectorXd();
-    if (split_score->size() == 0) *split_score = finish_split_score(s, rem, lo, hi, n + m);
-  }
+  if (split_score && split_score->size() == 0) *split_score = finish_split_score(s, rem, lo, hi, n + m);
   if (pieces.out) {
     pieces.out->clear();
     if (vertices && undecided(b.r_lower, b.r_upper)) {
