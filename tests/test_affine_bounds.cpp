@@ -156,5 +156,55 @@ TEST(AffineScalar, OperationsContainTheirRealResults) {
   }
 }
 
+// The magnitude-sum kernels: within gamma_n of the long-double sums, for every
+// length around the kernels' block sizes, and bit for bit the same whatever the
+// data's address (the verifier's results must not depend on where they lie).
+TEST(AffineScalar, MagnitudeSumKernelsAreAccurateAndAddressIndependent) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  const Eigen::Index P = 3;
+  for (Eigen::Index n : {0, 1, 7, 8, 9, 31, 32, 33, 40, 63, 64, 65, 100, 1100}) {
+    std::vector<double> x(static_cast<std::size_t>(P * n + 9)), y(static_cast<std::size_t>(n + 9));
+    for (double& v : x) v = g(rng);
+    for (double& v : y) v = g(rng);
+    const double alpha[P] = {0.3, -1.25, 0.7}, a = 1.5, b = 0.375;
+    long double s = 0, sp = 0, sm = 0, sc = 0, mc = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const std::size_t i = static_cast<std::size_t>(j);
+      s += std::fabs(static_cast<long double>(x[i]));
+      sp += std::fabs(static_cast<long double>(a) * x[i] + static_cast<long double>(b) * y[i]);
+      sm += std::fabs(static_cast<long double>(a) * x[i] - static_cast<long double>(b) * y[i]);
+      long double t = 0, m = 0;
+      for (Eigen::Index p = 0; p < P; ++p) {
+        t += static_cast<long double>(alpha[p]) * x[static_cast<std::size_t>(p * n + j)];
+        m += std::fabs(static_cast<long double>(alpha[p]) * x[static_cast<std::size_t>(p * n + j)]);
+      }
+      sc += std::fabs(t);
+      mc += m;
+    }
+    const double tol = 4 * static_cast<double>(n + 4) * 0x1p-53;
+    const double got = affine_detail::abs_sum(x.data(), n);
+    EXPECT_NEAR(got, static_cast<double>(s), tol * static_cast<double>(s)) << "abs_sum, n = " << n;
+    double plus = 0, minus = 0;
+    affine_detail::polar_abs_sums(x.data(), y.data(), n, a, b, plus, minus);
+    EXPECT_NEAR(plus, static_cast<double>(sp), tol * static_cast<double>(sp)) << "polar +, n = " << n;
+    EXPECT_NEAR(minus, static_cast<double>(sm), tol * static_cast<double>(sm)) << "polar -, n = " << n;
+    const double comb = affine_detail::combination_abs_sum(x.data(), n, alpha, P, n);
+    EXPECT_NEAR(comb, static_cast<double>(sc), tol * static_cast<double>(mc)) << "combination, n = " << n;
+    // The same data at every offset of a cache line give the same bits.
+    for (std::size_t off = 1; off < 9; ++off) {
+      std::vector<double> xs(x.size() + off), ys(y.size() + off);
+      std::copy(x.begin(), x.end(), xs.begin() + static_cast<std::ptrdiff_t>(off));
+      std::copy(y.begin(), y.end(), ys.begin() + static_cast<std::ptrdiff_t>(off));
+      EXPECT_EQ(affine_detail::abs_sum(xs.data() + off, n), got) << "n = " << n << ", offset " << off;
+      double p2 = 0, m2 = 0;
+      affine_detail::polar_abs_sums(xs.data() + off, ys.data() + off, n, a, b, p2, m2);
+      EXPECT_EQ(p2, plus);
+      EXPECT_EQ(m2, minus);
+      EXPECT_EQ(affine_detail::combination_abs_sum(xs.data() + off, n, alpha, P, n), comb);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace asnde

@@ -48,40 +48,95 @@ constexpr double kU = 0x1p-53;
 /// round-to-nearest (see the header comment).
 inline double up(double x) { return x * (1.0 + 0x1p-40) + 0x1p-1000; }
 
-/// sum_j |v_j| over j < n, summed in a fixed order whatever the address of v:
-/// eight interleaved partial sums, combined pairwise, then the tail. (Eigen's
-/// reductions start at the first aligned element, so their rounding, and with it
-/// the verifier's results, would depend on where the data lie in memory.) As any
-/// order, within gamma_n of the exact sum.
+/// The magnitude sums below run over 32 interleaved partial sums: four blocks of
+/// eight lanes, each lane's sum in its own register (a single chain of vector
+/// additions would wait on the adder's latency), then the blocks added lane by
+/// lane, the eight lanes pairwise, and the tail. The order is fixed whatever the
+/// address of the data (Eigen's reductions start at the first aligned element, so
+/// their rounding, and with it the verifier's results, would depend on where the
+/// data lie in memory). As any order, within gamma_n of the exact sum.
+using Lanes = Eigen::Array<double, 8, 1>;
+using LanesMap = Eigen::Map<const Lanes>;
+
+inline double reduce_lanes(const Lanes& a0, const Lanes& a1, const Lanes& a2, const Lanes& a3, double tail) {
+  const Lanes s = (a0 + a1) + (a2 + a3);
+  return (((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))) + tail;
+}
+
+/// sum_j |v_j| over j < n, in the fixed order above.
 inline double abs_sum(const double* v, Eigen::Index n) {
-  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  Lanes a0 = Lanes::Zero(), a1 = Lanes::Zero(), a2 = Lanes::Zero(), a3 = Lanes::Zero();
   Eigen::Index j = 0;
-  for (; j + 8 <= n; j += 8)
-    for (int l = 0; l < 8; ++l) acc[l] += std::fabs(v[j + l]);
+  for (; j + 32 <= n; j += 32) {
+    a0 += LanesMap(v + j).abs();
+    a1 += LanesMap(v + j + 8).abs();
+    a2 += LanesMap(v + j + 16).abs();
+    a3 += LanesMap(v + j + 24).abs();
+  }
+  for (; j + 8 <= n; j += 8) a0 += LanesMap(v + j).abs();
   double tail = 0;
   for (; j < n; ++j) tail += std::fabs(v[j]);
-  return (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail;
+  return reduce_lanes(a0, a1, a2, a3, tail);
+}
+
+/// sum_k |t_k| over k < n, t_k = sum_{p < P} alpha_p c[p * stride + k] (each t_k
+/// summed over p in order), the t_k in abs_sum's order: the product of a matrix
+/// stored column by column with alpha and the sum of its magnitudes in one pass,
+/// without the product's vector. The computed value of each t_k is within
+/// gamma_P sum_p |alpha_p c_pk| of the exact one, the sum as abs_sum's.
+inline double combination_abs_sum(const double* c, Eigen::Index stride, const double* alpha, Eigen::Index P,
+                                  Eigen::Index n) {
+  // Returns the evaluated lanes (returning t.abs() would return an expression
+  // that refers to the local t).
+  auto block = [&](Eigen::Index k) -> Lanes {
+    Lanes t = Lanes::Zero();
+    for (Eigen::Index p = 0; p < P; ++p) t += alpha[p] * LanesMap(c + p * stride + k);
+    return t.abs();
+  };
+  Lanes a0 = Lanes::Zero(), a1 = Lanes::Zero(), a2 = Lanes::Zero(), a3 = Lanes::Zero();
+  Eigen::Index k = 0;
+  for (; k + 32 <= n; k += 32) {
+    a0 += block(k);
+    a1 += block(k + 8);
+    a2 += block(k + 16);
+    a3 += block(k + 24);
+  }
+  for (; k + 8 <= n; k += 8) a0 += block(k);
+  double tail = 0;
+  for (; k < n; ++k) {
+    double t = 0;
+    for (Eigen::Index p = 0; p < P; ++p) t += alpha[p] * c[p * stride + k];
+    tail += std::fabs(t);
+  }
+  return reduce_lanes(a0, a1, a2, a3, tail);
 }
 
 /// sum_j |a x_j + b y_j| and sum_j |a x_j - b y_j| over j < n, in abs_sum's order.
 inline void polar_abs_sums(const double* x, const double* y, Eigen::Index n, double a, double b, double& plus,
                            double& minus) {
-  double ap[8] = {0, 0, 0, 0, 0, 0, 0, 0}, am[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  Lanes p0 = Lanes::Zero(), p1 = Lanes::Zero(), p2 = Lanes::Zero(), p3 = Lanes::Zero();
+  Lanes m0 = Lanes::Zero(), m1 = Lanes::Zero(), m2 = Lanes::Zero(), m3 = Lanes::Zero();
+  auto block = [&](Eigen::Index j, Lanes& ap, Lanes& am) {
+    const Lanes p = a * LanesMap(x + j), q = b * LanesMap(y + j);
+    ap += (p + q).abs();
+    am += (p - q).abs();
+  };
   Eigen::Index j = 0;
-  for (; j + 8 <= n; j += 8)
-    for (int l = 0; l < 8; ++l) {
-      const double p = a * x[j + l], q = b * y[j + l];
-      ap[l] += std::fabs(p + q);
-      am[l] += std::fabs(p - q);
-    }
+  for (; j + 32 <= n; j += 32) {
+    block(j, p0, m0);
+    block(j + 8, p1, m1);
+    block(j + 16, p2, m2);
+    block(j + 24, p3, m3);
+  }
+  for (; j + 8 <= n; j += 8) block(j, p0, m0);
   double tp = 0, tm = 0;
   for (; j < n; ++j) {
     const double p = a * x[j], q = b * y[j];
     tp += std::fabs(p + q);
     tm += std::fabs(p - q);
   }
-  plus = (((ap[0] + ap[1]) + (ap[2] + ap[3])) + ((ap[4] + ap[5]) + (ap[6] + ap[7]))) + tp;
-  minus = (((am[0] + am[1]) + (am[2] + am[3])) + ((am[4] + am[5]) + (am[6] + am[7]))) + tm;
+  plus = reduce_lanes(p0, p1, p2, p3, tp);
+  minus = reduce_lanes(m0, m1, m2, m3, tm);
 }
 
 /// The bilinear part of a product of two forms,

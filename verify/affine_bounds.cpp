@@ -321,7 +321,13 @@ struct QuadForms {
   // remainders exactly; rounding bounded, see below).
   void range(const double* w, double& lo, double& hi) const {
     const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-    Eigen::VectorXd alpha(P);
+    const Eigen::Index d = cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size())
+                               ? 0
+                               : static_cast<Eigen::Index>(cut_h.size());
+    // alpha, then the cut's t and -t (below): no allocation per call.
+    thread_local std::vector<double> scratch;
+    scratch.resize(static_cast<std::size_t>(P + 2 * d));
+    double* alpha = scratch.data();
     Interval qc(0.0), er(0.0);
     double alpha_abs = 0;
     for (Eigen::Index p = 0; p < P; ++p) {
@@ -339,20 +345,26 @@ struct QuadForms {
     // the K magnitudes by a factor 1 + gamma_K; so the exact value is below
     // (s + (u + gamma_P) sum_p |alpha_p| A_p)(1 + gamma_K), A_p >= sum_k |a_pk|.
     const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
-    if (!cut_h.empty() && K >= static_cast<Eigen::Index>(cut_h.size())) {
-      const Eigen::Index d = static_cast<Eigen::Index>(cut_h.size());
-      const Eigen::VectorXd t = coef * alpha;
-      const double fresh = t.tail(K - d).cwiseAbs().sum();
-      const Eigen::VectorXd neg = -t.head(d);
+    if (d > 0) {
+      // The first d components of t = coef alpha, then the magnitudes of the rest.
+      double* t = alpha + P;
+      double* neg = t + d;
+      for (Eigen::Index k = 0; k < d; ++k) {
+        double v = 0;
+        for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
+        t[k] = v;
+        neg[k] = -v;
+      }
+      const double fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
       // The errors of the t_k (as above) add to either side.
       const double err = up((fresh * gk + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
-      const Interval up_part = Interval(cut_max(t.data())) + Interval(fresh) + Interval(err) + Interval(er.hi());
-      const Interval lo_part = Interval(cut_max(neg.data())) + Interval(fresh) + Interval(err) + Interval(er.hi());
+      const Interval up_part = Interval(cut_max(t)) + Interval(fresh) + Interval(err) + Interval(er.hi());
+      const Interval lo_part = Interval(cut_max(neg)) + Interval(fresh) + Interval(err) + Interval(er.hi());
       hi = (qc + up_part).hi();
       lo = (qc - lo_part).lo();
       return;
     }
-    const double s = K > 0 ? (coef * alpha).cwiseAbs().sum() : 0.0;
+    const double s = K > 0 ? affine_detail::combination_abs_sum(coef.data(), K, alpha, P, K) : 0.0;
     const double lin = up((s + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
     const Interval extra = Interval(lin) + Interval(er.hi());
     hi = (qc + extra).hi();
