@@ -84,13 +84,16 @@ inline double abs_sum(const double* v, Eigen::Index n) {
 /// stored column by column with alpha and the sum of its magnitudes in one pass,
 /// without the product's vector. The computed value of each t_k is within
 /// gamma_P sum_p |alpha_p c_pk| of the exact one, the sum as abs_sum's.
-inline double combination_abs_sum(const double* c, Eigen::Index stride, const double* alpha, Eigen::Index P,
-                                  Eigen::Index n) {
+/// Pc > 0 fixes P at compile time (the loop over p unrolled), Pc = 0 takes it at run time.
+template <int Pc>
+inline double combination_abs_sum_impl(const double* c, Eigen::Index stride, const double* alpha, Eigen::Index P,
+                                       Eigen::Index n) {
+  const Eigen::Index np = Pc > 0 ? Pc : P;
   // Returns the evaluated lanes (returning t.abs() would return an expression
   // that refers to the local t).
   auto block = [&](Eigen::Index k) -> Lanes {
     Lanes t = Lanes::Zero();
-    for (Eigen::Index p = 0; p < P; ++p) t += alpha[p] * LanesMap(c + p * stride + k);
+    for (Eigen::Index p = 0; p < np; ++p) t += alpha[p] * LanesMap(c + p * stride + k);
     return t.abs();
   };
   Lanes a0 = Lanes::Zero(), a1 = Lanes::Zero(), a2 = Lanes::Zero(), a3 = Lanes::Zero();
@@ -105,10 +108,19 @@ inline double combination_abs_sum(const double* c, Eigen::Index stride, const do
   double tail = 0;
   for (; k < n; ++k) {
     double t = 0;
-    for (Eigen::Index p = 0; p < P; ++p) t += alpha[p] * c[p * stride + k];
+    for (Eigen::Index p = 0; p < np; ++p) t += alpha[p] * c[p * stride + k];
     tail += std::fabs(t);
   }
   return reduce_lanes(a0, a1, a2, a3, tail);
+}
+
+inline double combination_abs_sum(const double* c, Eigen::Index stride, const double* alpha, Eigen::Index P,
+                                  Eigen::Index n) {
+  switch (P) {  // the layouts of 2 x 2 and 3 x 3 symmetric matrices
+    case 3: return combination_abs_sum_impl<3>(c, stride, alpha, P, n);
+    case 6: return combination_abs_sum_impl<6>(c, stride, alpha, P, n);
+    default: return combination_abs_sum_impl<0>(c, stride, alpha, P, n);
+  }
 }
 
 /// sum_j |a x_j + b y_j| and sum_j |a x_j - b y_j| over j < n, in abs_sum's order.

@@ -266,14 +266,16 @@ struct QuadForms {
         finite = finite && S(i, j).is_finite();
       }
     const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-    coef = Eigen::MatrixXd::Zero(K, P);
+    coef.resize(K, P);
     centre.resize(P);
     rem.resize(P);
     absum.resize(P);
     double norm = 0;
     for (Eigen::Index p = 0; p < P; ++p) {
       const LongAffine& s = S(entries[static_cast<std::size_t>(p)].first, entries[static_cast<std::size_t>(p)].second);
-      for (std::size_t k = 0; k < s.a.size(); ++k) coef(static_cast<Eigen::Index>(k), p) = s.a[k];
+      const Eigen::Index len = static_cast<Eigen::Index>(s.a.size());
+      std::copy(s.a.begin(), s.a.end(), coef.col(p).data());
+      coef.col(p).tail(K - len).setZero();
       centre[p] = s.c;
       rem[p] = s.e;
       absum[p] = up(s.linear_radius() * (1 + gamma_k(static_cast<double>(K + 1))));
