@@ -4,6 +4,7 @@
 // hold at every sampled point; the scalar operations contain their real results.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "tests/bound_checks.hpp"
@@ -204,6 +205,39 @@ TEST(AffineScalar, MagnitudeSumKernelsAreAccurateAndAddressIndependent) {
       EXPECT_EQ(affine_detail::combination_abs_sum(xs.data() + off, n, alpha, P, n), comb);
     }
   }
+}
+
+// The bilinear part's scalar end without intervals gives the bits of the
+// interval reference, over magnitudes from subnormal to near overflow, zeros and
+// remainders of infinity included.
+TEST(AffineScalar, BilinearScalarEndMatchesTheIntervalReference) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> mant(0.5, 1.0);
+  std::uniform_int_distribution<int> expo(-1074, 1023), pick(0, 9);
+  const double specials[] = {0.0, std::numeric_limits<double>::denorm_min(), 1e-300, 1.0, 3.5, 1e300,
+                             std::numeric_limits<double>::max(), std::numeric_limits<double>::infinity()};
+  auto value = [&]() {
+    const int p = pick(rng);
+    if (p < 2) return specials[static_cast<std::size_t>(rng() % 8)];
+    if (p < 5) return std::ldexp(mant(rng), expo(rng));
+    return std::ldexp(mant(rng), expo(rng) / 8);  // mostly moderate magnitudes
+  };
+  auto same = [](double x, double y) { return (std::isnan(x) && std::isnan(y)) || x == y; };
+  int compared = 0;
+  for (int t = 0; t < 200000; ++t) {
+    const double sx = value(), sy = value(), ex = value(), ey = value();
+    const double a = sy + ey, b = sx + ex;
+    if (!(a > 0) || !(b > 0)) continue;
+    const double plus = value(), minus = value(), g = std::ldexp(mant(rng), -40 - static_cast<int>(rng() % 10));
+    const affine_detail::Bilinear f = affine_detail::bilinear_from_sums(plus, minus, a, b, sx, sy, ex, ey, g);
+    const affine_detail::Bilinear r =
+        affine_detail::bilinear_from_sums_intervals(plus, minus, a, b, sx, sy, ex, ey, g);
+    ASSERT_TRUE(same(f.mid, r.mid) && same(f.rad, r.rad))
+        << "plus " << plus << " minus " << minus << " sx " << sx << " sy " << sy << " ex " << ex << " ey " << ey
+        << ": mid " << f.mid << " vs " << r.mid << ", rad " << f.rad << " vs " << r.rad;
+    ++compared;
+  }
+  EXPECT_GT(compared, 150000);
 }
 
 }  // namespace

@@ -176,20 +176,11 @@ struct Bilinear {
 /// nonnegative terms (any order) is within gamma_k of the exact one; the bounds
 /// are widened by both (with 2 gamma_k + 4u for the sums of |x_j| and |y_j| that
 /// the first term uses), then computed in outward-rounded interval arithmetic.
-inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, double tail_x, double tail_y,
-                              double sx, double sy, double ex, double ey, std::size_t terms) {
+/// The scalar end of bilinear_part from the sums T+- (plus, minus) before their
+/// widening, in outward-rounded interval arithmetic: the reference.
+inline Bilinear bilinear_from_sums_intervals(double plus, double minus, double a, double b, double sx, double sy,
+                                             double ex, double ey, double g) {
   Bilinear r;
-  const double a = sy + ey, b = sx + ex;
-  if (!(a > 0) || !(b > 0)) return r;  // one factor has no bilinear part: P = 0
-  double plus = a * tail_x + b * tail_y, minus = plus;
-  if (n > 0) {
-    double sp = 0, sm = 0;
-    polar_abs_sums(x, y, n, a, b, sp, sm);
-    plus += sp;
-    minus += sm;
-  }
-  const double k = static_cast<double>(terms) + 2;
-  const double g = k * kU / (1 - k * kU);
   const Interval grow(1.0, 1.0 + 4 * g + 8 * kU);
   const Interval A(a), B(b);
   const Interval slack = Interval(4 * kU) * (A * Interval(sx) + B * Interval(sy)) * grow;
@@ -202,6 +193,49 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
   r.mid = 0.5 * lo + 0.5 * hi;
   r.rad = std::max((Interval(hi) - Interval(r.mid)).hi(), (Interval(r.mid) - Interval(lo)).hi());
   return r;
+}
+
+/// The same, bit for bit, without the intervals' lower ends: every operand is a
+/// nonnegative finite double, so each interval operation's upper end is the
+/// rounded result of the operands' upper ends one ulp up (next_up), and the
+/// denominator's lower end the rounded product one ulp down. A fifth of the
+/// operations; inputs that are not all finite, or a denominator that is not
+/// positive, take the reference.
+inline Bilinear bilinear_from_sums(double plus, double minus, double a, double b, double sx, double sy, double ex,
+                                   double ey, double g) {
+  if (!(std::isfinite(plus) && std::isfinite(minus) && std::isfinite(a) && std::isfinite(b) && std::isfinite(sx) &&
+        std::isfinite(sy) && std::isfinite(ex) && std::isfinite(ey) && plus >= 0 && minus >= 0 && sx >= 0 &&
+        sy >= 0 && ex >= 0 && ey >= 0))
+    return bilinear_from_sums_intervals(plus, minus, a, b, sx, sy, ex, ey, g);
+  const double gh = 1.0 + 4 * g + 8 * kU;
+  const double slack = next_up(next_up(4 * kU * next_up(next_up(a * sx) + next_up(b * sy))) * gh);
+  const double tail = next_up(next_up(a * ex) + next_up(b * ey));
+  const double den_lo = next_down(next_down(4.0 * a) * b);
+  if (!(den_lo > 0)) return bilinear_from_sums_intervals(plus, minus, a, b, sx, sy, ex, ey, g);
+  const double tp = next_up(next_up(next_up(plus * gh) + slack) + tail);
+  const double tm = next_up(next_up(next_up(minus * gh) + slack) + tail);
+  const double hi = next_up(next_up(tp * tp) / den_lo);
+  const double lo = -next_up(next_up(tm * tm) / den_lo);
+  Bilinear r;
+  r.mid = 0.5 * lo + 0.5 * hi;
+  r.rad = std::max(next_up(hi - r.mid), next_up(r.mid - lo));
+  return r;
+}
+
+inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, double tail_x, double tail_y,
+                              double sx, double sy, double ex, double ey, std::size_t terms) {
+  const double a = sy + ey, b = sx + ex;
+  if (!(a > 0) || !(b > 0)) return Bilinear{};  // one factor has no bilinear part: P = 0
+  double plus = a * tail_x + b * tail_y, minus = plus;
+  if (n > 0) {
+    double sp = 0, sm = 0;
+    polar_abs_sums(x, y, n, a, b, sp, sm);
+    plus += sp;
+    minus += sm;
+  }
+  const double k = static_cast<double>(terms) + 2;
+  const double g = k * kU / (1 - k * kU);
+  return bilinear_from_sums(plus, minus, a, b, sx, sy, ex, ey, g);
 }
 /// Second-order terms as monomial symbols of the first d input symbols:
 /// eta_kl = eps_k eps_l (k < l) and eta_kk = 2 eps_k^2 - 1, all in [-1, 1], so
