@@ -28,6 +28,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
+# GMP: exact integer sums of box volumes (recheck and resume prove that leaves
+# cover their region with no gap; verify/exact_volume.hpp).
+pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp)
 
 # ---------------------------------------------------------------------------
 # Compiler flags shared by every target of the project.
@@ -79,6 +82,8 @@ add_library(asnde
   verify/branch_and_bound.cpp
   verify/contraction_objective.cpp
   verify/contraction_rate.cpp
+  verify/exact_volume.cpp
+  verify/leaf_proof.cpp
   verify/invariance.cpp
   verify/iss_constants.cpp
   verify/network_bounds.cpp
@@ -105,7 +110,7 @@ target_include_directories(asnde PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(asnde PUBLIC ASNDE_VERSION="${PROJECT_VERSION}" EIGEN_DONT_PARALLELIZE)
 target_link_libraries(asnde
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX asnde_flags
-  PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT PkgConfig::SLEEF)
+  PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT PkgConfig::SLEEF PkgConfig::GMP)
 
 add_executable(asnde-audit
   cli/main.cpp

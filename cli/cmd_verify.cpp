@@ -29,6 +29,7 @@ struct VerifyArgs {
 
 struct RecheckArgs {
   std::string checkpoint, cert, out;
+  RecheckOptions options;
 };
 }  // namespace
 
@@ -101,7 +102,25 @@ void add_verify_command(CLI::App& app) {
                   "(x, u) per slice of its udot range, N equal slices (1: one cut over the whole range)")
       ->check(CLI::Range(0, 64));
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
-  sub->callback([a] {
+  sub->callback([a, sub] {
+    if (!a->resume.empty()) {
+      // The region and the settings that shape the result come from the state;
+      // those given here must agree with it (resume_verify checks).
+      for (const char* opt : {"--region", "--data", "--cells", "--dilate"})
+        if (sub->count(opt) > 0)
+          throw InputError(opt, "", "a resumed run verifies the region its state file records",
+                           std::string("drop ") + opt + " when resuming, or start a new run without --resume");
+      const std::pair<const char*, const char*> settings[] = {
+          {"--min-width", "min_width"},           {"--bounder", "bounder"},
+          {"--order", "order"},                   {"--no-look-ahead", "look_ahead"},
+          {"--no-udot-pieces", "udot_pieces"},    {"--no-parent-forms", "parent_forms"},
+          {"--no-cuts", "cuts"},                  {"--cut-slices", "cut_slices"},
+          {"--refine-constants", "refine_constants"}, {"--drop-dmdu-udot", "drop_dMdu_udot"},
+          {"--fresh-symbols", "fresh_symbols"},   {"--fresh-budget", "fresh_symbol_budget"},
+          {"--fold-fresh-symbols", "carry_fresh_symbols"}, {"--first-order", "second_order"}};
+      for (const auto& [opt, name] : settings)
+        if (sub->count(opt) > 0) a->config.explicit_settings.push_back(name);
+    }
     const Model model = load_checkpoint(a->checkpoint);
     a->config.bounder = *parse_bounder(a->bounder);
     a->config.order = *parse_queue_order(a->order);
@@ -146,15 +165,18 @@ void add_recheck_command(CLI::App& app) {
   auto a = std::make_shared<RecheckArgs>();
   CLI::App* sub = app.add_subcommand(
       "recheck",
-      "Re-verifies every box of a certificate written with --boxes, independently of the run that made it:\n"
-      "each certified / violated verdict is bounded again, boxes must lie in the domain and not overlap.\n"
+      "Re-verifies a certificate written with --boxes, independently of the run that made it: every box is\n"
+      "bounded again, the boxes must cover the region exactly, and every claimed number (fractions, bounds,\n"
+      "constants, counterexample, lambda, domain, region) is recomputed; each claim that fails is named.\n"
       "Exit status 0 when every verdict is confirmed, 1 when any is not.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   sub->add_option("certificate", a->cert, "asnde-cert/1 JSON written by verify --boxes")->required();
   sub->add_option("--out", a->out, "write the recheck's findings as JSON");
+  sub->add_option("--data", a->options.data_file,
+                  "a tube certificate: the data file its tube was built from (default: the path it names)");
   sub->callback([a] {
     const Model model = load_checkpoint(a->checkpoint);
-    const RecheckResult r = recheck_certificate(model, a->cert);
+    const RecheckResult r = recheck_certificate(model, a->cert, a->options);
     if (!a->out.empty()) write_file_atomic(a->out, recheck_json(r).dump(1) + "\n");
     std::cout << recheck_summary(r);
     if (!r.confirmed) throw CheckFailed("the certificate was not confirmed");

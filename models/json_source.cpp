@@ -254,6 +254,11 @@ std::string JsonNode::string() const {
   return value_->get<std::string>();
 }
 
+bool JsonNode::boolean() const {
+  if (!value_->is_boolean()) fail("expected true or false, found " + describe_json(*value_));
+  return value_->get<bool>();
+}
+
 Eigen::VectorXd JsonNode::vector(long size, const std::string& what) const {
   const std::size_t n = expect_array(size, what);
   Eigen::VectorXd v(static_cast<Eigen::Index>(n));

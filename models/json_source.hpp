@@ -49,6 +49,7 @@ class JsonNode {
   double number() const;                 ///< a finite number
   long integer() const;                  ///< an integral number
   std::string string() const;
+  bool boolean() const;                  ///< true or false
   /// A vector of finite numbers of length `size` (any length when size < 0).
   Eigen::VectorXd vector(long size = -1, const std::string& what = "") const;
   /// A row-major matrix (array of rows) of finite numbers. rows/cols < 0: any.

@@ -37,6 +37,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                            {"volume_fraction_of_domain", reg.volume_fraction_of_domain}};
   if (reg.kind == "tube") {
     region["data"] = reg.data_file;
+    region["data_sha256"] = reg.data_sha256;
     region["cells_per_axis"] = reg.cells_per_axis;
     region["dilate"] = reg.dilate;
   }

@@ -9,7 +9,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev coinor-libipopt-dev libnlopt-dev libnlopt-cxx-dev
-  libcli11-dev nlohmann-json3-dev libsleef-dev
+  libcli11-dev nlohmann-json3-dev libsleef-dev libgmp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-scipy python3-torch
 )

@@ -6,6 +6,7 @@ add_executable(asnde_tests
   test_long_affine.cpp
   test_batched.cpp
   test_checkpoint.cpp
+  test_exact_volume.cpp
   test_interval.cpp
   test_network_bounds.cpp
   test_residual.cpp

@@ -39,6 +39,15 @@ PY
 "$exe" recheck "$demo" "$work/tampered.json" > "$work/tampered.txt"
 check "recheck rejects a box claimed certified that is not (exit 1)" "[ $? -eq 1 ] && grep -q 'NOT confirmed' '$work/tampered.txt'"
 
+# Every headline claim edited (issue 21): recheck names it and exits 1.
+for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_certificate.py" "$work/cert.json" "$work/tampered"); do
+  "$exe" recheck "$demo" "$t" > "$work/t.txt" 2>&1
+  check "recheck rejects the tampered $(basename "$t" .json) (exit 1)" "[ $? -eq 1 ] && grep -q 'NOT confirmed' '$work/t.txt'"
+done
+# A violated verdict comes with a proven counterexample (here the cert's violated boxes).
+check "a certificate with violated boxes names a counterexample" \
+  "/usr/bin/python3 -c \"import json; d = json.load(open('$work/cert.json')); assert d['counterexample'] is not None\""
+
 # Killed and resumed. ASNDE_TEST_BOXES (the sanitizers' build: 15000) sets the
 # budget; the run is killed 1.5 s in, long before it ends.
 nb=${ASNDE_TEST_BOXES:-60000}
@@ -57,6 +66,17 @@ for key in certified_fraction violated_fraction undecided_fraction r_upper_bound
   check "resumed $key = uninterrupted ($a)" "[ '$a' = '$b' ]"
 done
 check "the resumed certificate says so" "grep -q '\"resumed\": true' '$work/resumed.json'"
+
+# A state file is not trusted (issue 21): each tampering is refused with exit 2, nothing written.
+for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_state.py" "$work/state.json" "$work/tampered-state"); do
+  "$exe" verify "$demo" --resume "$t" --max-boxes $nb --time-limit 0 --out "$work/bad.json" > "$work/t.txt" 2>&1
+  check "resume refuses the tampered state $(basename "$t" .json) (exit 2, nothing written)" "[ $? -eq 2 ] && [ ! -e '$work/bad.json' ]"
+done
+# A resume that asks for another setting that shapes the result is refused, naming it.
+"$exe" verify "$demo" --resume "$work/state.json" --no-cuts --out "$work/bad.json" > "$work/t.txt" 2>&1
+check "resume with --no-cuts on a run with cuts exits 2 naming the setting" "[ $? -eq 2 ] && grep -q '/settings/cuts' '$work/t.txt' && [ ! -e '$work/bad.json' ]"
+"$exe" verify "$demo" --resume "$work/state.json" --region tube --data "$ex/duffing-demo-data.csv" --out "$work/bad.json" > "$work/t.txt" 2>&1
+check "resume with --region tube exits 2" "[ $? -eq 2 ] && [ ! -e '$work/bad.json' ]"
 
 # Bad input: exit 2, nothing written.
 "$exe" verify "$demo" --region tube --out "$work/bad.json" 2>/dev/null

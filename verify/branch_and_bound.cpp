@@ -1,6 +1,7 @@
 #include "verify/branch_and_bound.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -14,6 +15,9 @@
 
 #include "models/error.hpp"
 #include "verify/affine_bounds.hpp"
+#include "verify/exact_volume.hpp"
+#include "verify/leaf_proof.hpp"
+#include "verify/region.hpp"
 #include "verify/long_affine.hpp"
 #include "verify/residual_bounds.hpp"
 
@@ -210,18 +214,89 @@ struct State {
   }
 };
 
+// Every setting that shapes the result, as the state file records it (the
+// budgets, --threads and --state-file / --checkpoint-every do not: they are the
+// resuming command line's). The bounder's process-wide settings are recorded as
+// the run has them.
+nlohmann::json state_settings(const VerifyConfig& c) {
+  return {{"min_width", c.min_width},
+          {"batch", c.batch},
+          {"drop_dMdu_udot", c.drop_dMdu_udot},
+          {"bounder", bounder_name(c.bounder)},
+          {"order", queue_order_name(c.order)},
+          {"look_ahead", c.look_ahead},
+          {"udot_pieces", c.udot_pieces},
+          {"parent_forms", c.parent_forms},
+          {"cuts", c.cuts},
+          {"cut_slices", c.cut_slices},
+          {"refine_constants", c.refine_boxes},
+          {"fresh_symbols", fresh_symbols() == FreshSymbols::kAll      ? "all"
+                            : fresh_symbols() == FreshSymbols::kValues ? "values"
+                                                                       : "none"},
+          {"fresh_symbol_budget", fresh_symbol_budget()},
+          {"carry_fresh_symbols", carry_fresh_symbols()},
+          {"second_order", second_order()}};
+}
+
+// Takes the state's settings into `c` (and the bounder's process-wide ones):
+// for each one the resuming command line gave (c.explicit_settings) with another
+// value, an InputError naming it. Keys an older state lacks keep c's values.
+void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string& path) {
+  const nlohmann::json now = state_settings(c);
+  for (auto it = st.begin(); it != st.end(); ++it) {
+    if (!now.contains(it.key())) continue;
+    const bool given = std::find(c.explicit_settings.begin(), c.explicit_settings.end(), it.key()) !=
+                       c.explicit_settings.end();
+    if (given && now[it.key()] != it.value())
+      throw InputError(path, "/settings/" + it.key(),
+                       "the run was started with " + it.key() + " = " + it.value().dump() +
+                           " and this command line asks for " + now[it.key()].dump() +
+                           "; a resumed run keeps the settings that shape its result",
+                       "resume without that option (the state's setting is kept), or start a new run without --resume");
+  }
+  const auto get = [&](const char* key) -> const nlohmann::json* {
+    return st.contains(key) ? &st[key] : nullptr;
+  };
+  if (auto v = get("min_width")) c.min_width = v->get<double>();
+  if (auto v = get("batch")) c.batch = v->get<std::size_t>();
+  if (auto v = get("drop_dMdu_udot")) c.drop_dMdu_udot = v->get<bool>();
+  if (auto v = get("bounder")) {
+    const auto b = parse_bounder(v->get<std::string>());
+    if (!b) throw InputError(path, "/settings/bounder", "expected affine, best or interval", "give the file --state-file wrote");
+    c.bounder = *b;
+  }
+  if (auto v = get("look_ahead")) c.look_ahead = v->get<bool>();
+  if (auto v = get("udot_pieces")) c.udot_pieces = v->get<bool>();
+  if (auto v = get("parent_forms")) c.parent_forms = v->get<bool>();
+  if (auto v = get("cuts")) c.cuts = v->get<bool>();
+  if (auto v = get("cut_slices")) c.cut_slices = v->get<int>();
+  if (auto v = get("refine_constants")) c.refine_boxes = v->get<std::size_t>();
+  if (auto v = get("fresh_symbols")) {
+    const std::string f = v->get<std::string>();
+    if (f != "all" && f != "values" && f != "none")
+      throw InputError(path, "/settings/fresh_symbols", "expected all, values or none", "give the file --state-file wrote");
+    set_fresh_symbols(f == "all" ? FreshSymbols::kAll : f == "values" ? FreshSymbols::kValues : FreshSymbols::kNone);
+  }
+  if (auto v = get("fresh_symbol_budget")) set_fresh_symbol_budget(v->get<int>());
+  if (auto v = get("carry_fresh_symbols")) set_carry_fresh_symbols(v->get<bool>());
+  if (auto v = get("second_order")) set_second_order(v->get<bool>());
+  if (!(c.min_width > 0) || c.batch < 1 || c.cut_slices < 0 || c.cut_slices > 64)
+    throw InputError(path, "/settings", "a setting out of range (min_width > 0, batch >= 1, cut_slices 0..64)",
+                     "give the file --state-file wrote");
+}
+
 void write_state(const State& s, const Model& model, const std::string& path) {
   nlohmann::json j;
   j["format"] = "asnde-verify-state/1";
   j["checkpoint_sha256"] = model.sha256;
   const VerifyConfig& c = s.res.config;
-  j["settings"] = {{"min_width", c.min_width}, {"batch", c.batch}, {"drop_dMdu_udot", c.drop_dMdu_udot},
-                   {"bounder", bounder_name(c.bounder)}, {"order", queue_order_name(c.order)}};
+  j["settings"] = state_settings(c);
   const Region& r = s.res.region;
   nlohmann::json cells = nlohmann::json::array();
   for (const Box& b : r.cells) cells.push_back({vec(b.lo), vec(b.hi)});
   j["region"] = {{"kind", r.kind}, {"cells", cells}, {"domain", {vec(r.domain.lo), vec(r.domain.hi)}},
                  {"volume_fraction_of_domain", r.volume_fraction_of_domain}, {"data_file", r.data_file},
+                 {"data_sha256", r.data_sha256},
                  {"cells_per_axis", r.cells_per_axis}, {"dilate", r.dilate}};
   j["next_id"] = s.next_id;
   j["boxes"] = s.res.boxes;
@@ -244,14 +319,22 @@ void write_state(const State& s, const Model& model, const std::string& path) {
                      cut_json(n.cut)});
   }
   j["queue"] = nodes;
-  const std::string tmp = path + ".tmp";
+  // A temporary name of this process's own beside the file (two runs never
+  // share one), removed when the write fails.
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp);
     out << j.dump() << "\n";
-    if (!out) throw InputError(path, "", "cannot write the verifier's state file", "check the directory exists and is writable");
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw InputError(path, "", "cannot write the verifier's state file", "check the directory exists, is writable and the disk is not full");
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
     throw InputError(path, "", "cannot replace the verifier's state file", "check the directory is writable");
+  }
 }
 
 State read_state(const Model& model, const std::string& path, const VerifyConfig& cfg) {
@@ -275,12 +358,14 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
   State s(*order);
   try {
     VerifyConfig& c = s.res.config;
-    c.order = *order;
     c = cfg;
-    c.min_width = j["settings"]["min_width"].get<double>();
-    c.batch = j["settings"]["batch"].get<std::size_t>();
-    c.drop_dMdu_udot = j["settings"]["drop_dMdu_udot"].get<bool>();
-    c.bounder = *parse_bounder(j["settings"]["bounder"].get<std::string>());
+    c.order = *order;
+    if (cfg.order != *order &&
+        std::find(cfg.explicit_settings.begin(), cfg.explicit_settings.end(), "order") != cfg.explicit_settings.end())
+      throw InputError(path, "/settings/order", std::string("the run was started with order = ") + queue_order_name(*order) +
+                           " and this command line asks for " + queue_order_name(cfg.order),
+                       "resume without --order, or start a new run without --resume");
+    adopt_settings(j["settings"], c, path);
     const auto& r = j["region"];
     Region& reg = s.res.region;
     reg.kind = r["kind"].get<std::string>();
@@ -288,6 +373,7 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
     reg.domain = {vec(r["domain"][0]), vec(r["domain"][1])};
     reg.volume_fraction_of_domain = r["volume_fraction_of_domain"].get<double>();
     reg.data_file = r["data_file"].get<std::string>();
+    reg.data_sha256 = r.value("data_sha256", std::string());
     reg.cells_per_axis = r["cells_per_axis"].get<int>();
     reg.dilate = r["dilate"].get<int>();
     s.next_id = j["next_id"].get<std::uint64_t>();
@@ -484,6 +570,37 @@ std::size_t refine_certified(const Model& model, std::vector<LeafBox>& leaves, c
     fixed = std::move(next_fixed);
   }
   return spent;
+}
+
+// A run whose violated leaves were decided without a proven centre (a box that
+// is violated from its first bound, say) still names a proven point: the centre
+// of a violated leaf, the leaves with the largest lower bound first (up to 16
+// point evaluations), with the point's own interval bound; where no centre's
+// point bound is positive, the best leaf's centre with that leaf's lower bound,
+// which holds at every point of it.
+void add_counterexample(const Model& model, VerifyResult& res, const EvalOptions& opts) {
+  std::vector<std::size_t> viol;
+  for (std::size_t i = 0; i < res.leaves.size(); ++i)
+    if (res.leaves[i].verdict == Verdict::kViolated) viol.push_back(i);
+  if (viol.empty()) return;
+  std::stable_sort(viol.begin(), viol.end(), [&](std::size_t a, std::size_t b) {
+    return res.leaves[a].bounds.r_lower > res.leaves[b].bounds.r_lower;
+  });
+  for (std::size_t q = 0; q < viol.size() && q < 16; ++q) {
+    const LeafBox& l = res.leaves[viol[q]];
+    const Eigen::VectorXd c = 0.5 * (l.lo + l.hi);
+    const ResidualEnclosure e = enclose_residual(model, c, c, opts);
+    if (e.r_lower > 0 && (!res.have_counterexample || e.r_lower > res.counterexample_r_lower)) {
+      res.have_counterexample = true;
+      res.counterexample = c;
+      res.counterexample_r_lower = e.r_lower;
+    }
+  }
+  if (res.have_counterexample) return;
+  const LeafBox& l = res.leaves[viol.front()];
+  res.have_counterexample = true;
+  res.counterexample = 0.5 * (l.lo + l.hi);
+  res.counterexample_r_lower = l.bounds.r_lower;
 }
 
 VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
@@ -692,6 +809,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
     if (l.verdict == Verdict::kCertified || l.cut_certified > 0) accumulate(res.certified_bounds, l.bounds);
   }
   res.r_upper_bound = res.region_bounds.r_upper;
+  if (!res.have_counterexample) add_counterexample(model, res, opts);
   res.wall_s = elapsed();
   return res;
 }
@@ -756,8 +874,144 @@ VerifyResult verify(const Model& model, const Region& region, const VerifyConfig
   return run(model, s, cfg);
 }
 
+namespace {
+
+// A state file is not trusted: before a run continues from it, its region must
+// be the one its settings make (a tube rebuilt from its data), its leaves and
+// queued boxes finite, inside the region, disjoint and covering it exactly
+// (verify/exact_volume.hpp), their volume shares right, and every bound it
+// carries proven again from the boxes' coordinates (verify/leaf_proof.hpp): each
+// leaf's verdict and bounds, each queued box's inherited bounds, each cut, the
+// counterexample. Anything else is refused with an InputError naming the place.
+void validate_state(const Model& model, State& s, const std::string& path) {
+  const std::string fix = "the state file was altered or damaged: start the run again without --resume";
+  Region& reg = s.res.region;
+  const int dim = model.point_dim();
+  Region expect;
+  if (reg.kind == "box") {
+    expect = box_region(model);
+  } else if (reg.kind == "tube") {
+    if (!std::ifstream(reg.data_file, std::ios::binary))
+      throw InputError(reg.data_file, "", "cannot read the tube's data, from which resume rebuilds the region (" + path +
+                                              " /region/data_file)",
+                       "resume from the directory the run started in, with its data file in place");
+    expect = tube_region_from_csv(model, reg.data_file, reg.cells_per_axis, reg.dilate);
+    if (!reg.data_sha256.empty() && expect.data_sha256 != reg.data_sha256)
+      throw InputError(reg.data_file, "", "this data file is not the one the run's tube was built from (" + path +
+                                              " /region/data_sha256 differs)",
+                       "resume with the data file the run started with");
+  } else {
+    throw InputError(path, "/region/kind", "expected box or tube", fix);
+  }
+  bool same = expect.cells.size() == reg.cells.size() && (expect.domain.lo.array() == reg.domain.lo.array()).all() &&
+              (expect.domain.hi.array() == reg.domain.hi.array()).all();
+  for (std::size_t i = 0; same && i < reg.cells.size(); ++i)
+    same = reg.cells[i].size() == dim && (reg.cells[i].lo.array() == expect.cells[i].lo.array()).all() &&
+           (reg.cells[i].hi.array() == expect.cells[i].hi.array()).all();
+  if (!same) throw InputError(path, "/region", "the region is not the one its settings and the checkpoint make", fix);
+  expect.data_file = reg.data_file;
+  expect.volume_fraction_of_domain = reg.volume_fraction_of_domain;
+  reg = expect;
+
+  // The boxes: leaves, then the queue in its order.
+  std::vector<Node> queued;
+  for (auto q = s.queue; !q.empty(); q.pop()) queued.push_back(q.top());
+  const std::size_t L = s.res.leaves.size(), N = L + queued.size();
+  std::vector<BoxRef> refs(N);
+  auto where = [&](std::size_t i) {
+    return i < L ? "/leaves/" + std::to_string(i) : "/queue (box " + std::to_string(i - L) + " in queue order)";
+  };
+  const Box& dom = reg.domain;
+  std::vector<int> axes;
+  for (int k = 0; k < dim; ++k)
+    if (dom.hi[k] > dom.lo[k]) axes.push_back(k);
+  const RegionIndex index(reg);
+  double region_volume = 0;
+  for (const Box& c : reg.cells) region_volume += [&] {
+    double v = 1;
+    for (int k : axes) v *= c.hi[k] - c.lo[k];
+    return v;
+  }();
+  for (std::size_t i = 0; i < N; ++i) {
+    const Eigen::VectorXd& lo = i < L ? s.res.leaves[i].lo : queued[i - L].lo;
+    const Eigen::VectorXd& hi = i < L ? s.res.leaves[i].hi : queued[i - L].hi;
+    const double volume = i < L ? s.res.leaves[i].volume : queued[i - L].volume;
+    if (lo.size() != dim || hi.size() != dim || !lo.allFinite() || !hi.allFinite() || (lo.array() > hi.array()).any())
+      throw InputError(path, where(i), "a box that is not " + std::to_string(dim) + " finite [lo, hi] pairs", fix);
+    if (index.cell_holding(lo, hi) < 0) throw InputError(path, where(i), "a box outside the region", fix);
+    double v = 1;
+    for (int k : axes) v *= hi[k] - lo[k];
+    v /= region_volume;
+    if (!(std::fabs(volume - v) <= 1e-9 * v + 1e-300))
+      throw InputError(path, where(i), "the box's volume share " + std::to_string(volume) + " is not its volume's", fix);
+    refs[i] = {&lo, &hi};
+  }
+  std::size_t overlaps = 0;
+  const auto pairs = overlapping_boxes(refs, axes, dom.hi - dom.lo, 1, &overlaps);
+  if (overlaps)
+    throw InputError(path, where(pairs.front().second), "boxes overlap (" + where(pairs.front().first) + " too)", fix);
+  const VolumeTally t = tally_volumes([&] {
+    std::vector<BoxRef> c;
+    for (const Box& b : reg.cells) c.push_back({&b.lo, &b.hi});
+    return c;
+  }(), refs, std::vector<int>(N, 0), 1, axes);
+  if (t.total_vs_reference != 0)
+    throw InputError(path, "/queue", "the leaves and the queued boxes do not cover the region exactly (a box removed?)", fix);
+
+  // Every bound again.
+  const EvalOptions opts{s.res.config.drop_dMdu_udot};
+  constexpr int kDepth = 6;
+  std::vector<unsigned> unmet(N, 0);
+  std::vector<char> cut_ok(N, 1);
+#pragma omp parallel for schedule(dynamic, 16)
+  for (long ii = 0; ii < static_cast<long>(N); ++ii) {
+    const std::size_t i = static_cast<std::size_t>(ii);
+    static const Eigen::VectorXd none;
+    const bool leaf = i < L;
+    const BoxBounds& b = leaf ? s.res.leaves[i].bounds : queued[i - L].parent;
+    const std::shared_ptr<const CutSlices>& cut = leaf ? s.res.leaves[i].cut : queued[i - L].cut;
+    BoundClaims claims = BoundClaims::of(b);
+    if (leaf && s.res.leaves[i].verdict == Verdict::kCertified) claims.r_upper = std::min(claims.r_upper, 0.0);
+    if (leaf && s.res.leaves[i].verdict == Verdict::kViolated && !(claims.r_lower > 0))
+      claims.r_lower = 0, claims.r_lower_strict = true;
+    unmet[i] = prove_claims(model, dom, *refs[i].lo, *refs[i].hi, leaf ? s.res.leaves[i].forms_lo : none,
+                            leaf ? s.res.leaves[i].forms_hi : none, opts, claims, kDepth);
+    if (cut && !(leaf && s.res.leaves[i].verdict != Verdict::kUndecided))
+      cut_ok[i] = confirm_cut_slices(model, dom, *refs[i].lo, *refs[i].hi, *cut, opts);
+  }
+  for (std::size_t i = 0; i < N; ++i) {
+    if (unmet[i])
+      throw InputError(path, where(i), "its bounds (" + claim_names(unmet[i]) + (i < L ? ", and its verdict" : "") +
+                                           ") are not proven again", fix);
+    if (!cut_ok[i]) throw InputError(path, where(i), "its cut is not proven again", fix);
+  }
+  if (s.res.have_counterexample) {
+    const Eigen::VectorXd& z = s.res.counterexample;
+    bool ok = z.size() == dim && z.allFinite() && index.cell_holding(z, z) >= 0;
+    if (ok) {
+      const ResidualEnclosure e = enclose_residual(model, z, z, opts);
+      ok = e.r_lower > 0 && e.r_lower >= s.res.counterexample_r_lower;
+    }
+    if (!ok) throw InputError(path, "/counterexample", "the counterexample is not proven again at its point", fix);
+  }
+  std::uint64_t top = 0;
+  for (const Node& q : queued) top = std::max(top, q.id + 1);
+  if (s.next_id < top) throw InputError(path, "/next_id", "below a queued box's id", fix);
+  // The queue's order keys follow from the (now proven) bounds.
+  std::priority_queue<Node, std::vector<Node>, NodeOrder> fresh(NodeOrder{s.res.config.order});
+  for (Node& q : queued) {
+    q.priority = q.parent.r_upper;
+    q.urgency = q.residual / closeness(q.parent);
+    fresh.push(std::move(q));
+  }
+  s.queue = std::move(fresh);
+}
+
+}  // namespace
+
 VerifyResult resume_verify(const Model& model, const std::string& state_file, const VerifyConfig& cfg) {
   State s = read_state(model, state_file, cfg);
+  validate_state(model, s, state_file);
   s.res.config.state_file = cfg.state_file.empty() ? state_file : cfg.state_file;
   return run(model, s, cfg);
 }

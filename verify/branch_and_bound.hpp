@@ -52,7 +52,7 @@ struct Region {
   Box domain;                 ///< the checkpoint's domain box (for relative widths)
   double volume_fraction_of_domain = 1;
   // tube settings, for the record
-  std::string data_file;
+  std::string data_file, data_sha256;
   int cells_per_axis = 0, dilate = 0;
 };
 
@@ -137,6 +137,10 @@ struct VerifyConfig {
   /// halves kept where each is certified by its own bounds. Volumes and verdicts
   /// do not change. Within the same time limit as the search. Default: 0 (off).
   std::size_t refine_boxes = 0;
+  /// On resume: the settings the command line gave explicitly (by their state
+  /// file names: "cuts", "min_width", ...). The state's own settings are taken
+  /// for the others; one given here that differs from the state's is refused.
+  std::vector<std::string> explicit_settings;
   /// Write the state to this file every `checkpoint_every` seconds ("" = never).
   std::string state_file;
   double checkpoint_every = 0;

@@ -1,281 +1,479 @@
 #include "verify/recheck.hpp"
 
-#include "verify/affine_bounds.hpp"
-
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <fstream>
 #include <limits>
 #include <numeric>
 #include <sstream>
 
 #include "models/error.hpp"
 #include "models/json_source.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/branch_and_bound.hpp"
+#include "verify/exact_volume.hpp"
+#include "verify/leaf_proof.hpp"
+#include "verify/region.hpp"
+#include "verify/residual_bounds.hpp"
 
 namespace asnde {
 
 namespace {
 
-// Whether the box [lo, hi] (lo <= hi) lies in [mlo, mhi] and that in [olo, ohi]
-// (coordinate by coordinate; NaN fails).
-bool nested(const Eigen::VectorXd& olo, const Eigen::VectorXd& ohi, const Eigen::VectorXd& mlo,
-            const Eigen::VectorXd& mhi, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-  if (mlo.size() != lo.size() || mhi.size() != lo.size() || olo.size() != lo.size() || ohi.size() != lo.size())
-    return false;
-  for (Eigen::Index q = 0; q < lo.size(); ++q)
-    if (!(olo[q] <= mlo[q] && mlo[q] <= lo[q] && lo[q] <= hi[q] && hi[q] <= mhi[q] && mhi[q] <= ohi[q])) return false;
-  return true;
-}
-
-Eigen::VectorXd read_vector(const nlohmann::json& j, const std::string& file, const std::string& where, int dim) {
-  if (!j.is_array() || static_cast<int>(j.size()) != dim)
-    throw InputError(file, where, "expected an array of " + std::to_string(dim) + " numbers",
-                     "give a certificate written by `asnde-audit verify --boxes` for this checkpoint");
-  Eigen::VectorXd v(dim);
-  for (int k = 0; k < dim; ++k) {
-    if (!j[static_cast<std::size_t>(k)].is_number())
-      throw InputError(file, where + "/" + std::to_string(k), "expected a number", "");
-    v[k] = j[static_cast<std::size_t>(k)].get<double>();
-  }
-  return v;
-}
+constexpr double kInf = std::numeric_limits<double>::infinity();
+const char* const kFix = "give a certificate written by `asnde-audit verify --boxes` for this checkpoint";
 
 void note(RecheckResult& r, const std::string& s) {
   if (r.problems.size() < 20) r.problems.push_back(s);
 }
 
+std::string num(double v) {
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+
+// A claimed number: `none` when absent or null (no claim).
+double claimed(const JsonNode& parent, const char* key, double none) {
+  const auto f = parent.find(key);
+  return f ? f->number() : none;
+}
+
+// Whether [lo, hi] lies in [olo, ohi].
+bool inside(const Eigen::VectorXd& olo, const Eigen::VectorXd& ohi, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  if (olo.size() != lo.size() || ohi.size() != lo.size()) return false;
+  for (Eigen::Index q = 0; q < lo.size(); ++q)
+    if (!(olo[q] <= lo[q] && hi[q] <= ohi[q])) return false;
+  return true;
+}
+
+struct Leaf {
+  Eigen::VectorXd lo, hi, forms_lo, forms_hi;
+  int claim = 0;  // 0 undecided, 1 certified, 2 violated
+  double r_lower = -kInf, r_upper = kInf;  // claimed (null: none)
+  CutSlices cuts;                           // an undecided leaf's cut slices, if any
+  bool has_cut = false;
+  double claimed_cs = 0, claimed_vs = 0;
+};
+
+Leaf read_leaf(const JsonNode& b, const Model& model) {
+  const int dim = model.point_dim();
+  b.expect_object();
+  Leaf l;
+  l.lo = b.at("lo").vector(dim, "the box's lower corner over (x, u, udot)");
+  l.hi = b.at("hi").vector(dim, "the box's upper corner over (x, u, udot)");
+  const JsonNode v = b.at("verdict");
+  const std::string s = v.string();
+  if (s == "certified") l.claim = 1;
+  else if (s == "violated") l.claim = 2;
+  else if (s == "undecided") l.claim = 0;
+  else v.fail("expected certified, violated or undecided, found \"" + s + "\"", kFix);
+  for (int k = 0; k < dim; ++k)
+    if (!(l.lo[k] <= l.hi[k])) b.fail("a box with lo > hi on coordinate " + std::to_string(k), kFix);
+  l.r_lower = claimed(b, "r_lower", -kInf);
+  l.r_upper = claimed(b, "r_upper", kInf);
+  if (const auto f = b.find("forms_box")) {
+    l.forms_lo = f->at("lo").vector(dim, "the forms box's lower corner");
+    l.forms_hi = f->at("hi").vector(dim, "the forms box's upper corner");
+  }
+  if (const auto c = b.find("cut")) {
+    c->expect_object();
+    l.has_cut = true;
+    // {slices: [...], shares}, or (certificates before slices) one slice with the shares.
+    const bool one = c->has("forms_box");
+    std::vector<JsonNode> slices;
+    if (one) {
+      slices.push_back(*c);
+    } else {
+      const JsonNode a = c->at("slices");
+      const std::size_t q = a.expect_array(-1, "the cut's slices");
+      for (std::size_t i = 0; i < q; ++i) slices.push_back(a.at(i));
+    }
+    for (const JsonNode& sl : slices) {
+      sl.expect_object();
+      FormsCut k;
+      const JsonNode fb = sl.at("forms_box");
+      k.forms_lo = fb.at("lo").vector(dim, "the slice's forms box");
+      k.forms_hi = fb.at("hi").vector(dim, "the slice's forms box");
+      // A joint cut's normal is over (x, u, udot), a sliced cut's over (x, u).
+      const JsonNode nj = sl.at("normal");
+      const long hdim = nj.value().is_array() && static_cast<int>(nj.value().size()) == dim ? dim : model.n + model.m;
+      const Eigen::VectorXd h = nj.vector(hdim, "the cut's normal");
+      k.h.assign(h.data(), h.data() + h.size());
+      k.certified_below = claimed(sl, "certified_below", -kInf);
+      k.violated_above = claimed(sl, "violated_above", kInf);
+      l.cuts.push_back(std::move(k));
+    }
+    l.claimed_cs = claimed(*c, "certified_share", 0.0);
+    l.claimed_vs = claimed(*c, "violated_share", 0.0);
+  }
+  return l;
+}
+
+// The region the certificate names, rebuilt from the checkpoint (and a tube's data).
+Region rebuild_region(const Model& model, const JsonNode& reg, const std::string& file, const RecheckOptions& opt) {
+  const std::string kind = reg.at("kind").string();
+  if (kind == "box") return box_region(model);
+  if (kind != "tube") reg.at("kind").fail("expected box or tube, found \"" + kind + "\"", kFix);
+  const long K = reg.at("cells_per_axis").integer();
+  const long D = reg.at("dilate").integer();
+  if (K < 1 || K > 1000000) reg.at("cells_per_axis").fail("expected a count of cells per axis >= 1", kFix);
+  if (D < 0 || D > 1000000) reg.at("dilate").fail("expected a dilation >= 0", kFix);
+  const std::string data = opt.data_file.empty() ? reg.at("data").string() : opt.data_file;
+  if (!std::ifstream(data, std::ios::binary))
+    throw InputError(data, "", "cannot read the tube's data, from which recheck rebuilds the region (" + file + " /region/data)",
+                     "pass the data file the certificate was made from with --data");
+  Region region = tube_region_from_csv(model, data, static_cast<int>(K), static_cast<int>(D));
+  if (const auto sha = reg.find("data_sha256"))
+    if (sha->string() != region.data_sha256)
+      throw InputError(data, "", "this data file is not the one the certificate's tube was built from (" + file +
+                                     " /region/data_sha256 differs)",
+                       "pass the data file the certificate was made from with --data");
+  return region;
+}
+
 }  // namespace
 
-RecheckResult recheck_certificate(const Model& model, const std::string& file) {
+RecheckResult recheck_certificate(const Model& model, const std::string& file, const RecheckOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const nlohmann::json doc = parse_json_file(file);
+  const JsonNode root(doc, "", file);
+  root.expect_object();
   RecheckResult r;
   r.file = file;
-  if (!doc.is_object() || doc.value("format", "") != "asnde-cert/1")
-    throw InputError(file, "/format", "expected \"asnde-cert/1\"", "give a certificate written by `asnde-audit verify`");
-  if (!doc.contains("boxes"))
+  auto claim_fails = [&](const std::string& s) {
+    ++r.claims_failed;
+    note(r, s);
+  };
+  if (root.at("format").string() != "asnde-cert/1")
+    root.at("format").fail("expected \"asnde-cert/1\"", "give a certificate written by `asnde-audit verify`");
+  if (!root.has("boxes"))
     throw InputError(file, "/boxes", "the certificate lists no boxes", "run `asnde-audit verify` with --boxes");
-  const std::string sha = doc.contains("checkpoint") && doc["checkpoint"].is_object()
-                              ? doc["checkpoint"].value("sha256", "")
-                              : "";
+  const std::string sha = root.at("checkpoint").at("sha256").string();
   if (sha != model.sha256)
     throw InputError(file, "/checkpoint/sha256", "the certificate was made for another checkpoint (" + sha + ")",
                      "recheck with the checkpoint it was made for");
-  bool drop = false;
-  if (doc.contains("settings") && doc["settings"].is_object()) drop = doc["settings"].value("drop_dMdu_udot", false);
-  // The bounder's order as the run that made the certificate had it (older
-  // certificates, without the key, were made by the first-order one): its
-  // forms are the ones a cut or a parent-forms box was proven from.
-  bool order2 = false;
-  if (doc.contains("settings") && doc["settings"].is_object() && doc["settings"].contains("second_order")) {
-    const nlohmann::json& v = doc["settings"]["second_order"];
-    if (!v.is_boolean()) throw InputError(file, "/settings/second_order", "expected true or false", "");
-    order2 = v.get<bool>();
+
+  // The model as the certificate states it: what S is (lambda) and its shape.
+  if (const auto mdl = root.find("model")) {
+    if (const auto l = mdl->find("lambda"))
+      if (l->number() != model.lambda)
+        claim_fails("model.lambda: claimed " + num(l->number()) + ", the checkpoint's is " + num(model.lambda));
+    if (const auto v = mdl->find("state_dim"))
+      if (v->integer() != model.n) claim_fails("model.state_dim: claimed " + std::to_string(v->integer()));
+    if (const auto v = mdl->find("input_dim"))
+      if (v->integer() != model.m) claim_fails("model.input_dim: claimed " + std::to_string(v->integer()));
+    if (const auto v = mdl->find("metric_kind"))
+      if (v->string() != metric_kind_name(model.metric.kind)) claim_fails("model.metric_kind: claimed " + v->string());
+  }
+
+  // The settings that say what was proven and how.
+  bool drop = false, order2 = false;
+  double min_width = 1e-6;
+  if (const auto st = root.find("settings")) {
+    st->expect_object();
+    if (const auto v = st->find("drop_dMdu_udot")) drop = v->boolean();
+    // The bounder's order as the run had it (older certificates, without the
+    // key, were made by the first-order one): a cut's or a forms box's forms.
+    if (const auto v = st->find("second_order")) order2 = v->boolean();
+    if (const auto v = st->find("min_width")) min_width = v->number();
   }
   struct RestoreOrder {
     bool was = second_order();
     ~RestoreOrder() { set_second_order(was); }
   } restore;
   set_second_order(order2);
-  r.claimed_certified_fraction = doc.value("certified_fraction", 0.0);
-  const int dim = model.point_dim();
-  const Box dom = model.domain.joint();
-  const nlohmann::json& boxes = doc["boxes"];
-  if (!boxes.is_array()) throw InputError(file, "/boxes", "expected an array", "");
-  const std::size_t N = boxes.size();
-  std::vector<Eigen::VectorXd> lo(N), hi(N);
-  std::vector<int> claim(N);  // 0 undecided, 1 certified, 2 violated
-  std::vector<Eigen::VectorXd> forms_lo(N), forms_hi(N);  // the box whose forms decided it, if any
-  std::vector<CutSlices> cuts(N);                          // an undecided box's cuts, if any
-  std::vector<double> claimed_cert_share(N, 0.0), claimed_viol_share(N, 0.0);
-  for (std::size_t i = 0; i < N; ++i) {
-    const std::string where = "/boxes/" + std::to_string(i);
-    const nlohmann::json& b = boxes[i];
-    if (!b.is_object()) throw InputError(file, where, "expected an object with lo, hi, verdict", "");
-    lo[i] = read_vector(b.value("lo", nlohmann::json()), file, where + "/lo", dim);
-    hi[i] = read_vector(b.value("hi", nlohmann::json()), file, where + "/hi", dim);
-    const std::string v = b.value("verdict", "");
-    if (v == "certified") claim[i] = 1;
-    else if (v == "violated") claim[i] = 2;
-    else if (v == "undecided") claim[i] = 0;
-    else throw InputError(file, where + "/verdict", "expected certified, violated or undecided, found \"" + v + "\"", "");
-    for (int k = 0; k < dim; ++k)
-      if (!(lo[i][k] <= hi[i][k]))
-        throw InputError(file, where, "a box with lo > hi on coordinate " + std::to_string(k), "");
-    if (b.contains("forms_box")) {
-      const nlohmann::json& f = b["forms_box"];
-      if (!f.is_object())
-        throw InputError(file, where + "/forms_box", "expected an object with lo, hi",
-                         "give a certificate written by `asnde-audit verify --boxes`");
-      forms_lo[i] = read_vector(f.value("lo", nlohmann::json()), file, where + "/forms_box/lo", dim);
-      forms_hi[i] = read_vector(f.value("hi", nlohmann::json()), file, where + "/forms_box/hi", dim);
-    }
-    if (b.contains("cut")) {
-      const nlohmann::json& c = b["cut"];
-      const std::string cw = where + "/cut";
-      const std::string fix = "give a certificate written by `asnde-audit verify --boxes`";
-      // {slices: [...], shares}, or (certificates before slices) one slice with the shares.
-      const bool one = c.is_object() && c.contains("forms_box");
-      if (!c.is_object() || (!one && !(c.contains("slices") && c["slices"].is_array())))
-        throw InputError(file, cw, "expected an object with slices (forms_box, normal, certified_below, violated_above), certified_share, violated_share", fix);
-      const nlohmann::json slices = one ? nlohmann::json::array({c}) : c["slices"];
-      for (std::size_t q = 0; q < slices.size(); ++q) {
-        const nlohmann::json& sl = slices[q];
-        const std::string sw = one ? cw : cw + "/slices/" + std::to_string(q);
-        if (!sl.is_object() || !sl.contains("forms_box") || !sl["forms_box"].is_object())
-          throw InputError(file, sw, "expected an object with forms_box, normal, certified_below, violated_above", fix);
-        FormsCut k;
-        k.forms_lo = read_vector(sl["forms_box"].value("lo", nlohmann::json()), file, sw + "/forms_box/lo", dim);
-        k.forms_hi = read_vector(sl["forms_box"].value("hi", nlohmann::json()), file, sw + "/forms_box/hi", dim);
-        // A joint cut's normal is over (x, u, udot), a sliced cut's over (x, u).
-        const nlohmann::json& nj = sl.value("normal", nlohmann::json());
-        const int hdim = nj.is_array() && static_cast<int>(nj.size()) == dim ? dim : model.n + model.m;
-        const Eigen::VectorXd h = read_vector(nj, file, sw + "/normal", hdim);
-        k.h.assign(h.data(), h.data() + h.size());
-        auto threshold = [&](const char* key, double none) {
-          const nlohmann::json& t = sl.value(key, nlohmann::json());
-          if (t.is_null()) return none;
-          if (!t.is_number()) throw InputError(file, sw + "/" + key, "expected a number or null", fix);
-          return t.get<double>();
-        };
-        k.certified_below = threshold("certified_below", -std::numeric_limits<double>::infinity());
-        k.violated_above = threshold("violated_above", std::numeric_limits<double>::infinity());
-        cuts[i].push_back(std::move(k));
-      }
-      claimed_cert_share[i] = c.value("certified_share", 0.0);
-      claimed_viol_share[i] = c.value("violated_share", 0.0);
-    }
-  }
-  r.boxes = N;
-
-  // Every box inside the domain.
-  std::vector<char> inside(N, 1);
-  for (std::size_t i = 0; i < N; ++i)
-    for (int k = 0; k < dim; ++k)
-      if (lo[i][k] < dom.lo[k] || hi[i][k] > dom.hi[k]) inside[i] = 0;
-
-  // No two boxes overlap in their interiors: a sweep along the axis where boxes
-  // are narrowest on average.
-  int axis = 0;
-  double best = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < dim; ++k) {
-    double w = 0;
-    for (std::size_t i = 0; i < N; ++i) w += hi[i][k] - lo[i][k];
-    const double W = dom.hi[k] - dom.lo[k];
-    if (W > 0 && w / W < best) best = w / W, axis = k;
-  }
-  std::vector<std::size_t> order(N);
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return lo[a][axis] < lo[b][axis] || (lo[a][axis] == lo[b][axis] && a < b);
-  });
-  std::vector<char> overlapped(N, 0);
-  for (std::size_t p = 0; p < N; ++p) {
-    const std::size_t i = order[p];
-    for (std::size_t q = p + 1; q < N; ++q) {
-      const std::size_t j = order[q];
-      if (!(lo[j][axis] < hi[i][axis])) break;
-      bool overlap = true;
-      for (int k = 0; k < dim && overlap; ++k) overlap = lo[i][k] < hi[j][k] && lo[j][k] < hi[i][k];
-      if (overlap) {
-        ++r.overlapping_pairs;
-        overlapped[i] = overlapped[j] = 1;
-        note(r, "boxes " + std::to_string(i) + " and " + std::to_string(j) + " overlap");
-      }
-    }
-  }
-
-  // Bound every decided box again.
-  std::vector<BoxBounds> bounds(N);
   const EvalOptions opts{drop};
+
+  // The region, rebuilt; the certificate's statement of it checked against it.
+  const JsonNode regj = root.at("region");
+  const Region region = rebuild_region(model, regj, file, opt);
+  const Box& dom = region.domain;
+  const int dim = model.point_dim();
+  {
+    const JsonNode d = regj.at("domain");
+    d.expect_array(dim, "[lo, hi] per coordinate of (x, u, udot)");
+    for (int k = 0; k < dim; ++k) {
+      const Eigen::VectorXd p = d.at(static_cast<std::size_t>(k)).vector(2, "[lo, hi]");
+      if (p[0] != dom.lo[k] || p[1] != dom.hi[k])
+        claim_fails("region.domain: coordinate " + std::to_string(k) + " claimed [" + num(p[0]) + ", " + num(p[1]) +
+                    "], the checkpoint's domain is [" + num(dom.lo[k]) + ", " + num(dom.hi[k]) + "]");
+    }
+  }
+  std::vector<int> axes;  // the coordinates that carry volume
+  for (int k = 0; k < dim; ++k)
+    if (dom.hi[k] > dom.lo[k]) axes.push_back(k);
+  std::vector<BoxRef> cells;
+  for (const Box& c : region.cells) cells.push_back({&c.lo, &c.hi});
+  if (const auto v = regj.find("cells"))
+    if (v->integer() != static_cast<long>(region.cells.size()))
+      claim_fails("region.cells: claimed " + std::to_string(v->integer()) + ", the region has " +
+                  std::to_string(region.cells.size()));
+  if (const auto v = regj.find("volume_fraction_of_domain")) {
+    const VolumeTally t = tally_volumes({{&dom.lo, &dom.hi}}, cells, std::vector<int>(cells.size(), 0), 1, axes);
+    if (!(std::fabs(v->number() - t.fraction[0]) <= 1e-12))
+      claim_fails("region.volume_fraction_of_domain: claimed " + num(v->number()) + ", the region's is " +
+                  num(t.fraction[0]));
+  }
+
+  // The leaves.
+  const JsonNode boxes = root.at("boxes");
+  const std::size_t N = boxes.expect_array(-1, "the leaf boxes");
+  std::vector<Leaf> leaves(N);
+  for (std::size_t i = 0; i < N; ++i) leaves[i] = read_leaf(boxes.at(i), model);
+  r.boxes = N;
+  if (const auto v = root.find("leaves"))
+    if (v->integer() != static_cast<long>(N))
+      claim_fails("leaves: claimed " + std::to_string(v->integer()) + ", the certificate lists " + std::to_string(N));
+
+  // Every box inside a cell of the region.
+  const RegionIndex index(region);
+  std::vector<char> in_region(N, 1);
+  for (std::size_t i = 0; i < N; ++i) in_region[i] = index.cell_holding(leaves[i].lo, leaves[i].hi) >= 0;
+
+  // No two boxes overlap in their interiors.
+  std::vector<char> overlapped(N, 0);
+  {
+    std::vector<BoxRef> all(N);
+    for (std::size_t i = 0; i < N; ++i) all[i] = {&leaves[i].lo, &leaves[i].hi};
+    const auto pairs = overlapping_boxes(all, axes, dom.hi - dom.lo, std::numeric_limits<std::size_t>::max(),
+                                         &r.overlapping_pairs);
+    for (const auto& [a, b] : pairs) {
+      overlapped[a] = overlapped[b] = 1;
+      note(r, "boxes " + std::to_string(a) + " and " + std::to_string(b) + " overlap");
+    }
+  }
+
+  // The headline bounds each leaf must prove: the region's for every leaf, the
+  // certified set's for the leaves in it.
+  BoundClaims whole, cset;
+  whole.r_upper = claimed(root, "r_upper_bound", kInf);
+  whole.eig_min = claimed(root, "metric_eig_min_lower", -kInf);
+  whole.eig_max = claimed(root, "metric_eig_max_upper", kInf);
+  whole.b_u = claimed(root, "b_u_upper", kInf);
+  whole.b_w = claimed(root, "b_w_upper", kInf);
+  if (const auto c = root.find("certified_set")) {
+    c->expect_object();
+    cset.r_upper = claimed(*c, "r_upper_bound", kInf);
+    cset.eig_min = claimed(*c, "metric_eig_min_lower", -kInf);
+    cset.eig_max = claimed(*c, "metric_eig_max_upper", kInf);
+    cset.b_u = claimed(*c, "b_u_upper", kInf);
+    cset.b_w = claimed(*c, "b_w_upper", kInf);
+  }
+
+  // Bound every box again. verdict_ok: its verdict holds; unmet: the bits of its
+  // (and the headline) claims not proven over it.
+  std::vector<char> verdict_ok(N, 0);
+  std::vector<unsigned> unmet(N, 0);
+  std::vector<BoundClaims> targets(N), verdicts(N);
 #pragma omp parallel for schedule(dynamic, 16)
-  for (long i = 0; i < static_cast<long>(N); ++i) {
-    const std::size_t k = static_cast<std::size_t>(i);
-    if (claim[k] == 0) {
-      // A cut: each slice's forms box lies in the domain, holds the box's (x, u)
-      // (a joint cut's: the whole box, and it is the only slice) and proves both
-      // parts; no two slices share volume of the box (some udot coordinate of
-      // positive width in the box along which their ranges share no interior).
-      // Any slice that fails voids them all.
-      CutSlices& cs = cuts[k];
-      bool ok = !cs.empty() && affine_supported(model);
-      for (std::size_t a = 0; ok && a < cs.size(); ++a) {
-        const FormsCut& c = cs[a];
-        const int hdim = static_cast<int>(c.h.size());
-        ok = nested(dom.lo, dom.hi, c.forms_lo, c.forms_hi, c.forms_lo, c.forms_hi);  // in the domain
-        if (hdim == dim) ok = ok && cs.size() == 1;
-        for (int q = 0; ok && q < hdim; ++q) ok = c.forms_lo[q] <= lo[k][q] && hi[k][q] <= c.forms_hi[q];
-        for (std::size_t b2 = 0; ok && b2 < a; ++b2) {
-          bool apart = false;
-          for (int q = model.n + model.m; q < dim && !apart; ++q)
-            apart = hi[k][q] > lo[k][q] && !(cs[b2].forms_lo[q] < c.forms_hi[q] && c.forms_lo[q] < cs[b2].forms_hi[q]);
-          ok = apart;
-        }
-        ok = ok && LongBoxForms(model, c.forms_lo, c.forms_hi, opts).confirms(c);
-      }
-      if (!ok) cs.clear();
+  for (long ii = 0; ii < static_cast<long>(N); ++ii) {
+    const std::size_t i = static_cast<std::size_t>(ii);
+    Leaf& l = leaves[i];
+    if (!in_region[i]) continue;
+    // A cut: each slice's forms box lies in the domain, holds the box's (x, u)
+    // (a joint cut's: the whole box, and it is the only slice) and proves both
+    // parts; no two slices share volume of the box. Any slice that fails voids them all.
+    if (l.claim == 0 && l.has_cut && !confirm_cut_slices(model, dom, l.lo, l.hi, l.cuts, opts)) l.cuts.clear();
+    const bool in_cset = l.claim == 1 || (l.claim == 0 && l.claimed_cs > 0);
+    BoundClaims t = whole;
+    t.r_upper = std::min(t.r_upper, l.r_upper);
+    t.r_lower = l.r_lower;
+    if (in_cset) {
+      t.r_upper = std::min(t.r_upper, cset.r_upper);
+      t.eig_min = std::max(t.eig_min, cset.eig_min);
+      t.eig_max = std::min(t.eig_max, cset.eig_max);
+      t.b_u = std::min(t.b_u, cset.b_u);
+      t.b_w = std::min(t.b_w, cset.b_w);
+    }
+    BoundClaims verdict;
+    if (l.claim == 1) verdict.r_upper = 0, t.r_upper = std::min(t.r_upper, 0.0);
+    if (l.claim == 2) {
+      verdict.r_lower = 0, verdict.r_lower_strict = true;
+      if (!(t.r_lower > 0)) t.r_lower = 0, t.r_lower_strict = true;
+    }
+    const bool nothing = unmet_claims(BoxBounds{-kInf, kInf, -kInf, kInf, kInf, kInf}, t) == 0 &&
+                         !t.r_lower_strict;
+    if (nothing) {
+      verdict_ok[i] = 1;
       continue;
     }
-    bounds[k] = bound_box(model, lo[k], hi[k], Bounder::kBest, opts);
-    // A certificate from a run with the folded bounder (--fold-fresh-symbols, or
-    // an older version) may hold a box only that bounder decides: try it too.
-    const bool confirmed = claim[k] == 1 ? bounds[k].r_upper <= 0 : bounds[k].r_lower > 0;
-    if (!confirmed && affine_supported(model))
-      bounds[k] = tightest(bounds[k], affine_box_bounds(model, lo[k], hi[k], opts));
-    // A box decided by the forms of a box that contains it (parent forms): those
-    // forms, restricted to it. Sound for any box inside the domain that holds it.
-    const bool again = claim[k] == 1 ? bounds[k].r_upper <= 0 : bounds[k].r_lower > 0;
-    if (!again && forms_lo[k].size() == dim && affine_supported(model)) {
-      if (nested(dom.lo, dom.hi, forms_lo[k], forms_hi[k], lo[k], hi[k]))
-        bounds[k] = tightest(bounds[k], LongBoxForms(model, forms_lo[k], forms_hi[k], opts)
-                                            .sub_box_bounds(lo[k], hi[k], BoxBounds{}));
-    }
+    const BoxBounds b = bound_again(model, dom, l.lo, l.hi, l.forms_lo, l.forms_hi, opts, t);
+    unmet[i] = unmet_claims(b, t);
+    verdict_ok[i] = unmet_claims(b, verdict) == 0 && !(verdict.r_lower_strict && !(b.r_lower > 0));
+    targets[i] = t, verdicts[i] = verdict;
   }
-  double dom_vol = 1;
-  for (int k = 0; k < dim; ++k) dom_vol *= dom.hi[k] - dom.lo[k];
+  // Second pass: the boxes whose own bounds did not prove their claims, halved
+  // (prove_claims), in index order; at most max(256, N / 16) of them, so that a
+  // certificate whose every claim is false costs a bounded effort (the others
+  // stay unproven: not confirmed). A deterministic set whatever the threads.
+  std::vector<std::size_t> again;
+  for (std::size_t i = 0; i < N; ++i)
+    if (unmet[i] && in_region[i]) again.push_back(i);
+  const std::size_t cap = std::max<std::size_t>(256, N / 16);
+  if (again.size() > cap) {
+    note(r, std::to_string(again.size() - cap) + " boxes whose own bounds do not prove their claims were not subdivided (too many)");
+    again.resize(cap);
+  }
+#pragma omp parallel for schedule(dynamic, 1)
+  for (long qq = 0; qq < static_cast<long>(again.size()); ++qq) {
+    const std::size_t i = again[static_cast<std::size_t>(qq)];
+    const Leaf& l = leaves[i];
+    if (!verdict_ok[i] && l.claim != 0)
+      verdict_ok[i] = prove_claims(model, dom, l.lo, l.hi, l.forms_lo, l.forms_hi, opts, verdicts[i], opt.split_depth) == 0;
+    if (verdict_ok[i] || l.claim == 0)
+      unmet[i] = prove_claims(model, dom, l.lo, l.hi, l.forms_lo, l.forms_hi, opts, targets[i], opt.split_depth);
+  }
+
+  // Verdicts and per-box claims.
+  std::vector<int> cls(N, 2);  // 0 confirmed certified, 1 confirmed violated, 2 the rest
+  std::vector<BoxRef> refs(N);
+  double region_volume = 0;
+  for (const Box& c : region.cells) {
+    double v = 1;
+    for (int k : axes) v *= c.hi[k] - c.lo[k];
+    region_volume += v;
+  }
+  double cut_cs = 0, cut_vs = 0, claimed_cut_cs = 0, claimed_cut_vs = 0;
+  bool settled_undecided = true;  // every undecided leaf is covered by its cut's parts
+  bool splittable_left = false;   // an undecided leaf could still be split
   for (std::size_t i = 0; i < N; ++i) {
-    double vol = 1;
-    for (int k = 0; k < dim; ++k) vol *= hi[i][k] - lo[i][k];
-    if (!inside[i]) {
+    const Leaf& l = leaves[i];
+    refs[i] = {&l.lo, &l.hi};
+    const bool placed = in_region[i] && !overlapped[i];
+    if (!in_region[i]) {
       ++r.outside_domain;
-      note(r, "box " + std::to_string(i) + " is not inside the domain");
+      note(r, "box " + std::to_string(i) + " is not inside the region");
     }
-    if (claim[i] == 0) {
+    if (placed && unmet[i] && verdict_ok[i])
+      claim_fails("box " + std::to_string(i) + ": not proven again: " + claim_names(unmet[i]) + " (its own r bounds [" +
+                  num(l.r_lower) + ", " + num(l.r_upper) +
+                  "], or a headline r_upper_bound, metric, b_u, b_w or certified-set bound it must respect)");
+    if (l.claim == 0) {
       ++r.undecided;
-      if (claimed_cert_share[i] > 0 || claimed_viol_share[i] > 0) {
+      double w = 0;
+      for (int k : axes) {
+        const double W = dom.hi[k] - dom.lo[k];
+        if ((l.hi[k] - l.lo[k]) / W > min_width) w = 1;
+      }
+      if (w > 0) splittable_left = true;
+      double cs = 0, vs = 0;
+      if (l.has_cut) {
         ++r.cuts_claimed;
-        double cs = 0, vs = 0;
-        if (!cuts[i].empty()) cut_shares(cuts[i], lo[i], hi[i], cs, vs);
-        // The shares recomputed here; the claimed ones may not exceed them.
-        const bool ok = inside[i] && !overlapped[i] && !cuts[i].empty() && claimed_cert_share[i] <= cs + 1e-12 &&
-                        claimed_viol_share[i] <= vs + 1e-12;
+        if (!l.cuts.empty()) cut_shares(l.cuts, l.lo, l.hi, cs, vs);
+        vs = std::min(vs, 1 - cs);
+        const bool ok = placed && !l.cuts.empty() && l.claimed_cs <= cs + 1e-12 && l.claimed_vs <= vs + 1e-12;
         if (ok) {
           ++r.cuts_confirmed;
-          r.certified_volume_fraction_of_domain += claimed_cert_share[i] * vol / dom_vol;
-          r.violated_volume_fraction_of_domain += claimed_viol_share[i] * vol / dom_vol;
-        } else if (inside[i] && !overlapped[i]) {
-          note(r, "box " + std::to_string(i) + ": its cut is not proven again");
+        } else {
+          cs = vs = 0;
+          if (placed) note(r, "box " + std::to_string(i) + ": its cut is not proven again");
         }
       }
+      double v = 1;
+      for (int k : axes) v *= l.hi[k] - l.lo[k];
+      if (placed) {
+        cut_cs += cs * v / region_volume, cut_vs += vs * v / region_volume;
+        claimed_cut_cs += l.claimed_cs * v / region_volume, claimed_cut_vs += l.claimed_vs * v / region_volume;
+      }
+      if (!(cs + vs >= 1)) settled_undecided = false;
       continue;
     }
-    const bool ok = inside[i] && !overlapped[i] &&
-                    (claim[i] == 1 ? bounds[i].r_upper <= 0 : bounds[i].r_lower > 0);
-    if (claim[i] == 1) {
+    const bool ok = placed && verdict_ok[i];
+    if (l.claim == 1) {
       ++r.certified_claimed;
-      if (ok) ++r.certified_confirmed, r.certified_volume_fraction_of_domain += vol / dom_vol;
-      else if (inside[i] && !overlapped[i]) note(r, "box " + std::to_string(i) + " is not certified again (r <= " + std::to_string(bounds[i].r_upper) + ")");
+      if (ok) ++r.certified_confirmed, cls[i] = 0;
+      else if (placed) note(r, "box " + std::to_string(i) + " is not certified again");
     } else {
       ++r.violated_claimed;
-      if (ok) ++r.violated_confirmed, r.violated_volume_fraction_of_domain += vol / dom_vol;
-      else if (inside[i] && !overlapped[i]) note(r, "box " + std::to_string(i) + " is not proven violated again (r >= " + std::to_string(bounds[i].r_lower) + ")");
+      if (ok) ++r.violated_confirmed, cls[i] = 1;
+      else if (placed) note(r, "box " + std::to_string(i) + " is not proven violated again");
     }
   }
+
+  // Coverage, exactly: the leaves (inside the region, no two overlapping) add up
+  // to the region's volume.
+  const VolumeTally tally = tally_volumes(cells, refs, cls, 3, axes);
+  r.covers_region = tally.total_vs_reference == 0 && r.outside_domain == 0 && r.overlapping_pairs == 0;
+  if (tally.total_vs_reference < 0)
+    note(r, "the boxes do not cover the region: their volumes add up to less than its volume (a gap)");
+  if (tally.total_vs_reference > 0) note(r, "the boxes' volumes add up to more than the region's");
+  r.certified_fraction_of_region = tally.fraction[0] + cut_cs;
+  r.violated_fraction_of_region = tally.fraction[1] + cut_vs;
+  r.certified_volume_fraction_of_domain = r.certified_fraction_of_region * region.volume_fraction_of_domain;
+  r.violated_volume_fraction_of_domain = r.violated_fraction_of_region * region.volume_fraction_of_domain;
+
+  // The headline fractions. Sums of N volumes in floating point are within
+  // about N units in the last place of the exact ones.
+  const double tol = 1e-12 + (static_cast<double>(N) + 64) * 4.5e-16;
+  const double cert = r.certified_fraction_of_region, viol = r.violated_fraction_of_region;
+  const double und = std::max(0.0, 1 - cert - viol);
+  const double c_cert = claimed(root, "certified_fraction", 0.0);
+  const double c_viol = claimed(root, "violated_fraction", 0.0);
+  const double c_und = claimed(root, "undecided_fraction", 1.0);
+  r.claimed_certified_fraction = c_cert;
+  const bool all_cert = r.covers_region && tally.empty[1] && tally.empty[2];
+  const bool all_viol = r.covers_region && tally.empty[0] && tally.empty[2];
+  const bool none_undecided = r.covers_region && settled_undecided && cut_cs + cut_vs >= 0 &&
+                              r.cuts_confirmed == r.cuts_claimed && [&] {
+                                for (std::size_t i = 0; i < N; ++i)
+                                  if (cls[i] == 2 && leaves[i].claim != 0) return false;
+                                return true;
+                              }();
+  if (!(c_cert <= cert + tol) || (c_cert >= 1 && !all_cert))
+    claim_fails("certified_fraction: claimed " + num(c_cert) + ", proven again " + num(cert));
+  if (!(c_viol <= viol + tol) || (c_viol >= 1 && !all_viol))
+    claim_fails("violated_fraction: claimed " + num(c_viol) + ", proven again " + num(viol));
+  if (!(c_und >= und - tol) || (c_und <= 0 && !none_undecided))
+    claim_fails("undecided_fraction: claimed " + num(c_und) + ", recomputed " + num(und));
+  if (!(std::fabs(c_cert + c_viol + c_und - 1) <= tol))
+    claim_fails("the claimed fractions add up to " + num(c_cert + c_viol + c_und) + ", not 1");
+  if (!(claimed(root, "cut_certified_fraction", 0.0) <= cut_cs + tol))
+    claim_fails("cut_certified_fraction: claimed " + num(claimed(root, "cut_certified_fraction", 0.0)) +
+                ", proven again " + num(cut_cs));
+  if (!(claimed(root, "cut_violated_fraction", 0.0) <= cut_vs + tol))
+    claim_fails("cut_violated_fraction: claimed " + num(claimed(root, "cut_violated_fraction", 0.0)) +
+                ", proven again " + num(cut_vs));
+  (void)claimed_cut_cs, (void)claimed_cut_vs;
+  if (const auto s = root.find("stop_reason")) {
+    const std::string why = s->string();
+    if (why == "complete" && splittable_left)
+      claim_fails("stop_reason: claimed complete, yet an undecided box is wider than min_width " + num(min_width) +
+                  " and would have been split");
+    else if (why != "complete" && why != "max_boxes" && why != "time_limit")
+      s->fail("expected complete, max_boxes or time_limit, found \"" + why + "\"", kFix);
+  }
+
+  // The counterexample: proven at the point (an interval evaluation there), or
+  // by a confirmed violated leaf that holds it.
+  if (const auto ce = root.find("counterexample")) {
+    Eigen::VectorXd z(dim);
+    z << ce->at("x").vector(model.n), ce->at("u").vector(model.m), ce->at("udot").vector(model.m);
+    const double c_r = ce->at("r_lower_bound").number();
+    bool ok = index.cell_holding(z, z) >= 0;
+    if (ok) {
+      const ResidualEnclosure e = enclose_residual(model, z, z, opts);
+      ok = e.r_lower > 0 && e.r_lower >= c_r;
+      BoundClaims t;
+      t.r_lower = std::max(c_r, 0.0);
+      t.r_lower_strict = !(c_r > 0);
+      for (std::size_t i = 0; i < N && !ok; ++i)
+        if (cls[i] == 1 && inside(leaves[i].lo, leaves[i].hi, z, z))
+          ok = prove_claims(model, dom, leaves[i].lo, leaves[i].hi, leaves[i].forms_lo, leaves[i].forms_hi, opts, t,
+                            opt.split_depth) == 0;
+    }
+    if (!ok)
+      claim_fails("counterexample: r >= " + num(c_r) + " > 0 is not proven at the point, or it lies outside the region");
+  } else if (!tally.empty[1]) {
+    claim_fails("counterexample: null, yet violated boxes are proven (every violated verdict comes with a proven point)");
+  }
+
   r.confirmed = r.certified_confirmed == r.certified_claimed && r.violated_confirmed == r.violated_claimed &&
-                r.cuts_confirmed == r.cuts_claimed &&
-                r.outside_domain == 0 && r.overlapping_pairs == 0;
+                r.cuts_confirmed == r.cuts_claimed && r.covers_region && r.claims_failed == 0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -291,6 +489,10 @@ nlohmann::json recheck_json(const RecheckResult& r) {
           {"cuts", {{"claimed", r.cuts_claimed}, {"confirmed", r.cuts_confirmed}}},
           {"outside_domain", r.outside_domain},
           {"overlapping_pairs", r.overlapping_pairs},
+          {"covers_region", r.covers_region},
+          {"claims_failed", r.claims_failed},
+          {"certified_fraction_of_region", r.certified_fraction_of_region},
+          {"violated_fraction_of_region", r.violated_fraction_of_region},
           {"certified_volume_fraction_of_domain", r.certified_volume_fraction_of_domain},
           {"violated_volume_fraction_of_domain", r.violated_volume_fraction_of_domain},
           {"claimed_certified_fraction_of_region", r.claimed_certified_fraction},
@@ -302,12 +504,14 @@ std::string recheck_summary(const RecheckResult& r) {
   std::ostringstream o;
   o.precision(6);
   o << r.file << ": " << (r.confirmed ? "confirmed" : "NOT confirmed") << "; " << r.boxes << " boxes, certified "
-    << r.certified_confirmed << "/" << r.certified_claimed << " confirmed (" << 100 * r.certified_volume_fraction_of_domain
-    << "% of the domain), violated " << r.violated_confirmed << "/" << r.violated_claimed << " confirmed ("
-    << 100 * r.violated_volume_fraction_of_domain << "% of the domain), " << r.undecided << " undecided";
+    << r.certified_confirmed << "/" << r.certified_claimed << " confirmed (" << 100 * r.certified_fraction_of_region
+    << "% of the region), violated " << r.violated_confirmed << "/" << r.violated_claimed << " confirmed ("
+    << 100 * r.violated_fraction_of_region << "% of the region), " << r.undecided << " undecided";
   if (r.cuts_claimed) o << " (cuts " << r.cuts_confirmed << "/" << r.cuts_claimed << " confirmed)";
-  if (r.outside_domain) o << ", " << r.outside_domain << " outside the domain";
+  if (r.outside_domain) o << ", " << r.outside_domain << " outside the region";
   if (r.overlapping_pairs) o << ", " << r.overlapping_pairs << " overlapping pairs";
+  if (!r.covers_region) o << ", the boxes do not cover the region exactly";
+  if (r.claims_failed) o << ", " << r.claims_failed << " claims not proven again";
   o << "\n";
   for (const std::string& p : r.problems) o << "  " << p << "\n";
   return o.str();

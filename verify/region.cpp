@@ -1,10 +1,15 @@
 #include "verify/region.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <unordered_set>
 #include <vector>
 
 #include "models/error.hpp"
+#include "models/sha256.hpp"
 #include "sampling/csv.hpp"
 
 namespace asnde {
@@ -47,24 +52,50 @@ Region tube_region(const Model& model, const PointTable& data, int K, int dilate
     if (marked.insert(index_of(c)).second) marked_list.push_back(c);
   }
   st.marked_cells = marked_list.size();
-  // Dilation: every cell within `dilate` steps per axis of a marked one.
-  std::unordered_set<std::uint64_t> cells;
-  std::vector<std::vector<long>> cell_list;
-  const long span = 2L * dilate + 1;
-  long offsets = 1;
-  for (int k = 0; k < d; ++k) offsets *= span;
-  for (const auto& c : marked_list)
-    for (long o = 0; o < offsets; ++o) {
-      std::vector<long> q(c);
-      long rest = o;
-      bool ok = true;
-      for (int k = 0; k < d; ++k) {
-        q[k] += rest % span - dilate;
-        rest /= span;
-        ok = ok && q[k] >= 0 && q[k] < K;
-      }
-      if (ok && cells.insert(index_of(q)).second) cell_list.push_back(q);
+  // Dilation: every cell within `dilate` steps per axis of a marked one (a box
+  // of side 2 dilate + 1 around it). The box dilation is the composition of the
+  // dilations along each axis, done on the dense grid (at most 4 million cells)
+  // with a running distance to the nearest marked cell along the line: d passes
+  // over the grid, whatever the dilation (never a (2 dilate + 1)^d loop per cell).
+  const long D = std::min<long>(dilate, K - 1);  // farther reaches nothing more
+  const std::size_t G = static_cast<std::size_t>(total);
+  std::vector<unsigned char> grid(G, 0), next(G, 0);
+  for (const auto& c : marked_list) grid[index_of(c)] = 1;
+  std::uint64_t stride = 1;
+  for (int k = 0; k < d; ++k) {
+    if (D > 0) {
+      const std::uint64_t line = stride * static_cast<std::uint64_t>(K);
+      for (std::uint64_t base = 0; base < G; base += line)
+        for (std::uint64_t off = 0; off < stride; ++off) {
+          const std::uint64_t first = base + off;
+          long last = -1 - D;  // forward: distance to the last marked cell at or before i
+          for (long i = 0; i < K; ++i) {
+            const std::uint64_t at = first + static_cast<std::uint64_t>(i) * stride;
+            if (grid[at]) last = i;
+            next[at] = i - last <= D;
+          }
+          last = K + D;  // backward
+          for (long i = K - 1; i >= 0; --i) {
+            const std::uint64_t at = first + static_cast<std::uint64_t>(i) * stride;
+            if (grid[at]) last = i;
+            next[at] = next[at] || last - i <= D;
+          }
+        }
+      grid.swap(next);
     }
+    stride *= static_cast<std::uint64_t>(K);
+  }
+  std::vector<std::vector<long>> cell_list;
+  for (std::uint64_t id = 0; id < G; ++id) {
+    if (!grid[id]) continue;
+    std::vector<long> q(d);
+    std::uint64_t rest = id;
+    for (int k = 0; k < d; ++k) {
+      q[k] = static_cast<long>(rest % static_cast<std::uint64_t>(K));
+      rest /= static_cast<std::uint64_t>(K);
+    }
+    cell_list.push_back(std::move(q));
+  }
   std::sort(cell_list.begin(), cell_list.end());  // a deterministic order
   Region reg;
   reg.kind = "tube";
@@ -92,11 +123,50 @@ Region tube_region_from_csv(const Model& model, const std::string& csv, int cell
   TubeStats st;
   Region region = tube_region(model, read_points_csv(csv, model.n, model.m), cells_per_axis, dilate, &st);
   region.data_file = csv;
+  {
+    std::ifstream in(csv, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    region.data_sha256 = sha256_hex(bytes.str());
+  }
   if (region.cells.empty())
     throw InputError(csv, "", "no observed point lies in the domain box (" + std::to_string(st.outside) + " outside)",
                      "check the CSV's columns and the checkpoint's domain");
   if (stats) *stats = st;
   return region;
+}
+
+RegionIndex::RegionIndex(const Region& region) : region_(region) {
+  const Eigen::Index d = region.domain.size();
+  grid_.assign(static_cast<std::size_t>(d), {});
+  for (std::size_t c = 0; c < region.cells.size(); ++c) {
+    const Box& b = region.cells[c];
+    if (b.size() != d) continue;
+    for (Eigen::Index k = 0; k < d; ++k) grid_[static_cast<std::size_t>(k)].push_back(b.lo[k]);
+    cell_of_.emplace(std::vector<double>(b.lo.data(), b.lo.data() + d), static_cast<long>(c));
+  }
+  for (auto& g : grid_) {
+    std::sort(g.begin(), g.end());
+    g.erase(std::unique(g.begin(), g.end()), g.end());
+  }
+}
+
+long RegionIndex::cell_holding(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) const {
+  const Eigen::Index d = region_.domain.size();
+  if (lo.size() != d || hi.size() != d) return -1;
+  std::vector<double> key(static_cast<std::size_t>(d));
+  for (Eigen::Index k = 0; k < d; ++k) {
+    const auto& g = grid_[static_cast<std::size_t>(k)];
+    auto it = std::upper_bound(g.begin(), g.end(), lo[k]);  // the first grid value > lo
+    if (it == g.begin()) return -1;
+    key[static_cast<std::size_t>(k)] = *(it - 1);
+  }
+  const auto found = cell_of_.find(key);
+  if (found == cell_of_.end()) return -1;
+  const Box& c = region_.cells[static_cast<std::size_t>(found->second)];
+  for (Eigen::Index k = 0; k < d; ++k)
+    if (!(c.lo[k] <= lo[k] && lo[k] <= hi[k] && hi[k] <= c.hi[k])) return -1;
+  return found->second;
 }
 
 }  // namespace asnde
