@@ -89,7 +89,8 @@ void add_audit_command(CLI::App& app) {
   sub->add_option("--dilate", a->dilate, "--region tube: dilation in cells (default 1)");
   sub->add_option("--samples", a->samples, "interior Sobol points (default: the preset's, 65536)")
       ->check(kNonNegative);
-  sub->add_option("--verify-time", a->verify_time, "the verifier's time limit in seconds (default: the preset's, 30)");
+  sub->add_option("--verify-time", a->verify_time, "the verifier's time limit in seconds (default: the preset's, 30)")
+      ->check(kNonNegative);
   sub->add_option("--verify-boxes", a->verify_boxes,
                   "the verifier's box budget (default: the preset's, 2000000); with --verify-time 0 the result does "
                   "not depend on the machine's speed")
@@ -102,7 +103,8 @@ void add_audit_command(CLI::App& app) {
                   "after the verifier's search, bound up to N more boxes halving the certified boxes that set the\n"
                   "worst proven m_lo, m_hi, b_u, b_w (tighter proven ISS constants; default 0)")
       ->check(kNonNegative);
-  sub->add_option("--search-time", a->search_time, "the search's time limit in seconds (default: the preset's, 30)");
+  sub->add_option("--search-time", a->search_time, "the search's time limit in seconds (default: the preset's, 30)")
+      ->check(kNonNegative);
   sub->add_flag("--no-time-limits", a->no_time_limits,
                 "every part stops on its box / iteration budget only, so the results depend on the seed alone,\n"
                 "not on the machine's speed or load (the run may then take longer than the preset's times)");
@@ -118,7 +120,7 @@ void add_audit_command(CLI::App& app) {
                   "values of the other coordinates on the slice, e.g. x3=0.1,udot1=0 (default: the box centre)");
   sub->add_option("--seed", a->seed, "seed of every random choice (default 0)");
   sub->add_option("--threads", a->threads, "threads / worker processes (default: all); results do not depend on it")
-      ->check(kNonNegative);
+      ->check(kThreads);
   sub->add_flag("--drop-dmdu-udot", a->drop, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot everywhere");
   sub->add_flag("--print-json", a->print_json, "also print audit.json on stdout");
   sub->callback([a] {

@@ -36,8 +36,9 @@ void add_eval_command(CLI::App& app) {
   sub->add_flag("--drop-dmdu-udot", args->drop,
                 "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->add_option("--threads", args->threads, "OpenMP threads (default: all); results do not depend on it")
-      ->check(kNonNegative);
+      ->check(kThreads);
   sub->callback([args] {
+    refuse_output_over_inputs(args->out, {args->checkpoint, args->points});
     const Model model = load_checkpoint(args->checkpoint);
     const PointTable table = read_points_csv(args->points, model.n, model.m);
     const EvalOptions options{args->drop};

@@ -39,7 +39,8 @@ void add_sample_command(CLI::App& app) {
   sobol->excludes(uniform);
   sub->add_option("--shell", c.shell_delta,
                   "also sample the exterior shell: points outside the box at normalized distance in (0, DELTA], "
-                  "DELTA a fraction of each side (e.g. 0.05)");
+                  "DELTA a fraction of each side (e.g. 0.05)")
+      ->check(kNonNegative);
   sub->add_option("--shell-points", c.shell_count, "shell points (default: as many as the interior)")
       ->check(kNonNegative);
   sub->add_option("--hull", c.hull_csv,
@@ -48,10 +49,10 @@ void add_sample_command(CLI::App& app) {
       ->check(kNonNegative);
   sub->add_option("--seed", c.seed, "seed of every random choice (default: 0)");
   sub->add_option("--threads", c.threads, "OpenMP threads (default: all); results do not depend on it")
-      ->check(kNonNegative);
+      ->check(kThreads);
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->add_flag("--print-json", a->print_json, "also print the audit JSON on stdout");
-  sub->callback([a, grid, uniform] {
+  sub->callback([a, grid, uniform, sobol] {
     SampleAuditConfig& cfg = a->config;
     if (grid->count()) {
       cfg.method = SampleAuditConfig::Method::kGrid;
@@ -59,11 +60,12 @@ void add_sample_command(CLI::App& app) {
     } else if (uniform->count()) {
       cfg.method = SampleAuditConfig::Method::kUniform;
       cfg.count = a->uniform;
-    } else if (a->sobol) {
+    } else if (sobol->count()) {
       cfg.count = a->sobol;
     }
     if ((cfg.method != SampleAuditConfig::Method::kGrid) && cfg.count == 0)
       throw InputError("--sobol/--uniform", "", "expected at least one point, found 0");
+    refuse_output_over_inputs(a->out, {a->checkpoint, cfg.hull_csv});
     const Model model = load_checkpoint(a->checkpoint);
     Progress progress;
     const SampleAudit audit =

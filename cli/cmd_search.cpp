@@ -56,7 +56,7 @@ void add_search_command(CLI::App& app) {
   sub->add_option("--random-starts", c.random_starts, "uniform random starts (default 4)")
       ->check(kNonNegative);
   sub->add_option("--start", a->starts, "a further start x1,..,xn,u1,..,um,udot1,..,udotm (repeatable)");
-  sub->add_option("--tol", c.tolerance, "Ipopt tolerance (default 1e-10)");
+  sub->add_option("--tol", c.tolerance, "Ipopt tolerance (default 1e-10)")->check(kPositive);
   sub->add_option("--max-iter", c.max_iterations, "Ipopt iterations per start (default 500)")
       ->check(kNonNegative);
   sub->add_option("--time-limit", c.time_limit, "wall-clock limit of the search in seconds (default: none)")
@@ -65,11 +65,13 @@ void add_search_command(CLI::App& app) {
       ->check(kNonNegative);
   sub->add_option("--seed", c.seed, "seed of the Sobol scramble and the random starts (default 0)");
   sub->add_option("--threads", c.threads, "worker processes (default: all cores); results do not depend on it")
-      ->check(kNonNegative);
+      ->check(kThreads);
   sub->add_option("--shell", c.shell_delta,
-                  "search the box grown by DELTA of each side (the exterior shell's outer box); default 0");
+                  "search the box grown by DELTA of each side (the exterior shell's outer box); default 0")
+      ->check(kNonNegative);
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
   sub->callback([a] {
+    refuse_output_over_inputs(a->out, {a->checkpoint});
     SearchConfig cfg = a->config;
     cfg.method = a->method == "direct" ? SearchConfig::Method::kDirect
                  : a->method == "mlsl" ? SearchConfig::Method::kMlsl

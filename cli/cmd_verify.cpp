@@ -75,7 +75,7 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("--min-width", c.min_width, "smallest relative box width that is still split (default 1e-6)")
       ->check(kNonNegative);
   sub->add_option("--threads", c.threads, "OpenMP threads (default: all); results do not depend on it")
-      ->check(kNonNegative);
+      ->check(kThreads);
   sub->add_option("--state-file", c.state_file, "write the frontier here (every --checkpoint-every s and at the end)");
   sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)")
       ->check(kNonNegative);
@@ -121,6 +121,8 @@ void add_verify_command(CLI::App& app) {
       for (const auto& [opt, name] : settings)
         if (sub->count(opt) > 0) a->config.explicit_settings.push_back(name);
     }
+    refuse_output_over_inputs(a->out, {a->checkpoint, a->data, a->resume, a->config.state_file});
+    refuse_output_over_inputs(a->config.state_file, {a->checkpoint, a->data});
     const Model model = load_checkpoint(a->checkpoint);
     a->config.bounder = *parse_bounder(a->bounder);
     a->config.order = *parse_queue_order(a->order);
@@ -175,6 +177,7 @@ void add_recheck_command(CLI::App& app) {
   sub->add_option("--data", a->options.data_file,
                   "a tube certificate: the data file its tube was built from (default: the path it names)");
   sub->callback([a] {
+    refuse_output_over_inputs(a->out, {a->checkpoint, a->cert, a->options.data_file});
     const Model model = load_checkpoint(a->checkpoint);
     const RecheckResult r = recheck_certificate(model, a->cert, a->options);
     if (!a->out.empty()) write_file_atomic(a->out, recheck_json(r).dump(1) + "\n");

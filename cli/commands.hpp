@@ -3,6 +3,7 @@
 // the library; each add_* registers its flags and its action on `app`.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <functional>
 #include <string>
 
@@ -13,10 +14,38 @@ namespace asnde::cli {
 inline const CLI::Validator kNonNegative(
     [](std::string& s) -> std::string {
       double v = 0;
-      if (CLI::detail::lexical_cast(s, v) && v >= 0) return {};
-      return "expected a number >= 0, found \"" + s + "\"";
+      if (CLI::detail::lexical_cast(s, v) && std::isfinite(v) && v >= 0) return {};
+      return "expected a finite number >= 0, found \"" + s + "\"";
     },
     ">= 0");
+
+/// A finite number (no nan, no inf: a threshold that compares false with everything).
+inline const CLI::Validator kFinite(
+    [](std::string& s) -> std::string {
+      double v = 0;
+      if (CLI::detail::lexical_cast(s, v) && std::isfinite(v)) return {};
+      return "expected a finite number, found \"" + s + "\"";
+    },
+    "finite");
+
+/// A finite number > 0.
+inline const CLI::Validator kPositive(
+    [](std::string& s) -> std::string {
+      double v = 0;
+      if (CLI::detail::lexical_cast(s, v) && std::isfinite(v) && v > 0) return {};
+      return "expected a finite number > 0, found \"" + s + "\"";
+    },
+    "> 0");
+
+/// A thread count: 0 (all cores) up to 1024 (more than any machine has cores
+/// starts more threads than the OpenMP runtime can make).
+inline const CLI::Validator kThreads(
+    [](std::string& s) -> std::string {
+      long v = 0;
+      if (CLI::detail::lexical_cast(s, v) && v >= 0 && v <= 1024) return {};
+      return "expected a thread count from 0 (all cores) to 1024, found \"" + s + "\"";
+    },
+    "0..1024");
 
 void add_eval_command(CLI::App& app);
 void add_sample_command(CLI::App& app);

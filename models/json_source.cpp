@@ -137,6 +137,16 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& file)
       problem += e.what();
     }
     throw InputError(file, where.str(), problem, fix);
+  } catch (const nlohmann::json::exception& e) {
+    // A number beyond a double's range (1e999: out_of_range 406) and the like:
+    // the SAX pass names the path at which the parser stopped.
+    PathTracker tracker;
+    nlohmann::json::sax_parse(text, &tracker);
+    const bool overflow = std::string(e.what()).find("number overflow") != std::string::npos;
+    throw InputError(file, tracker.path(),
+                     overflow ? "not valid JSON: a number is too large for a double"
+                              : std::string("not valid JSON: ") + e.what(),
+                     "every value must be a finite double");
   }
 }
 

@@ -35,6 +35,15 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                            {"domain", domain},
                            {"cells", reg.cells.size()},
                            {"volume_fraction_of_domain", reg.volume_fraction_of_domain}};
+  const bool whole = reg.cells.size() == 1 && (reg.cells[0].lo.array() == reg.domain.lo.array()).all() &&
+                     (reg.cells[0].hi.array() == reg.domain.hi.array()).all();
+  if (reg.kind == "box" && !whole) {
+    // A region of boxes inside the domain (the library's verify_region): stated
+    // explicitly, so that recheck knows what the fractions are of.
+    nlohmann::json bs = nlohmann::json::array();
+    for (const Box& b : reg.cells) bs.push_back({{"lo", vector_json(b.lo)}, {"hi", vector_json(b.hi)}});
+    region["box_cells"] = bs;
+  }
   if (reg.kind == "tube") {
     region["data"] = reg.data_file;
     region["data_sha256"] = reg.data_sha256;

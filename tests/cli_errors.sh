@@ -52,8 +52,40 @@ for args in "verify --max-boxes -5 --out $tmp/out" "verify --time-limit -1 --out
   set -- $args
   cmd=$1; shift
   "$bin" $cmd "$data/valid_small.json" "$@" 2> "$tmp/err"; s=$?
-  [[ $s -eq 2 ]] && grep -q 'expected a number >= 0' "$tmp/err" || { echo "FAIL $args: exit status $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+  [[ $s -eq 2 ]] && grep -q 'expected a finite number >= 0' "$tmp/err" || { echo "FAIL $args: exit status $s"; cat "$tmp/err"; fail=$((fail + 1)); }
   [[ -e "$tmp/out" || -e "$tmp/outdir" ]] && { echo "FAIL $args wrote output"; fail=$((fail + 1)); }
 done
+# Options that fell back or misread (issue 21): each is exit 2, nothing written.
+for args in "eval --points $data/../../examples/duffing-demo-data.csv --threads 100000 --out $tmp/out" \
+            "sample --threads 40000 --out $tmp/out" "verify --threads 100000 --out $tmp/out" \
+            "sample --sobol 0 --out $tmp/out" "sample --shell -1 --out $tmp/out" "sample --shell nan --out $tmp/out" \
+            "audit --verify-time -1 --out $tmp/outdir" "audit --search-time nan --out $tmp/outdir" \
+            "search --tol inf --out $tmp/out" "verify --time-limit inf --out $tmp/out"; do
+  set -- $args
+  cmd=$1; shift
+  "$bin" $cmd "$data/valid_small.json" "$@" > /dev/null 2> "$tmp/err"; s=$?
+  [[ $s -eq 2 ]] || { echo "FAIL $args: exit status $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+  [[ -e "$tmp/out" || -e "$tmp/outdir" ]] && { echo "FAIL $args wrote output"; fail=$((fail + 1)); rm -rf "$tmp/out" "$tmp/outdir"; }
+done
+"$bin" gate "$tmp/none.json" --max-r nan > /dev/null 2>&1; s=$?
+[[ $s -eq 2 ]] || { echo "FAIL gate --max-r nan: exit status $s"; fail=$((fail + 1)); }
+# A number beyond a double: exit 2 naming the file and the path.
+sed 's/"lambda": [0-9.e-]*/"lambda": 1e999/' "$data/valid_small.json" > "$tmp/big.json"
+"$bin" sample "$tmp/big.json" --sobol 16 --out "$tmp/out" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 ]] && grep -q 'big.json: .*lambda.*too large for a double' "$tmp/err" || { echo "FAIL 1e999: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+# An output path that names an input is refused; the input is left as it was.
+cp "$data/valid_small.json" "$tmp/ckpt.json"
+"$bin" verify "$tmp/ckpt.json" --max-boxes 10 --out "$tmp/ckpt.json" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 ]] && cmp -s "$tmp/ckpt.json" "$data/valid_small.json" || { echo "FAIL output over input: $s"; fail=$((fail + 1)); }
+# A symlink stays a symlink (the file it points to gets the output).
+: > "$tmp/target.json"
+ln -s "$tmp/target.json" "$tmp/link.json"
+"$bin" verify "$data/valid_small.json" --max-boxes 10 --time-limit 0 --out "$tmp/link.json" 2> /dev/null; s=$?
+[[ $s -eq 0 && -L "$tmp/link.json" && -s "$tmp/target.json" ]] || { echo "FAIL symlink output: $s"; fail=$((fail + 1)); }
+# A state file with anything after its JSON document is refused.
+"$bin" verify "$data/valid_small.json" --max-boxes 10 --time-limit 0 --state-file "$tmp/state.json" --out "$tmp/c.json" 2> /dev/null
+printf 'garbage' >> "$tmp/state.json"
+"$bin" verify "$data/valid_small.json" --resume "$tmp/state.json" --out "$tmp/c2.json" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 && ! -e "$tmp/c2.json" ]] || { echo "FAIL state with trailing garbage: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
 echo "$count malformed checkpoints checked"
 if [[ $fail -ne 0 ]]; then echo "$fail failures"; exit 1; fi

@@ -338,13 +338,27 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
             if (!forms_box.is_null()) b["forms_box"] = forms_box;
             // The forms were the default (second-order) bounder's; recheck takes
             // the order from the settings (absent: first order, as older runs).
-            const nlohmann::json doc = {{"format", "asnde-cert/1"},
-                                        {"checkpoint", {{"sha256", model.sha256}}},
-                                        {"settings", {{"second_order", second_order()}}},
-                                        {"boxes", nlohmann::json::array({b})}};
+            // The region is the box itself; a violated box names a point in it.
+            nlohmann::json domain = nlohmann::json::array();
+            for (Eigen::Index q = 0; q < dom.size(); ++q) domain.push_back({dom.lo[q], dom.hi[q]});
+            const Eigen::VectorXd mid = 0.5 * (slo + shi);
+            nlohmann::json doc = {
+                {"format", "asnde-cert/1"},
+                {"checkpoint", {{"sha256", model.sha256}}},
+                {"settings", {{"second_order", second_order()}}},
+                {"region", {{"kind", "box"}, {"domain", domain}, {"box_cells", {{{"lo", vec(slo)}, {"hi", vec(shi)}}}}}},
+                {"boxes", nlohmann::json::array({b})}};
+            if (!certified)
+              doc["counterexample"] = {{"x", vec(mid.head(model.n))},
+                                       {"u", vec(mid.segment(model.n, model.m))},
+                                       {"udot", vec(mid.tail(model.m))},
+                                       {"r_lower_bound", 1e-300}};
             const std::string path = ::testing::TempDir() + "forms_box_cert.json";
             std::ofstream(path) << doc.dump();
-            const RecheckResult r = recheck_certificate(model, path);
+            // Without halving: the forms box alone must decide it.
+            RecheckOptions no_split;
+            no_split.split_depth = 0;
+            const RecheckResult r = recheck_certificate(model, path, no_split);
             std::remove(path.c_str());
             return r.confirmed;
           };

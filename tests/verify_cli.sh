@@ -39,10 +39,15 @@ PY
 "$exe" recheck "$demo" "$work/tampered.json" > "$work/tampered.txt"
 check "recheck rejects a box claimed certified that is not (exit 1)" "[ $? -eq 1 ] && grep -q 'NOT confirmed' '$work/tampered.txt'"
 
-# Every headline claim edited (issue 21): recheck names it and exits 1.
-for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_certificate.py" "$work/cert.json" "$work/tampered"); do
+# Every headline claim edited (issue 21): recheck names it and exits 1. On a
+# small certificate (each recheck bounds every box; the sanitizers' build is slow).
+"$exe" verify "$demo" --boxes --max-boxes 512 --time-limit 0 --out "$work/small.json" 2>/dev/null
+"$exe" recheck "$demo" "$work/small.json" > "$work/t.txt"
+check "recheck confirms the small certificate (exit 0)" "[ $? -eq 0 ]"
+for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_certificate.py" "$work/small.json" "$work/tampered"); do
   "$exe" recheck "$demo" "$t" > "$work/t.txt" 2>&1
-  check "recheck rejects the tampered $(basename "$t" .json) (exit 1)" "[ $? -eq 1 ] && grep -q 'NOT confirmed' '$work/t.txt'"
+  rc=$?
+  check "recheck rejects the tampered $(basename "$t" .json) (exit 1)" "[ $rc -eq 1 ] && grep -q 'NOT confirmed' '$work/t.txt'"
 done
 # A violated verdict comes with a proven counterexample (here the cert's violated boxes).
 check "a certificate with violated boxes names a counterexample" \
@@ -70,7 +75,8 @@ check "the resumed certificate says so" "grep -q '\"resumed\": true' '$work/resu
 # A state file is not trusted (issue 21): each tampering is refused with exit 2, nothing written.
 for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_state.py" "$work/state.json" "$work/tampered-state"); do
   "$exe" verify "$demo" --resume "$t" --max-boxes $nb --time-limit 0 --out "$work/bad.json" > "$work/t.txt" 2>&1
-  check "resume refuses the tampered state $(basename "$t" .json) (exit 2, nothing written)" "[ $? -eq 2 ] && [ ! -e '$work/bad.json' ]"
+  rc=$?
+  check "resume refuses the tampered state $(basename "$t" .json) (exit 2, nothing written)" "[ $rc -eq 2 ] && [ ! -e '$work/bad.json' ]"
 done
 # A resume that asks for another setting that shapes the result is refused, naming it.
 "$exe" verify "$demo" --resume "$work/state.json" --no-cuts --out "$work/bad.json" > "$work/t.txt" 2>&1

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "models/error.hpp"
+#include "models/json_source.hpp"
 #include "verify/affine_bounds.hpp"
 #include "verify/exact_volume.hpp"
 #include "verify/leaf_proof.hpp"
@@ -338,23 +339,22 @@ void write_state(const State& s, const Model& model, const std::string& path) {
 }
 
 State read_state(const Model& model, const std::string& path, const VerifyConfig& cfg) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open the verifier's state file", "give the file --state-file wrote");
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const std::exception& e) {
-    throw InputError(path, "", std::string("not a verifier state file: ") + e.what(), "give the file --state-file wrote");
-  }
-  if (j.value("format", "") != "asnde-verify-state/1")
+  // The whole file must be one JSON document (no NUL bytes, nothing after it).
+  const nlohmann::json j = parse_json_file(path);
+  if (!j.is_object()) throw InputError(path, "", "not a verifier state file", "give the file --state-file wrote");
+  auto str = [&](const nlohmann::json& o, const char* key) {
+    return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : std::string();
+  };
+  if (str(j, "format") != "asnde-verify-state/1")
     throw InputError(path, "/format", "expected \"asnde-verify-state/1\"", "give the file --state-file wrote");
-  if (j.value("checkpoint_sha256", "") != model.sha256)
+  if (str(j, "checkpoint_sha256") != model.sha256)
     throw InputError(path, "/checkpoint_sha256", "the state was written for another checkpoint",
                      "resume with the checkpoint the run started with");
   const auto order = j.contains("settings") && j["settings"].is_object()
-                         ? parse_queue_order(j["settings"].value("order", ""))
+                         ? parse_queue_order(str(j["settings"], "order"))
                          : std::nullopt;
-  if (!order) throw InputError(path, "/settings/order", "expected volume or worst", "give the file --state-file wrote");
+  if (!order)
+    throw InputError(path, "/settings/order", "expected volume, decide or worst", "give the file --state-file wrote");
   State s(*order);
   try {
     VerifyConfig& c = s.res.config;
@@ -889,7 +889,28 @@ void validate_state(const Model& model, State& s, const std::string& path) {
   const int dim = model.point_dim();
   Region expect;
   if (reg.kind == "box") {
+    // The domain box, or (verify_region) boxes of the caller's inside it: each
+    // must lie in the domain and no two overlap.
     expect = box_region(model);
+    const bool domain_box = reg.cells.size() == 1 && reg.cells[0].size() == dim &&
+                            (reg.cells[0].lo.array() == expect.domain.lo.array()).all() &&
+                            (reg.cells[0].hi.array() == expect.domain.hi.array()).all();
+    if (!domain_box) {
+      std::vector<BoxRef> cr;
+      for (const Box& c : reg.cells) {
+        if (c.size() != dim || !c.lo.allFinite() || !c.hi.allFinite() || (c.lo.array() > c.hi.array()).any() ||
+            (c.lo.array() < expect.domain.lo.array()).any() || (c.hi.array() > expect.domain.hi.array()).any())
+          throw InputError(path, "/region/cells", "a cell that is not a box inside the domain", fix);
+        cr.push_back({&c.lo, &c.hi});
+      }
+      std::vector<int> ax;
+      for (int k = 0; k < dim; ++k)
+        if (expect.domain.hi[k] > expect.domain.lo[k]) ax.push_back(k);
+      std::size_t overlaps = 0;
+      overlapping_boxes(cr, ax, expect.domain.hi - expect.domain.lo, 0, &overlaps);
+      if (reg.cells.empty() || overlaps) throw InputError(path, "/region/cells", "cells that overlap, or none", fix);
+      expect.cells = reg.cells;
+    }
   } else if (reg.kind == "tube") {
     if (!std::ifstream(reg.data_file, std::ios::binary))
       throw InputError(reg.data_file, "", "cannot read the tube's data, from which resume rebuilds the region (" + path +
@@ -1019,6 +1040,8 @@ VerifyResult resume_verify(const Model& model, const std::string& state_file, co
 VerifyResult verify_region(const Model& model, const Box& box, const VerifyConfig& config) {
   Region r = box_region(model);
   r.cells = {box};
+  const double whole = box_volume(r.domain);
+  r.volume_fraction_of_domain = whole > 0 ? box_volume(box) / whole : 1.0;
   return verify(model, r, config);
 }
 

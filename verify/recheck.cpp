@@ -117,7 +117,32 @@ Leaf read_leaf(const JsonNode& b, const Model& model) {
 // The region the certificate names, rebuilt from the checkpoint (and a tube's data).
 Region rebuild_region(const Model& model, const JsonNode& reg, const std::string& file, const RecheckOptions& opt) {
   const std::string kind = reg.at("kind").string();
-  if (kind == "box") return box_region(model);
+  if (kind == "box") {
+    Region region = box_region(model);
+    if (const auto bc = reg.find("box_cells")) {
+      // Boxes of the caller's inside the domain, none overlapping another.
+      const int dim = model.point_dim();
+      region.cells.clear();
+      const std::size_t q = bc->expect_array(-1, "the region's boxes");
+      for (std::size_t i = 0; i < q; ++i) {
+        const JsonNode b = bc->at(i);
+        Box c{b.at("lo").vector(dim), b.at("hi").vector(dim)};
+        for (int k = 0; k < dim; ++k)
+          if (!(region.domain.lo[k] <= c.lo[k] && c.lo[k] <= c.hi[k] && c.hi[k] <= region.domain.hi[k]))
+            b.fail("a region box that is not a box inside the checkpoint's domain", kFix);
+        region.cells.push_back(std::move(c));
+      }
+      std::vector<BoxRef> cr;
+      for (const Box& c : region.cells) cr.push_back({&c.lo, &c.hi});
+      std::vector<int> axes;
+      for (int k = 0; k < dim; ++k)
+        if (region.domain.hi[k] > region.domain.lo[k]) axes.push_back(k);
+      std::size_t overlaps = 0;
+      overlapping_boxes(cr, axes, region.domain.hi - region.domain.lo, 0, &overlaps);
+      if (q == 0 || overlaps) bc->fail("the region's boxes overlap, or there are none", kFix);
+    }
+    return region;
+  }
   if (kind != "tube") reg.at("kind").fail("expected box or tube, found \"" + kind + "\"", kFix);
   const long K = reg.at("cells_per_axis").integer();
   const long D = reg.at("dilate").integer();
@@ -213,12 +238,12 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file, c
     if (v->integer() != static_cast<long>(region.cells.size()))
       claim_fails("region.cells: claimed " + std::to_string(v->integer()) + ", the region has " +
                   std::to_string(region.cells.size()));
-  if (const auto v = regj.find("volume_fraction_of_domain")) {
-    const VolumeTally t = tally_volumes({{&dom.lo, &dom.hi}}, cells, std::vector<int>(cells.size(), 0), 1, axes);
-    if (!(std::fabs(v->number() - t.fraction[0]) <= 1e-12))
+  const double region_fraction =
+      tally_volumes({{&dom.lo, &dom.hi}}, cells, std::vector<int>(cells.size(), 0), 1, axes).fraction[0];
+  if (const auto v = regj.find("volume_fraction_of_domain"))
+    if (!(std::fabs(v->number() - region_fraction) <= 1e-12))
       claim_fails("region.volume_fraction_of_domain: claimed " + num(v->number()) + ", the region's is " +
-                  num(t.fraction[0]));
-  }
+                  num(region_fraction));
 
   // The leaves.
   const JsonNode boxes = root.at("boxes");
@@ -404,8 +429,8 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file, c
   if (tally.total_vs_reference > 0) note(r, "the boxes' volumes add up to more than the region's");
   r.certified_fraction_of_region = tally.fraction[0] + cut_cs;
   r.violated_fraction_of_region = tally.fraction[1] + cut_vs;
-  r.certified_volume_fraction_of_domain = r.certified_fraction_of_region * region.volume_fraction_of_domain;
-  r.violated_volume_fraction_of_domain = r.violated_fraction_of_region * region.volume_fraction_of_domain;
+  r.certified_volume_fraction_of_domain = r.certified_fraction_of_region * region_fraction;
+  r.violated_volume_fraction_of_domain = r.violated_fraction_of_region * region_fraction;
 
   // The headline fractions. Sums of N volumes in floating point are within
   // about N units in the last place of the exact ones.
