@@ -65,6 +65,7 @@ kill -9 $pid 2>/dev/null
 wait $pid 2>/dev/null
 check "the killed run left its state file" "[ -s '$work/state.json' ]"
 check "the killed run wrote no certificate" "[ ! -e '$work/killed.json' ]"
+cp "$work/state.json" "$work/killed-state.json"  # the resumed run writes its own final state over it
 "$exe" verify "$demo" --resume "$work/state.json" --max-boxes $nb --time-limit 0 --out "$work/resumed.json" 2>/dev/null
 for key in certified_fraction violated_fraction undecided_fraction r_upper_bound boxes_bounded leaves; do
   a=$(field "$work/whole.json" $key); b=$(field "$work/resumed.json" $key)
@@ -73,15 +74,15 @@ done
 check "the resumed certificate says so" "grep -q '\"resumed\": true' '$work/resumed.json'"
 
 # A state file is not trusted (issue 21): each tampering is refused with exit 2, nothing written.
-for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_state.py" "$work/state.json" "$work/tampered-state"); do
+for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_state.py" "$work/killed-state.json" "$work/tampered-state"); do
   "$exe" verify "$demo" --resume "$t" --max-boxes $nb --time-limit 0 --out "$work/bad.json" > "$work/t.txt" 2>&1
   rc=$?
   check "resume refuses the tampered state $(basename "$t" .json) (exit 2, nothing written)" "[ $rc -eq 2 ] && [ ! -e '$work/bad.json' ]"
 done
 # A resume that asks for another setting that shapes the result is refused, naming it.
-"$exe" verify "$demo" --resume "$work/state.json" --no-cuts --out "$work/bad.json" > "$work/t.txt" 2>&1
+"$exe" verify "$demo" --resume "$work/killed-state.json" --no-cuts --out "$work/bad.json" > "$work/t.txt" 2>&1
 check "resume with --no-cuts on a run with cuts exits 2 naming the setting" "[ $? -eq 2 ] && grep -q '/settings/cuts' '$work/t.txt' && [ ! -e '$work/bad.json' ]"
-"$exe" verify "$demo" --resume "$work/state.json" --region tube --data "$ex/duffing-demo-data.csv" --out "$work/bad.json" > "$work/t.txt" 2>&1
+"$exe" verify "$demo" --resume "$work/killed-state.json" --region tube --data "$ex/duffing-demo-data.csv" --out "$work/bad.json" > "$work/t.txt" 2>&1
 check "resume with --region tube exits 2" "[ $? -eq 2 ] && [ ! -e '$work/bad.json' ]"
 
 # Bad input: exit 2, nothing written.
