@@ -242,3 +242,71 @@ TEST(AffineScalar, BilinearScalarEndMatchesTheIntervalReference) {
 
 }  // namespace
 }  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// A metric network output that is exactly zero (a diagonal L, or a pruned
+// output): its forms carry only rounding terms near 1e-301, whose products
+// made the polarization's 4 a b underflow to 0 and every bound NaN or inf
+// (issue 21, part 6). Now the bounds are finite, as tight as with 1e-12 in its
+// place, and hold at sampled points.
+TEST(AffineBounds, ZeroMetricOutputGivesFiniteBoundsThatHold) {
+  for (MetricKind kind : {MetricKind::kNetwork, MetricKind::kNetworkFull}) {
+    testing::RandomModelSpec spec;
+    spec.metric = kind;
+    Model model = testing::random_model(spec, 4242);
+    Layer& out = model.metric.net.layers.back();
+    out.weight.row(1).setZero();
+    out.bias[1] = 0;
+    Model tiny = model;
+    tiny.metric.net.layers.back().bias[1] = 1e-12;
+    const ResidualEvaluator eval(model);
+    const Box dom = model.domain.joint();
+    const Eigen::VectorXd c = dom.center(), h = 0.01 * dom.width();
+    const Eigen::VectorXd lo = c - h, hi = c + h;
+    for (bool order2 : {true, false}) {
+      set_second_order(order2);
+      const BoxBounds b = LongBoxForms(model, lo, hi).bounds();
+      const BoxBounds t = LongBoxForms(tiny, lo, hi).bounds();
+      ASSERT_TRUE(std::isfinite(b.r_upper) && std::isfinite(b.r_lower)) << metric_kind_name(kind);
+      ASSERT_TRUE(std::isfinite(b.metric_eig_min_lower) && std::isfinite(b.metric_eig_max_upper));
+      EXPECT_LE(b.r_upper - b.r_lower, 1.5 * (t.r_upper - t.r_lower) + 1e-9) << metric_kind_name(kind);
+      const BoxBounds f = affine_box_bounds(model, lo, hi);
+      ASSERT_TRUE(std::isfinite(f.r_upper)) << metric_kind_name(kind);
+      std::mt19937_64 rng(5);
+      std::uniform_real_distribution<double> w(0, 1);
+      for (int s = 0; s < 20; ++s) {
+        Eigen::VectorXd z(lo.size());
+        for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
+        const PointDetail d = eval.detail(z.data());
+        testing::expect_bounds_hold_at(d, eval.summarize(d), b, metric_kind_name(kind));
+        testing::expect_bounds_hold_at(d, eval.summarize(d), f, metric_kind_name(kind));
+      }
+    }
+    set_second_order(true);
+  }
+}
+
+// The bilinear part of two forms of magnitude 1e-301 (4 a b would underflow)
+// and of 1e-300 by 1e300 (a b would be fine, a or b alone extreme): finite, and
+// it contains the products of the forms' extreme points.
+TEST(AffineScalar, BilinearPartOfTinyAndHugeFactorsIsFinite) {
+  for (const auto& [sxv, syv] : {std::pair{1e-301, 1e-301}, std::pair{1e-300, 1e300}, std::pair{5e-324, 1.0}}) {
+    const double x[2] = {sxv, -0.5 * sxv}, y[2] = {syv, 0.25 * syv};
+    const double sx = 1.5 * sxv, sy = 1.25 * syv;
+    const affine_detail::Bilinear b = affine_detail::bilinear_part(x, y, 2, 0, 0, sx, sy, 0, 0, 2);
+    ASSERT_TRUE(std::isfinite(b.mid) && std::isfinite(b.rad)) << sxv << " " << syv;
+    // The product at the vertices eps = (+-1, +-1), in long double.
+    for (int e0 : {-1, 1})
+      for (int e1 : {-1, 1}) {
+        const long double p = (static_cast<long double>(x[0]) * e0 + static_cast<long double>(x[1]) * e1) *
+                              (static_cast<long double>(y[0]) * e0 + static_cast<long double>(y[1]) * e1);
+        EXPECT_LE(static_cast<long double>(b.mid) - b.rad, p) << sxv << " " << syv;
+        EXPECT_GE(static_cast<long double>(b.mid) + b.rad, p) << sxv << " " << syv;
+      }
+  }
+}
+
+}  // namespace
+}  // namespace asnde

@@ -222,16 +222,46 @@ inline Bilinear bilinear_from_sums(double plus, double minus, double a, double b
   return r;
 }
 
+/// Scales: the formula holds for any a, b > 0, so a = |y|_1 + ey and b = |x|_1 +
+/// ex are both multiplied by one power of two that brings a b near 1: 4 a b then
+/// neither underflows nor overflows (two factors of 1e-301, a zero network output
+/// carrying only rounding terms, made 4 a b zero and the bound NaN). Rounding
+/// below the normal range: a product or sum that lands among the subnormals is
+/// off by up to half the smallest subnormal, not by u of its value, so each of
+/// the n + 2 terms of T+- gets 4 smallest subnormals more (tiny_slack) where
+/// the relative slack does not already cover them; the scalar end rounds up by
+/// next_up, which holds there too. The power of two is exact in the normal range,
+/// so there the bounds are those of the unscaled a, b bit for bit.
+inline double tiny_slack(Eigen::Index n) {
+  return static_cast<double>(n + 2) * 4.0 * std::numeric_limits<double>::denorm_min();
+}
+
 inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, double tail_x, double tail_y,
                               double sx, double sy, double ex, double ey, std::size_t terms) {
-  const double a = sy + ey, b = sx + ex;
+  double a = sy + ey, b = sx + ex;
   if (!(a > 0) || !(b > 0)) return Bilinear{};  // one factor has no bilinear part: P = 0
+  if (std::isfinite(a) && std::isfinite(b)) {
+    int ea = 0, eb = 0;
+    std::frexp(a, &ea);
+    std::frexp(b, &eb);
+    const int k = -((ea + eb) / 2);
+    a = std::ldexp(a, k);
+    b = std::ldexp(b, k);
+    if (!(a > 0) || !(b > 0)) a = sy + ey, b = sx + ex;  // (cannot happen: a b near 1)
+  }
+  const double tiny = tiny_slack(n);
   double plus = a * tail_x + b * tail_y, minus = plus;
   if (n > 0) {
     double sp = 0, sm = 0;
     polar_abs_sums(x, y, n, a, b, sp, sm);
     plus += sp;
     minus += sm;
+  }
+  // Above 2^-900 the relative slack 4u (a sx + b sy) of bilinear_from_sums
+  // already exceeds (n + 2) 4 subnormals by far (results stay as they were).
+  if (!(a * sx + b * sy >= 0x1p-900)) {
+    plus = next_up(plus + tiny);
+    minus = next_up(minus + tiny);
   }
   const double k = static_cast<double>(terms) + 2;
   const double g = k * kU / (1 - k * kU);
