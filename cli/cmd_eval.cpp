@@ -1,5 +1,7 @@
 // asnde-audit eval CKPT --points P.csv --out V.csv [--json]
+#include <algorithm>
 #include <iostream>
+#include <new>
 #include <vector>
 
 #include "cli/commands.hpp"
@@ -46,17 +48,36 @@ void add_eval_command(CLI::App& app) {
     const auto count = static_cast<long>(table.z.rows());
     // Row-major copy so that point i is contiguous.
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> z = table.z;
-    std::vector<PointDetail> details(static_cast<std::size_t>(count));
-    std::vector<PointSummary> summaries(static_cast<std::size_t>(count));
+    // The CSV output is made in chunks of rows, so that only a chunk's details
+    // (about 2.4 KB a row) are held at once; the JSON document holds them all.
+    // An allocation that fails inside the parallel loop is carried out of it
+    // (an exception may not leave an OpenMP region) and reported as bad input.
+    const long chunk = args->json ? std::max<long>(count, 1) : 4096;
+    std::string csv = args->json ? std::string() : points_csv_header(model);
+    std::vector<PointDetail> details;
+    std::vector<PointSummary> summaries;
+    for (long first = 0; first < count; first += chunk) {
+      const long rows = std::min(chunk, count - first);
+      details.assign(static_cast<std::size_t>(rows), PointDetail{});
+      summaries.assign(static_cast<std::size_t>(rows), PointSummary{});
+      bool out_of_memory = false;
 #pragma omp parallel for schedule(dynamic, 64) num_threads(resolve_threads(args->threads))
-    for (long i = 0; i < count; ++i) {
-      details[static_cast<std::size_t>(i)] = eval.detail(z.row(i).data());
-      summaries[static_cast<std::size_t>(i)] = eval.summarize(details[static_cast<std::size_t>(i)]);
+      for (long i = 0; i < rows; ++i) {
+        try {
+          details[static_cast<std::size_t>(i)] = eval.detail(z.row(first + i).data());
+          summaries[static_cast<std::size_t>(i)] = eval.summarize(details[static_cast<std::size_t>(i)]);
+        } catch (const std::bad_alloc&) {
+#pragma omp atomic write
+          out_of_memory = true;
+        }
+      }
+      if (out_of_memory) throw std::bad_alloc();
+      if (!args->json) csv += points_csv_rows(details, summaries);
     }
     if (args->json)
       write_file_atomic(args->out, points_json(model, options, details, summaries).dump(1) + "\n");
     else
-      write_file_atomic(args->out, points_csv(model, details, summaries));
+      write_file_atomic(args->out, csv);
     std::cerr << "evaluated " << count << " points of " << model.name << " -> " << args->out << "\n";
   });
 }

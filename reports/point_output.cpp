@@ -29,11 +29,14 @@ nlohmann::json vector_json(const Eigen::VectorXd& v) {
   return a;
 }
 
-std::string points_csv(const Model& model, const std::vector<PointDetail>& details,
-                       const std::vector<PointSummary>& summaries) {
+std::string points_csv_header(const Model& model) {
   std::string out;
   for (const std::string& c : point_column_names(model.n, model.m)) out += c + ",";
-  out += "r,metric_eig_min,metric_eig_max,metric_cond,b_u,b_w,rate\n";
+  return out + "r,metric_eig_min,metric_eig_max,metric_cond,b_u,b_w,rate\n";
+}
+
+std::string points_csv_rows(const std::vector<PointDetail>& details, const std::vector<PointSummary>& summaries) {
+  std::string out;
   for (std::size_t i = 0; i < details.size(); ++i) {
     const PointDetail& d = details[i];
     const PointSummary& s = summaries[i];
@@ -44,6 +47,11 @@ std::string points_csv(const Model& model, const std::vector<PointDetail>& detai
     out += format_double(s.rate) + "\n";
   }
   return out;
+}
+
+std::string points_csv(const Model& model, const std::vector<PointDetail>& details,
+                       const std::vector<PointSummary>& summaries) {
+  return points_csv_header(model) + points_csv_rows(details, summaries);
 }
 
 nlohmann::json points_json(const Model& model, const EvalOptions& options, const std::vector<PointDetail>& details,

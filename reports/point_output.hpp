@@ -15,6 +15,10 @@ namespace asnde {
 std::string points_csv(const Model& model, const std::vector<PointDetail>& details,
                        const std::vector<PointSummary>& summaries);
 
+/// The CSV header line, and the rows alone (for output written in chunks).
+std::string points_csv_header(const Model& model);
+std::string points_csv_rows(const std::vector<PointDetail>& details, const std::vector<PointSummary>& summaries);
+
 /// The `asnde-eval/1` JSON document.
 nlohmann::json points_json(const Model& model, const EvalOptions& options, const std::vector<PointDetail>& details,
                            const std::vector<PointSummary>& summaries);

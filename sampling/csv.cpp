@@ -58,6 +58,14 @@ PointTable read_points_csv(const std::string& file, int n, int m) {
   }
   if (lineno == 0 || skip(line))
     throw InputError(file, "", "the file is empty; expected a header row naming x1..xn, u1..um[, udot1..udotm]");
+  {
+    // Lines ended by CR alone (classic Mac OS) read as one line.
+    const std::size_t cr = line.find('\r');
+    if (cr != std::string::npos && cr + 1 < line.size())
+      throw InputError(file, "line " + std::to_string(lineno),
+                       "the lines end in a carriage return alone (CR), so the file reads as one line",
+                       "convert the line endings to LF (or CRLF), e.g. with tr '\\r' '\\n'");
+  }
   const std::vector<std::string> header = split(line);
   std::map<std::string, std::size_t> where;
   for (std::size_t c = 0; c < header.size(); ++c) {
@@ -119,6 +127,8 @@ PointTable read_points_csv(const std::string& file, int n, int m) {
     }
     ++rows;
   }
+  if (rows == 0)
+    throw InputError(file, "", "the file has a header but no data rows", "add the observed points, one per line");
   PointTable t;
   t.has_udot = udot_found == m && m > 0;
   t.z = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(

@@ -87,5 +87,12 @@ ln -s "$tmp/target.json" "$tmp/link.json"
 printf 'garbage' >> "$tmp/state.json"
 "$bin" verify "$data/valid_small.json" --resume "$tmp/state.json" --out "$tmp/c2.json" 2> "$tmp/err"; s=$?
 [[ $s -eq 2 && ! -e "$tmp/c2.json" ]] || { echo "FAIL state with trailing garbage: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+# A CSV with CR-only line ends, or with a header and no rows: exit 2, not 0 points.
+printf 'x1,x2,u1\r0,0,0\r1,1,1\r' > "$tmp/cr.csv"
+"$bin" eval "$data/valid_small.json" --points "$tmp/cr.csv" --out "$tmp/out" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 && ! -e "$tmp/out" ]] && grep -q 'carriage return' "$tmp/err" || { echo "FAIL CR-only csv: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+printf 'x1,x2,u1\n' > "$tmp/header.csv"
+"$bin" eval "$data/valid_small.json" --points "$tmp/header.csv" --out "$tmp/out" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 && ! -e "$tmp/out" ]] && grep -q 'no data rows' "$tmp/err" || { echo "FAIL header-only csv: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
 echo "$count malformed checkpoints checked"
 if [[ $fail -ne 0 ]]; then echo "$fail failures"; exit 1; fi
