@@ -90,6 +90,7 @@ add_library(asnde
   verify/recheck.cpp
   verify/region.cpp
   verify/residual_bounds.cpp
+  verify/rounding.cpp
   verify/worst_case.cpp
   reports/audit_document.cpp
   reports/audit_json.cpp

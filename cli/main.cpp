@@ -8,6 +8,7 @@
 #include "cli/commands.hpp"
 #include "models/allocator.hpp"
 #include "models/error.hpp"
+#include "verify/rounding.hpp"
 
 namespace asnde::cli {
 
@@ -31,6 +32,13 @@ void Progress::finish() {
 
 int main(int argc, char** argv) {
   asnde::tune_allocator();
+  // The rounding argument's premises (verify/rounding.hpp): every proof rests on them.
+  if (const std::string broken = asnde::rounding::check_premises(); !broken.empty()) {
+    std::cerr << "internal error: this process's floating point breaks the bounds' rounding argument: " << broken
+              << "\n  fix: run without flush-to-zero / denormals-are-zero or a changed rounding mode (e.g. a library "
+                 "loaded with -ffast-math), on a system whose libm is accurate\n";
+    return asnde::kExitInternal;
+  }
   CLI::App app{"asnde-audit " ASNDE_VERSION
                ": audit and certify the contraction of learned models x' = f(x, u) with a metric M(x, u).\n"
                "Exit status: 0 done, 1 a check failed, 2 bad input, 3 internal error."};

@@ -7,6 +7,7 @@ add_executable(asnde_tests
   test_batched.cpp
   test_checkpoint.cpp
   test_exact_volume.cpp
+  test_exact_rounding.cpp
   test_interval.cpp
   test_network_bounds.cpp
   test_residual.cpp
@@ -19,7 +20,9 @@ add_executable(asnde_tests
 target_include_directories(asnde_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                ASNDE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
-target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main)
+# gmpxx: exact rationals for the zero-tolerance tests of the rounding terms.
+pkg_check_modules(GMPXX REQUIRED IMPORTED_TARGET gmpxx)
+target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main PkgConfig::GMPXX)
 gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60)
 
 # The program, as a user runs it.

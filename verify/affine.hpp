@@ -43,10 +43,9 @@ namespace asnde {
 constexpr int kAffineSymbols = 16;
 
 namespace affine_detail {
-constexpr double kU = 0x1p-53;
-/// An upper bound of the exact value of a nonnegative bound computed in
-/// round-to-nearest (see the header comment).
-inline double up(double x) { return x * (1.0 + 0x1p-40) + 0x1p-1000; }
+// The rounding module's terms (verify/rounding.hpp).
+using rounding::kU;
+using rounding::up;
 
 /// The magnitude sums below run over 32 interleaved partial sums: four blocks of
 /// eight lanes, each lane's sum in its own register (a single chain of vector
@@ -264,7 +263,7 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
     minus = next_up(minus + tiny);
   }
   const double k = static_cast<double>(terms) + 2;
-  const double g = k * kU / (1 - k * kU);
+  const double g = rounding::gamma(k);
   return bilinear_from_sums(plus, minus, a, b, sx, sy, ex, ey, g);
 }
 /// Second-order terms as monomial symbols of the first d input symbols:
@@ -408,7 +407,7 @@ inline Affine sqr(const Affine& x) {
   double sx = 0;
   for (int i = 0; i < kAffineSymbols; ++i) sx += std::fabs(x.a[i]);
   // sum |a_i| of kAffineSymbols terms: the exact value is below sx / (1 - gamma_17).
-  const double SAu = (Interval(sx) / Interval(1.0 - 17.0 * kU / (1.0 - 17.0 * kU))).hi();
+  const double SAu = (Interval(sx) / Interval(1.0 - rounding::gamma(17.0))).hi();
   const double h = 0.5 * (SAu * SAu), cc = x.c * x.c;
   r.c = cc + h;
   double acc = cc + h + std::fabs(r.c);

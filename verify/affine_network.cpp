@@ -42,7 +42,7 @@ using affine_detail::up;
 std::atomic<FreshSymbols> g_fresh{FreshSymbols::kAll};
 std::atomic<bool> g_second_order{true};
 
-double gamma(double k) { return k * kU / (1 - k * kU); }
+using rounding::gamma;
 
 // A group of forms in a reusable buffer: coefficients (rows: centre, then
 // symbols; one column per form; the top-left D x k corner is in use) and

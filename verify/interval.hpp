@@ -19,28 +19,14 @@
 #include <limits>
 #include <string>
 
+#include "verify/rounding.hpp"
+
 namespace asnde {
 
-/// The next double above x: std::nextafter(x, +inf), inline (the library call
-/// was an eighth of the verifier's time). NaN and +inf stay; -inf goes to -max;
-/// +-0 to the smallest subnormal. IEEE 754 doubles are ordered like their bit
-/// patterns read as sign-magnitude integers, so one step of the magnitude away
-/// from (x > 0) or towards (x < 0) zero is the neighbour.
-inline double next_up(double x) {
-  if (!(x < std::numeric_limits<double>::infinity())) return x;
-  if (x == 0) return std::numeric_limits<double>::denorm_min();
-  std::uint64_t b;
-  std::memcpy(&b, &x, sizeof b);
-  b = x > 0 ? b + 1 : b - 1;
-  std::memcpy(&x, &b, sizeof b);
-  return x;
-}
-/// The next double below x: std::nextafter(x, -inf).
-inline double next_down(double x) { return -next_up(-x); }
 
 class Interval {
  public:
-  static constexpr int kLibmUlps = 4;
+  static constexpr int kLibmUlps = rounding::kLibmUlps;
 
   Interval() = default;
   Interval(double v) : lo_(v), hi_(v) {}  // NOLINT: a point, exactly

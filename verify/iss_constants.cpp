@@ -1,5 +1,7 @@
 #include "verify/iss_constants.hpp"
 
+#include "verify/rounding.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -7,8 +9,8 @@ namespace asnde {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
-double up(double v) { return std::nextafter(v, kInf); }
-double down(double v) { return std::nextafter(v, -kInf); }
+double up(double v) { return next_up(v); }
+double down(double v) { return next_down(v); }
 }  // namespace
 
 IssConstants iss_constants_estimate(double lambda, double m_lo, double m_hi, double b_u, double b_w) {

@@ -6,11 +6,11 @@
 namespace asnde {
 namespace {
 
-constexpr double kU = 0x1.0p-53;
-constexpr double kEta = 0x1.0p-1074;
+using rounding::kU;
+constexpr double kEta = 0x1.0p-1074;  // the smallest subnormal: absolute error below the normal range
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double gamma(double k) { return k * kU / (1 - k * kU); }
+using rounding::gamma;
 
 double up(double v) { return next_up(v); }
 
