@@ -144,8 +144,9 @@ int run_bench(int argc, char** argv) {
                       {"affine/carried", Bounder::kAffine, FreshSymbols::kAll, true}};
   for (const Row& row : rows) {
     const Bounder bd = row.b;
-    set_fresh_symbols(row.f);
-    set_carry_fresh_symbols(row.carry);
+    EvalOptions opts;
+    opts.bounder.fresh_symbols = row.f;
+    opts.bounder.carry_fresh_symbols = row.carry;
     std::printf("  %-20s", row.name);
     double total_boxes = 0, total_time = 0;
     for (double h : {3e-2, 3e-3, 3e-4}) {
@@ -167,7 +168,7 @@ int run_bench(int argc, char** argv) {
           smax = std::max(smax, eval.summarize(eval.detail(z.data())).r);
         }
         const double t0 = now();
-        const BoxBounds bb = bound_box(model, lo, hi, bd, {});
+        const BoxBounds bb = bound_box(model, lo, hi, bd, opts);
         total_time += now() - t0;
         total_boxes += 1;
         over.push_back(bb.r_upper - smax);
@@ -176,8 +177,6 @@ int run_bench(int argc, char** argv) {
     }
     std::printf(" %12.0f\n", total_boxes / total_time);
   }
-  set_fresh_symbols(FreshSymbols::kAll);
-  set_carry_fresh_symbols(true);
   for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
   if (!data.empty()) {
     TubeStats st;

@@ -43,7 +43,7 @@ void add_eval_command(CLI::App& app) {
     refuse_output_over_inputs(args->out, {args->checkpoint, args->points});
     const Model model = load_checkpoint(args->checkpoint);
     const PointTable table = read_points_csv(args->points, model.n, model.m);
-    const EvalOptions options{args->drop};
+    const EvalOptions options{args->drop, {}};
     const ResidualEvaluator eval(model, options);
     const auto count = static_cast<long>(table.z.rows());
     // Row-major copy so that point i is contiguous.

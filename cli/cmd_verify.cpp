@@ -126,11 +126,13 @@ void add_verify_command(CLI::App& app) {
     const Model model = load_checkpoint(a->checkpoint);
     a->config.bounder = *parse_bounder(a->bounder);
     a->config.order = *parse_queue_order(a->order);
-    set_fresh_symbols(a->fresh == "all" ? FreshSymbols::kAll : a->fresh == "values" ? FreshSymbols::kValues
-                                                                                     : FreshSymbols::kNone);
-    set_fresh_symbol_budget(a->fresh_budget);
-    set_carry_fresh_symbols(!a->fold);
-    set_second_order(!a->first_order);
+    BounderOptions& b = a->config.affine;
+    b.fresh_symbols = a->fresh == "all" ? FreshSymbols::kAll : a->fresh == "values" ? FreshSymbols::kValues
+                                                                                     : FreshSymbols::kNone;
+    b.fresh_symbol_budget = a->fresh_budget;
+    b.carry_fresh_symbols = !a->fold;
+    b.second_order = !a->first_order;
+    if (const std::string bad = b.invalid(); !bad.empty()) throw InputError("--fresh-budget", "", bad);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     if (tty)

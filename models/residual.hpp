@@ -13,15 +13,57 @@
 // showing what a regularizer that omits the input-derivative term gets wrong.
 #include <Eigen/Dense>
 
+#include <string>
 #include <vector>
 
 #include "models/checkpoint.hpp"
 
 namespace asnde {
 
+/// Which nonlinear errors inside a network get a fresh symbol of their own in
+/// the affine bounder (verify/affine_network.cpp): none (all go to the
+/// remainder), the activations' (values), or also the products of slopes and
+/// tangents (all, the default).
+enum class FreshSymbols { kNone, kValues, kAll };
+
+/// The affine bounder's settings (verify/affine_bounds.hpp). Data, not globals:
+/// they travel in EvalOptions into every bound, and from VerifyConfig into the
+/// state file and the certificate. Point evaluations ignore them.
+struct BounderOptions {
+  FreshSymbols fresh_symbols = FreshSymbols::kAll;
+  /// How many fresh symbols a network's forms keep after each layer (the rest
+  /// are folded into the remainders: zonotope order reduction). Default 2048
+  /// (more than a paper-size network makes: 4 x 64 tanh layers with 3 tangents, 1028).
+  int fresh_symbol_budget = 2048;
+  /// Carry the networks' fresh symbols through the rest of the residual as long
+  /// forms (verify/long_affine.hpp) instead of folding them into remainders at
+  /// the networks' outputs. Default: true.
+  bool carry_fresh_symbols = true;
+  /// Keep the second-order terms of the box's (x, u) symbols as monomial
+  /// symbols (affine_network.cpp). Default: true.
+  bool second_order = true;
+  /// Empty when the settings are valid; otherwise what is wrong (in the manner
+  /// of Ceres' Solver::Options::IsValid).
+  std::string invalid() const {
+    if (fresh_symbol_budget < 1 || fresh_symbol_budget > (1 << 20))
+      return "fresh_symbol_budget must be from 1 to 1048576, found " + std::to_string(fresh_symbol_budget);
+    if (fresh_symbols != FreshSymbols::kNone && fresh_symbols != FreshSymbols::kValues &&
+        fresh_symbols != FreshSymbols::kAll)
+      return "fresh_symbols must be none, values or all";
+    return {};
+  }
+  bool operator==(const BounderOptions& o) const {
+    return fresh_symbols == o.fresh_symbols && fresh_symbol_budget == o.fresh_symbol_budget &&
+           carry_fresh_symbols == o.carry_fresh_symbols && second_order == o.second_order;
+  }
+};
+const char* fresh_symbols_name(FreshSymbols f);
+
 struct EvalOptions {
   /// Drop sum_j dM/du_j udot_j from Mdot (ablation iv). Default: false.
   bool drop_dMdu_udot = false;
+  /// The affine bounder's settings.
+  BounderOptions bounder;
 };
 
 /// The matrices of the residual at one point, for any scalar type.

@@ -66,12 +66,10 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                      {"threads", res.threads},
                      {"drop_dMdu_udot", c.drop_dMdu_udot},
                      {"resumed", res.resumed},
-                     {"fresh_symbols", fresh_symbols() == FreshSymbols::kAll      ? "all"
-                                       : fresh_symbols() == FreshSymbols::kValues ? "values"
-                                                                                  : "none"},
-                     {"fresh_symbol_budget", fresh_symbol_budget()},
-                     {"carry_fresh_symbols", carry_fresh_symbols()},
-                     {"second_order", second_order()}};
+                     {"fresh_symbols", fresh_symbols_name(c.affine.fresh_symbols)},
+                     {"fresh_symbol_budget", c.affine.fresh_symbol_budget},
+                     {"carry_fresh_symbols", c.affine.carry_fresh_symbols},
+                     {"second_order", c.affine.second_order}};
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;

@@ -24,7 +24,7 @@ const char* SampleAuditConfig::method_name(Method m) {
 SampleAudit run_sample_audit(const Model& model, const SampleAuditConfig& config,
                              const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
   const auto start = std::chrono::steady_clock::now();
-  const ResidualEvaluator eval(model, EvalOptions{config.drop_dMdu_udot});
+  const ResidualEvaluator eval(model, EvalOptions{config.drop_dMdu_udot, {}});
   const Box box = model.domain.joint();
   SampleAudit audit;
   audit.config = config;

@@ -33,20 +33,15 @@ void expect_contains(const Affine& form, const std::vector<double>& eps, double 
   EXPECT_LE(std::fabs(value - lin), form.e + tol) << what << ": value " << value << " form " << lin << " +- " << form.e;
 }
 
-class AffineBounds : public ::testing::TestWithParam<int> {
- protected:
-  void TearDown() override {
-    set_fresh_symbols(FreshSymbols::kAll);
-    set_fresh_symbol_budget(2048);
-  }
-};
+class AffineBounds : public ::testing::TestWithParam<int> {};
 
 TEST_P(AffineBounds, FormsContainSampledResiduals) {
   // Every fresh-symbol mode, and an order reduction that folds most of them.
   const FreshSymbols modes[] = {FreshSymbols::kNone, FreshSymbols::kValues, FreshSymbols::kAll, FreshSymbols::kAll};
   const int mode_index = GetParam() % 4;
-  set_fresh_symbols(modes[mode_index]);
-  set_fresh_symbol_budget(mode_index == 3 ? 5 : 2048);
+  EvalOptions opts;
+  opts.bounder.fresh_symbols = modes[mode_index];
+  opts.bounder.fresh_symbol_budget = mode_index == 3 ? 5 : 2048;
   const auto spec = testing::all_specs()[static_cast<std::size_t>(GetParam())];
   const Model model = testing::random_model(spec, 9100 + GetParam());
   const ResidualEvaluator eval(model);
@@ -58,8 +53,8 @@ TEST_P(AffineBounds, FormsContainSampledResiduals) {
     for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
     lo = c - frac * dom.width();
     hi = c + frac * dom.width();
-    const ResidualParts<Affine> p = affine_residual(model, lo, hi);
-    const BoxBounds b = affine_box_bounds(model, lo, hi);
+    const ResidualParts<Affine> p = affine_residual(model, lo, hi, opts);
+    const BoxBounds b = affine_box_bounds(model, lo, hi, opts);
     ASSERT_LE(b.r_lower, b.r_upper);
     for (int s = 0; s < 30; ++s) {
       Eigen::VectorXd z(c.size());
@@ -266,13 +261,14 @@ TEST(AffineBounds, ZeroMetricOutputGivesFiniteBoundsThatHold) {
     const Eigen::VectorXd c = dom.center(), h = 0.01 * dom.width();
     const Eigen::VectorXd lo = c - h, hi = c + h;
     for (bool order2 : {true, false}) {
-      set_second_order(order2);
-      const BoxBounds b = LongBoxForms(model, lo, hi).bounds();
-      const BoxBounds t = LongBoxForms(tiny, lo, hi).bounds();
+      EvalOptions opts;
+      opts.bounder.second_order = order2;
+      const BoxBounds b = LongBoxForms(model, lo, hi, opts).bounds();
+      const BoxBounds t = LongBoxForms(tiny, lo, hi, opts).bounds();
       ASSERT_TRUE(std::isfinite(b.r_upper) && std::isfinite(b.r_lower)) << metric_kind_name(kind);
       ASSERT_TRUE(std::isfinite(b.metric_eig_min_lower) && std::isfinite(b.metric_eig_max_upper));
       EXPECT_LE(b.r_upper - b.r_lower, 1.5 * (t.r_upper - t.r_lower) + 1e-9) << metric_kind_name(kind);
-      const BoxBounds f = affine_box_bounds(model, lo, hi);
+      const BoxBounds f = affine_box_bounds(model, lo, hi, opts);
       ASSERT_TRUE(std::isfinite(f.r_upper)) << metric_kind_name(kind);
       std::mt19937_64 rng(5);
       std::uniform_real_distribution<double> w(0, 1);
@@ -284,7 +280,6 @@ TEST(AffineBounds, ZeroMetricOutputGivesFiniteBoundsThatHold) {
         testing::expect_bounds_hold_at(d, eval.summarize(d), f, metric_kind_name(kind));
       }
     }
-    set_second_order(true);
   }
 }
 

@@ -26,8 +26,8 @@ TEST_P(Batched, MatchesScalarPath) {
   for (std::uint64_t seed : {11u, 12u}) {
     const Model model = testing::random_model(spec, 77 * GetParam() + seed);
     for (bool drop : {false, true}) {
-      const ResidualEvaluator scalar(model, EvalOptions{drop});
-      const BatchedResidual batched(model, EvalOptions{drop});
+      const ResidualEvaluator scalar(model, EvalOptions{drop, {}});
+      const BatchedResidual batched(model, EvalOptions{drop, {}});
       const int d = model.point_dim();
       const int count = 300;  // spans three blocks, the last one partial
       std::mt19937_64 rng(seed);

@@ -195,19 +195,14 @@ TEST(LongBounds, ChainTangentsHoldTheDerivativeAtDensePoints) {
   }
 }
 
-class LongBounds : public ::testing::TestWithParam<int> {
- protected:
-  void TearDown() override {
-    set_fresh_symbols(FreshSymbols::kAll);
-    set_fresh_symbol_budget(2048);
-  }
-};
+class LongBounds : public ::testing::TestWithParam<int> {};
 
 TEST_P(LongBounds, FormsAndTheirCombinationsContainSampledResiduals) {
   const FreshSymbols modes[] = {FreshSymbols::kNone, FreshSymbols::kValues, FreshSymbols::kAll, FreshSymbols::kAll};
   const int mode_index = GetParam() % 4;
-  set_fresh_symbols(modes[mode_index]);
-  set_fresh_symbol_budget(mode_index == 3 ? 5 : 2048);
+  EvalOptions opts;
+  opts.bounder.fresh_symbols = modes[mode_index];
+  opts.bounder.fresh_symbol_budget = mode_index == 3 ? 5 : 2048;
   const auto spec = testing::all_specs()[static_cast<std::size_t>(GetParam())];
   const Model model = testing::random_model(spec, 9300 + GetParam());
   const ResidualEvaluator eval(model);
@@ -219,12 +214,12 @@ TEST_P(LongBounds, FormsAndTheirCombinationsContainSampledResiduals) {
     Eigen::VectorXd c(dom.size());
     for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
     const Eigen::VectorXd lo = c - frac * dom.width(), hi = c + frac * dom.width();
-    const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi);
+    const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi, opts);
     const BoxBounds b = long_affine_box_bounds_from(model, p);
     ASSERT_LE(b.r_lower, b.r_upper);
     // udot at the vertices (the branch and bound's bounder), with the splitter's score.
     Eigen::VectorXd score;
-    const BoxBounds bv = long_affine_box_bounds(model, lo, hi, {}, &score);
+    const BoxBounds bv = long_affine_box_bounds(model, lo, hi, opts, &score);
     ASSERT_LE(bv.r_lower, bv.r_upper);
     ASSERT_EQ(score.size(), lo.size());
     // Random combinations: fixed per box, applied to the forms and to each point's values.

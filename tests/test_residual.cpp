@@ -167,7 +167,7 @@ INSTANTIATE_TEST_SUITE_P(EveryKind, Derivatives,
 TEST(Ablation, DroppingTheInputTermRemovesExactlyDMduUdot) {
   testing::RandomModelSpec spec;
   const Model model = testing::random_model(spec, 7);
-  const ResidualEvaluator full(model), ablated(model, EvalOptions{true});
+  const ResidualEvaluator full(model), ablated(model, EvalOptions{true, {}});
   Eigen::VectorXd x = vec({0.3, -0.4}), u = Eigen::VectorXd::Constant(1, 0.5),
                   ud = Eigen::VectorXd::Constant(1, 1.7);
   const PointDetail a = full.detail(x, u, ud), b = ablated.detail(x, u, ud);

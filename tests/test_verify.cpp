@@ -345,7 +345,7 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
             nlohmann::json doc = {
                 {"format", "asnde-cert/1"},
                 {"checkpoint", {{"sha256", model.sha256}}},
-                {"settings", {{"second_order", second_order()}}},
+                {"settings", {{"second_order", BounderOptions{}.second_order}}},
                 {"region", {{"kind", "box"}, {"domain", domain}, {"box_cells", {{{"lo", vec(slo)}, {"hi", vec(shi)}}}}}},
                 {"boxes", nlohmann::json::array({b})}};
             if (!certified)

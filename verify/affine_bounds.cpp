@@ -27,13 +27,6 @@ template void assemble_residual<Affine>(const Model&, const EvalOptions&, const 
 template void assemble_residual<LongAffine>(const Model&, const EvalOptions&, const Vec<LongAffine>&,
                                             const Vec<LongAffine>&, const Vec<LongAffine>&, ResidualParts<LongAffine>&);
 
-namespace {
-std::atomic<bool> g_carry{true};
-}  // namespace
-
-void set_carry_fresh_symbols(bool carry) { g_carry.store(carry); }
-bool carry_fresh_symbols() { return g_carry.load(); }
-
 ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                       EvalOptions options) {
   if (!affine_supported(model))
@@ -45,6 +38,7 @@ ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd&
   for (int i = 0; i < n; ++i) x[i] = coordinate(i);
   for (int j = 0; j < m; ++j) u[j] = coordinate(n + j), udot[j] = coordinate(n + m + j);
   ResidualParts<Affine> parts;
+  const ScopedBounderOptions scope(options.bounder);
   assemble_residual<Affine>(model, options, x, u, udot, parts);
   return parts;
 }
@@ -231,10 +225,12 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
   for (int j = 0; j < m; ++j) u[j] = coordinate(n + j), udot[j] = coordinate(n + m + j);
   // Symbols: x, u, udot; the monomials of (x, u) (second order); the networks' fresh ones.
   const std::size_t nu = static_cast<std::size_t>(n + m), base = static_cast<std::size_t>(n + 2 * m);
-  const std::size_t monomials = second_order() ? static_cast<std::size_t>(affine_detail::monomial_count(n + m)) : 0;
+  const std::size_t monomials =
+      options.bounder.second_order ? static_cast<std::size_t>(affine_detail::monomial_count(n + m)) : 0;
   set_long_monomials(monomials > 0 ? LongMonomials{base, nu} : LongMonomials{});
   set_next_long_symbol(base + monomials);
   ResidualParts<LongAffine> parts;
+  const ScopedBounderOptions scope(options.bounder);
   assemble_residual<LongAffine>(model, options, x, u, udot, parts);
   return parts;
 }

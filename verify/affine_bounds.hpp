@@ -36,28 +36,25 @@
 
 namespace asnde {
 
-/// Which nonlinear errors inside a network get a fresh symbol of their own
-/// (verify/affine_network.cpp): none (all go to the remainder), the activations'
-/// (values), or also the products of slopes and tangents (all, the default).
-enum class FreshSymbols { kNone, kValues, kAll };
-/// Process-wide setting (benchmarks); thread-safe.
-void set_fresh_symbols(FreshSymbols mode);
-FreshSymbols fresh_symbols();
-/// Whether the networks' passes keep second-order terms of the box's (x, u)
-/// symbols as monomial symbols (affine_network.cpp; default on).
-void set_second_order(bool on);
-bool second_order();
-/// How many fresh symbols a network's forms keep after each layer (the rest are
-/// folded into the remainders: zonotope order reduction). Default 2048 (more
-/// than a paper-size network makes: 4 x 64 tanh layers with 3 tangents, 1028).
-void set_fresh_symbol_budget(int budget);
-int fresh_symbol_budget();
+/// The bounder's settings (FreshSymbols, BounderOptions) are in
+/// models/residual.hpp and travel in EvalOptions::bounder.
 
-/// Whether the bounder carries the networks' fresh symbols through the rest of
-/// the residual as long forms (verify/long_affine.hpp) instead of folding them
-/// into remainders at the networks' outputs. Default: true. Process-wide.
-void set_carry_fresh_symbols(bool carry);
-bool carry_fresh_symbols();
+/// The settings the networks' forward passes on forms read, for the duration of
+/// a scope, on this thread (the pass is reached through Network::forward, which
+/// takes no options): set by affine_residual and LongBoxForms from their
+/// EvalOptions. Outside any scope the defaults apply.
+class ScopedBounderOptions {
+ public:
+  explicit ScopedBounderOptions(const BounderOptions& o);
+  ~ScopedBounderOptions();
+  ScopedBounderOptions(const ScopedBounderOptions&) = delete;
+  ScopedBounderOptions& operator=(const ScopedBounderOptions&) = delete;
+  /// The settings in force on this thread.
+  static const BounderOptions& current();
+
+ private:
+  const BounderOptions* previous_;
+};
 
 /// Vertex enumeration is used up to this many active symbols (2^10 vertices).
 constexpr int kMaxVertexSymbols = 10;

@@ -39,8 +39,7 @@ using affine_detail::kU;
 using affine_detail::abs_sum;
 using affine_detail::up;
 
-std::atomic<FreshSymbols> g_fresh{FreshSymbols::kAll};
-std::atomic<bool> g_second_order{true};
+
 
 using rounding::gamma;
 
@@ -116,7 +115,7 @@ struct Workspace {
   std::vector<char> keep;
 };
 
-std::atomic<int> g_budget{2048};
+
 
 // Zonotope order reduction of rows [first, first + count) of the given groups of
 // forms: keeps the `budget` rows of largest total magnitude and folds the others
@@ -386,12 +385,22 @@ int active_symbols(const Affine& x) {
 
 }  // namespace
 
-void set_fresh_symbols(FreshSymbols mode) { g_fresh.store(mode); }
-void set_second_order(bool on) { g_second_order.store(on); }
-bool second_order() { return g_second_order.load(); }
-void set_fresh_symbol_budget(int budget) { g_budget.store(std::max(0, budget)); }
-int fresh_symbol_budget() { return g_budget.load(); }
-FreshSymbols fresh_symbols() { return g_fresh.load(); }
+namespace {
+const BounderOptions kDefaultBounderOptions;
+thread_local const BounderOptions* t_bounder_options = nullptr;
+}  // namespace
+
+ScopedBounderOptions::ScopedBounderOptions(const BounderOptions& o) : previous_(t_bounder_options) {
+  t_bounder_options = &o;
+}
+ScopedBounderOptions::~ScopedBounderOptions() { t_bounder_options = previous_; }
+const BounderOptions& ScopedBounderOptions::current() {
+  return t_bounder_options ? *t_bounder_options : kDefaultBounderOptions;
+}
+
+const char* fresh_symbols_name(FreshSymbols f) {
+  return f == FreshSymbols::kAll ? "all" : f == FreshSymbols::kValues ? "values" : "none";
+}
 
 namespace {
 
@@ -424,13 +433,14 @@ struct PassShape {
 };
 
 PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affine>& dv, WorkspaceCache& cache) {
-  const FreshSymbols mode = g_fresh.load();
+  const BounderOptions& settings = ScopedBounderOptions::current();
+  const FreshSymbols mode = settings.fresh_symbols;
   const Eigen::Index k0 = net.input_width(), p = dv.cols();
   int d = 0;
   for (Eigen::Index i = 0; i < v.size(); ++i) d = std::max(d, active_symbols(v[i]));
   for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
   // Second order: the inputs' monomials follow them (rows d+1..d+Md).
-  const bool so = g_second_order.load();
+  const bool so = settings.second_order;
   const Eigen::Index Md = so ? affine_detail::monomial_count(d) : 0;
   const Eigen::Index D0 = 1 + d + Md;
 
@@ -474,7 +484,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
   }
 
   Eigen::Index Ds = D0, Do = 0;
-  const Eigen::Index budget = g_budget.load();
+  const Eigen::Index budget = std::max(0, settings.fresh_symbol_budget);
   std::vector<Forms*> shared_groups;
   std::vector<Eigen::VectorXd*> shared_rems;
   for (const Layer& layer : net.layers) {

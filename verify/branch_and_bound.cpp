@@ -217,8 +217,7 @@ struct State {
 
 // Every setting that shapes the result, as the state file records it (the
 // budgets, --threads and --state-file / --checkpoint-every do not: they are the
-// resuming command line's). The bounder's process-wide settings are recorded as
-// the run has them.
+// resuming command line's).
 nlohmann::json state_settings(const VerifyConfig& c) {
   return {{"min_width", c.min_width},
           {"batch", c.batch},
@@ -231,15 +230,13 @@ nlohmann::json state_settings(const VerifyConfig& c) {
           {"cuts", c.cuts},
           {"cut_slices", c.cut_slices},
           {"refine_constants", c.refine_boxes},
-          {"fresh_symbols", fresh_symbols() == FreshSymbols::kAll      ? "all"
-                            : fresh_symbols() == FreshSymbols::kValues ? "values"
-                                                                       : "none"},
-          {"fresh_symbol_budget", fresh_symbol_budget()},
-          {"carry_fresh_symbols", carry_fresh_symbols()},
-          {"second_order", second_order()}};
+          {"fresh_symbols", fresh_symbols_name(c.affine.fresh_symbols)},
+          {"fresh_symbol_budget", c.affine.fresh_symbol_budget},
+          {"carry_fresh_symbols", c.affine.carry_fresh_symbols},
+          {"second_order", c.affine.second_order}};
 }
 
-// Takes the state's settings into `c` (and the bounder's process-wide ones):
+// Takes the state's settings into `c`:
 // for each one the resuming command line gave (c.explicit_settings) with another
 // value, an InputError naming it. Keys an older state lacks keep c's values.
 void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string& path) {
@@ -276,11 +273,13 @@ void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string
     const std::string f = v->get<std::string>();
     if (f != "all" && f != "values" && f != "none")
       throw InputError(path, "/settings/fresh_symbols", "expected all, values or none", "give the file --state-file wrote");
-    set_fresh_symbols(f == "all" ? FreshSymbols::kAll : f == "values" ? FreshSymbols::kValues : FreshSymbols::kNone);
+    c.affine.fresh_symbols = f == "all" ? FreshSymbols::kAll : f == "values" ? FreshSymbols::kValues : FreshSymbols::kNone;
   }
-  if (auto v = get("fresh_symbol_budget")) set_fresh_symbol_budget(v->get<int>());
-  if (auto v = get("carry_fresh_symbols")) set_carry_fresh_symbols(v->get<bool>());
-  if (auto v = get("second_order")) set_second_order(v->get<bool>());
+  if (auto v = get("fresh_symbol_budget")) c.affine.fresh_symbol_budget = v->get<int>();
+  if (auto v = get("carry_fresh_symbols")) c.affine.carry_fresh_symbols = v->get<bool>();
+  if (auto v = get("second_order")) c.affine.second_order = v->get<bool>();
+  if (const std::string bad = c.affine.invalid(); !bad.empty())
+    throw InputError(path, "/settings", bad, "give the file --state-file wrote");
   if (!(c.min_width > 0) || c.batch < 1 || c.cut_slices < 0 || c.cut_slices > 64)
     throw InputError(path, "/settings", "a setting out of range (min_width > 0, batch >= 1, cut_slices 0..64)",
                      "give the file --state-file wrote");
@@ -506,7 +505,7 @@ double constant_badness(const BoxBounds& l, const BoxBounds& worst) {
 // the boxes bounded.
 std::size_t refine_certified(const Model& model, std::vector<LeafBox>& leaves, const VerifyConfig& c,
                              const Box& domain, int threads, const std::function<bool()>& out_of_time) {
-  const EvalOptions opts{c.drop_dMdu_udot};
+  const EvalOptions opts = c.eval_options();
   const Eigen::Index nu = model.n + model.m;
   std::vector<char> fixed(leaves.size(), 0);  // leaves that cannot be refined further
   std::size_t spent = 0;
@@ -608,7 +607,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   VerifyResult& res = s.res;
   const VerifyConfig& c = res.config;
-  const EvalOptions opts{c.drop_dMdu_udot};
+  const EvalOptions opts = c.eval_options();
   res.threads = cfg.threads > 0 ? cfg.threads : omp_get_max_threads();
   res.stop_reason = "complete";
   double last_write = 0;
@@ -823,7 +822,7 @@ BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::
   BoxBounds b;
   const bool use_affine = bounder != Bounder::kInterval && affine_supported(model);
   if (pieces.out) pieces.out->clear();
-  if (use_affine && carry_fresh_symbols()) {
+  if (use_affine && options.bounder.carry_fresh_symbols) {
     std::optional<LongBoxForms> own;
     std::optional<LongBoxForms>& F = forms ? *forms : own;
     F.emplace(model, lo, hi, options);
@@ -980,7 +979,7 @@ void validate_state(const Model& model, State& s, const std::string& path) {
     throw InputError(path, "/queue", "the leaves and the queued boxes do not cover the region exactly (a box removed?)", fix);
 
   // Every bound again.
-  const EvalOptions opts{s.res.config.drop_dMdu_udot};
+  const EvalOptions opts = s.res.config.eval_options();
   constexpr int kDepth = 6;
   std::vector<unsigned> unmet(N, 0);
   std::vector<char> cut_ok(N, 1);

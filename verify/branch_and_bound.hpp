@@ -85,6 +85,11 @@ struct VerifyConfig {
   std::size_t batch = 256;
   /// Drop the dM/du udot term from Mdot (the paper's ablation iv). Default: false.
   bool drop_dMdu_udot = false;
+  /// The affine bounder's settings (fresh symbols, order reduction, carried
+  /// forms, second order): recorded in the state file and the certificate.
+  BounderOptions affine;
+  /// The evaluation options every bound of this run uses.
+  EvalOptions eval_options() const { return EvalOptions{drop_dMdu_udot, affine}; }
   /// Which bounder. Default: affine (bench_verify: on the shipped and benchmark
   /// checkpoints interval propagation never decided a box the affine bounder left
   /// undecided, and costs time; `best` runs both).

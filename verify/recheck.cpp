@@ -197,22 +197,30 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file, c
   }
 
   // The settings that say what was proven and how.
-  bool drop = false, order2 = false;
+  EvalOptions opts;
+  // The bounder's settings as the run had them: the forms a cut or a forms box
+  // was proven from are rebuilt with them (older certificates, without
+  // second_order, were made by the first-order bounder).
+  opts.bounder.second_order = false;
   double min_width = 1e-6;
   if (const auto st = root.find("settings")) {
     st->expect_object();
-    if (const auto v = st->find("drop_dMdu_udot")) drop = v->boolean();
-    // The bounder's order as the run had it (older certificates, without the
-    // key, were made by the first-order one): a cut's or a forms box's forms.
-    if (const auto v = st->find("second_order")) order2 = v->boolean();
+    if (const auto v = st->find("drop_dMdu_udot")) opts.drop_dMdu_udot = v->boolean();
+    if (const auto v = st->find("second_order")) opts.bounder.second_order = v->boolean();
+    if (const auto v = st->find("carry_fresh_symbols")) opts.bounder.carry_fresh_symbols = v->boolean();
+    if (const auto v = st->find("fresh_symbol_budget")) {
+      const long b = v->integer();
+      if (b < 1 || b > (1 << 20)) v->fail("expected a budget from 1 to 1048576", kFix);
+      opts.bounder.fresh_symbol_budget = static_cast<int>(b);
+    }
+    if (const auto v = st->find("fresh_symbols")) {
+      const std::string f = v->string();
+      if (f != "all" && f != "values" && f != "none") v->fail("expected all, values or none", kFix);
+      opts.bounder.fresh_symbols = f == "all" ? FreshSymbols::kAll : f == "values" ? FreshSymbols::kValues
+                                                                                    : FreshSymbols::kNone;
+    }
     if (const auto v = st->find("min_width")) min_width = v->number();
   }
-  struct RestoreOrder {
-    bool was = second_order();
-    ~RestoreOrder() { set_second_order(was); }
-  } restore;
-  set_second_order(order2);
-  const EvalOptions opts{drop};
 
   // The region, rebuilt; the certificate's statement of it checked against it.
   const JsonNode regj = root.at("region");

@@ -395,7 +395,7 @@ double normalized_distance(const Box& box, const Eigen::VectorXd& a, const Eigen
 SearchResult worst_case_search(const Model& model, const SearchConfig& cfg) {
   const auto t_start = Clock::now();
   const int n = model.n, m = model.m, d = model.point_dim();
-  const EvalOptions opts{cfg.drop_dMdu_udot};
+  const EvalOptions opts{cfg.drop_dMdu_udot, {}};
   const ResidualEvaluator eval(model, opts);
   const ContractionObjective obj(model, opts);
   if (!(cfg.tolerance > 0)) throw InputError("--tol", "", "expected a tolerance > 0");
