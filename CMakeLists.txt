@@ -131,6 +131,8 @@ add_executable(bench_verify bench/bench_verify.cpp)
 target_link_libraries(bench_verify PRIVATE asnde)
 add_executable(bench_search bench/bench_search.cpp)
 target_link_libraries(bench_search PRIVATE asnde)
+add_executable(bench_soundness bench/bench_soundness.cpp)
+target_link_libraries(bench_soundness PRIVATE asnde)
 
 if(ASNDE_BUILD_TESTS)
   enable_testing()

@@ -91,3 +91,10 @@ add_test(NAME example_ci_gate_fails
                  ${PROJECT_SOURCE_DIR}/examples/ci/audit-gate.sh $<TARGET_FILE:asnde-audit>
                  ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json ${CMAKE_CURRENT_BINARY_DIR}/ci-gate-fail)
 set_tests_properties(example_ci_gate_fails PROPERTIES TIMEOUT 600)
+# Issue 21: planted violations (bench/bench_soundness.cpp): 24 generated models
+# that contract everywhere but in a region 1e-3 to 1e-6 of the box wide; the
+# planted point (r > 0 proven) is never certified. The full run (216 models)
+# is the benchmark's default.
+add_test(NAME planted_violations_never_certified
+         COMMAND $<TARGET_FILE:bench_soundness> --models 24 --boxes 1000)
+set_tests_properties(planted_violations_never_certified PROPERTIES TIMEOUT 900 LABELS slow)
