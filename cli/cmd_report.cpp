@@ -78,12 +78,9 @@ void add_report_command(CLI::App& app) {
     std::vector<std::pair<std::string, std::string>> outputs;
     if (!a->latex.empty()) outputs.emplace_back(a->latex, latex_table(docs, opt));
     if (!a->markdown.empty() && a->markdown != "-") outputs.emplace_back(a->markdown, markdown_summary(docs, opt));
+    namespace fs = std::filesystem;
+    bool made_dir = false;  // the figures directory, made by this run (removed again if the run fails)
     if (!a->figures.empty()) {
-      namespace fs = std::filesystem;
-      std::error_code ec;
-      fs::create_directories(a->figures, ec);
-      if (ec || !fs::is_directory(a->figures))
-        throw InputError(a->figures, "", "cannot create the figures directory: " + ec.message());
       const fs::path dir(a->figures);
       std::vector<std::string> tex{"r-cdf.tex"};
       outputs.emplace_back((dir / "r-cdf.tex").string(), pgf_cdf(docs, opt.labels));
@@ -101,9 +98,22 @@ void add_report_command(CLI::App& app) {
       }
       outputs.emplace_back((dir / "preview.tex").string(), figures_preview(tex));
     }
-    for (const auto& [file, text] : outputs) {
-      write_file_atomic(file, text);
-      std::cerr << "wrote " << file << "\n";
+    if (!a->figures.empty()) {
+      std::error_code ec;
+      made_dir = !fs::exists(a->figures, ec);
+      fs::create_directories(a->figures, ec);
+      if (ec || !fs::is_directory(a->figures))
+        throw InputError(a->figures, "", "cannot create the figures directory: " + ec.message());
+    }
+    try {
+      for (const auto& [file, text] : outputs) {
+        write_file_atomic(file, text);
+        std::cerr << "wrote " << file << "\n";
+      }
+    } catch (...) {
+      std::error_code ec;
+      if (made_dir) fs::remove(a->figures, ec);  // only when still empty
+      throw;
     }
     if (a->markdown == "-") std::cout << markdown_summary(docs, opt);
   });

@@ -67,7 +67,12 @@ int main(int argc, char** argv) {
     std::cerr << "check failed: " << e.what() << "\n";
     return asnde::kExitCheckFailed;
   } catch (const asnde::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    // Each part escaped: file names and values from the input may hold control
+    // bytes or invalid UTF-8; the layout's own newline stays.
+    std::cerr << "error: " << asnde::printable(e.file());
+    if (!e.where().empty()) std::cerr << ": " << asnde::printable(e.where());
+    std::cerr << ": " << asnde::printable(e.problem()) << "\n";
+    if (!e.fix().empty()) std::cerr << "  fix: " << asnde::printable(e.fix()) << "\n";
     return asnde::kExitBadInput;
   } catch (const asnde::InternalError& e) {
     std::cerr << "internal error (please report): " << e.what() << "\n";

@@ -27,6 +27,11 @@ class InputError : public std::runtime_error {
   std::string file_, where_, problem_, fix_;
 };
 
+/// Text from an input file made safe to print on a terminal or in one line of
+/// a Markdown table: control bytes (newlines too) and bytes that are not valid
+/// UTF-8 become \xNN; valid UTF-8 is kept.
+std::string printable(const std::string& s);
+
 /// A check the user asked for did not pass (exit status 1; the output is complete).
 class CheckFailed : public std::runtime_error {
  public:

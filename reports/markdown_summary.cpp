@@ -2,6 +2,8 @@
 
 #include <sstream>
 
+#include "models/error.hpp"
+
 namespace asnde {
 
 namespace {
@@ -16,8 +18,8 @@ std::string markdown_summary(const std::vector<AuditDocument>& docs, const Table
   o << markdown_table(docs, options) << "\n";
   for (std::size_t i = 0; i < docs.size(); ++i) {
     const AuditDocument& d = docs[i];
-    o << "### " << (i < options.labels.size() ? options.labels[i] : d.name) << "\n\n";
-    o << "`" << d.file << "`, checkpoint sha256 `" << d.sha256.substr(0, 16) << "…`, lambda = " << format_sig(d.lambda)
+    o << "### " << printable(i < options.labels.size() ? options.labels[i] : d.name) << "\n\n";
+    o << "`" << printable(d.file) << "`, checkpoint sha256 `" << d.sha256.substr(0, 16) << "…`, lambda = " << format_sig(d.lambda)
       << "\n\n";
     if (d.theorem_applies) {
       o << "**The ISS theorem's hypotheses are proven** for the learned model on the domain box.\n\n";

@@ -172,7 +172,7 @@ std::string markdown_table(const std::vector<AuditDocument>& docs, const TableOp
   for (std::size_t k = 0; k < o.columns.size(); ++k) t << "---:|";
   t << "\n";
   for (std::size_t i = 0; i < docs.size(); ++i) {
-    std::string label = label_of(docs, o, i);
+    std::string label = printable(label_of(docs, o, i));  // one line, no control bytes
     for (char& ch : label)
       if (ch == '|') ch = '/';
     t << "| " << label << " |";

@@ -94,5 +94,8 @@ printf 'x1,x2,u1\r0,0,0\r1,1,1\r' > "$tmp/cr.csv"
 printf 'x1,x2,u1\n' > "$tmp/header.csv"
 "$bin" eval "$data/valid_small.json" --points "$tmp/header.csv" --out "$tmp/out" 2> "$tmp/err"; s=$?
 [[ $s -eq 2 && ! -e "$tmp/out" ]] && grep -q 'no data rows' "$tmp/err" || { echo "FAIL header-only csv: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+# A control byte in an input's name is escaped on the terminal, not echoed raw.
+"$bin" eval "$data/valid_small.json" --points "$tmp/bad$(printf '\033')[31m.csv" --out "$tmp/out" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 ]] && grep -q 'bad\\x1b\[31m.csv' "$tmp/err" && ! grep -q "$(printf '\033')" "$tmp/err" || { echo "FAIL escaping: $s"; cat -v "$tmp/err"; fail=$((fail + 1)); }
 echo "$count malformed checkpoints checked"
 if [[ $fail -ne 0 ]]; then echo "$fail failures"; exit 1; fi
