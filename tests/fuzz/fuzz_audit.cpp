@@ -1,0 +1,9 @@
+// The audit.json reader of report and gate (reports/audit_document.hpp).
+#include "reports/audit_document.hpp"
+#include "tests/fuzz/fuzz_common.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path = asnde::fuzz::write_input(data, size, ".json");
+  asnde::fuzz::expect_clean([&] { (void)asnde::load_audit_document(path); });
+  return 0;
+}
