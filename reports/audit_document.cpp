@@ -1,5 +1,7 @@
 #include "reports/audit_document.hpp"
 
+#include "models/json_source.hpp"
+
 #include <fstream>
 #include <sstream>
 
@@ -56,15 +58,10 @@ const json& AuditDocument::at(const std::string& pointer) const {
 AuditDocument load_audit_document(const std::string& file) {
   AuditDocument d;
   d.file = file;
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, "", "cannot open the file", "check the path (an audit directory's audit.json)");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    d.doc = json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(file, "", std::string("not valid JSON: ") + e.what(), "regenerate it with asnde-audit audit");
-  }
+  // The shared reader: syntax errors, numbers beyond a double (1e999) and
+  // trailing bytes are InputErrors naming the place (nlohmann's out_of_range
+  // escaped here as an internal error, found by tests/fuzz/fuzz_audit).
+  d.doc = parse_json_file(file);
   if (!d.doc.is_object() || !d.doc.contains("format"))
     throw InputError(file, "/format", "missing: not an asnde-audit document",
                      "pass the audit.json that asnde-audit audit wrote");

@@ -97,5 +97,13 @@ printf 'x1,x2,u1\n' > "$tmp/header.csv"
 # A control byte in an input's name is escaped on the terminal, not echoed raw.
 "$bin" eval "$data/valid_small.json" --points "$tmp/bad$(printf '\033')[31m.csv" --out "$tmp/out" 2> "$tmp/err"; s=$?
 [[ $s -eq 2 ]] && grep -q 'bad\\x1b\[31m.csv' "$tmp/err" && ! grep -q "$(printf '\033')" "$tmp/err" || { echo "FAIL escaping: $s"; cat -v "$tmp/err"; fail=$((fail + 1)); }
+# Inputs the fuzzers found (tests/fuzz): an audit.json with 1e999 was exit 3;
+# a certificate without settings.second_order read past a network column (a
+# heap overflow under ASan) in the first-order forms; it must end in 0, 1 or 2.
+sed 's/"lambda": 0.2/"lambda": 1e999/' "$data/../fuzz/corpus/audit/audit.json" > "$tmp/audit-overflow.json"
+"$bin" gate "$tmp/audit-overflow.json" > /dev/null 2> "$tmp/err"; s=$?
+[[ $s -eq 2 ]] && grep -q 'too large for a double' "$tmp/err" || { echo "FAIL audit.json 1e999: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+"$bin" recheck "$data/valid_small.json" "$data/fuzz-cert-first-order-overread.json" > /dev/null 2>&1; s=$?
+[[ $s -le 2 ]] || { echo "FAIL fuzzed certificate: exit status $s"; fail=$((fail + 1)); }
 echo "$count malformed checkpoints checked"
 if [[ $fail -ne 0 ]]; then echo "$fail failures"; exit 1; fi

@@ -665,7 +665,11 @@ void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine
     for (int j = 0; j < sh.d; ++j) out.a[static_cast<std::size_t>(j)] = col[1 + j];
     for (Eigen::Index r = 0; r < shared; ++r) out.a[base + static_cast<std::size_t>(r)] = col[sh.D0 + r];
     double folded = 0;
-    for (Eigen::Index k = 0; k < sh.d; ++k)
+    // The monomial rows exist only in a second-order pass (Md > 0); a
+    // first-order pass has none, and its rows after the inputs are fresh
+    // symbols (reading them as monomials read past short columns: found by
+    // tests/fuzz/fuzz_cert on a certificate without settings.second_order).
+    for (Eigen::Index k = 0; Md > 0 && k < sh.d; ++k)
       for (Eigen::Index l = k; l < sh.d; ++l) {
         const double v = col[1 + sh.d + affine_detail::monomial_index(k, l, sh.d)];
         if (place)
