@@ -152,7 +152,7 @@ nlohmann::json vec(const Eigen::VectorXd& v) {
 }
 Eigen::VectorXd vec(const nlohmann::json& j) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
-  for (std::size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = num(j[i]);
+  for (std::size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = num(j.at(i));
   return v;
 }
 nlohmann::json bounds_json(const BoxBounds& b) {
@@ -161,12 +161,12 @@ nlohmann::json bounds_json(const BoxBounds& b) {
 }
 BoxBounds bounds_from(const nlohmann::json& j) {
   BoxBounds b;
-  b.r_lower = num(j[0]);
-  b.r_upper = num(j[1]);
-  b.metric_eig_min_lower = num(j[2]);
-  b.metric_eig_max_upper = num(j[3]);
-  b.b_u_upper = num(j[4]);
-  b.b_w_upper = num(j[5]);
+  b.r_lower = num(j.at(0));
+  b.r_upper = num(j.at(1));
+  b.metric_eig_min_lower = num(j.at(2));
+  b.metric_eig_max_upper = num(j.at(3));
+  b.b_u_upper = num(j.at(4));
+  b.b_w_upper = num(j.at(5));
   return b;
 }
 
@@ -182,11 +182,11 @@ std::shared_ptr<const CutSlices> cut_from(const nlohmann::json& j) {
   CutSlices cuts;
   for (const auto& s : j) {
     FormsCut c;
-    c.forms_lo = vec(s[0]);
-    c.forms_hi = vec(s[1]);
-    c.h = s[2].get<std::vector<double>>();
-    c.certified_below = num(s[3]);
-    c.violated_above = num(s[4]);
+    c.forms_lo = vec(s.at(0));
+    c.forms_hi = vec(s.at(1));
+    c.h = s.at(2).get<std::vector<double>>();
+    c.certified_below = num(s.at(3));
+    c.violated_above = num(s.at(4));
     cuts.push_back(std::move(c));
   }
   return std::make_shared<const CutSlices>(std::move(cuts));
@@ -339,7 +339,10 @@ void write_state(const State& s, const Model& model, const std::string& path) {
 
 State read_state(const Model& model, const std::string& path, const VerifyConfig& cfg) {
   // The whole file must be one JSON document (no NUL bytes, nothing after it).
-  const nlohmann::json j = parse_json_file(path);
+  // Not const: operator[] on a const json with a missing key is undefined
+  // behaviour (a use after free under ASan, found by tests/fuzz/fuzz_state); on
+  // a mutable one it inserts null, which the typed reads below refuse.
+  nlohmann::json j = parse_json_file(path);
   if (!j.is_object()) throw InputError(path, "", "not a verifier state file", "give the file --state-file wrote");
   auto str = [&](const nlohmann::json& o, const char* key) {
     return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : std::string();
@@ -349,8 +352,8 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
   if (str(j, "checkpoint_sha256") != model.sha256)
     throw InputError(path, "/checkpoint_sha256", "the state was written for another checkpoint",
                      "resume with the checkpoint the run started with");
-  const auto order = j.contains("settings") && j["settings"].is_object()
-                         ? parse_queue_order(str(j["settings"], "order"))
+  const auto order = j.contains("settings") && j.at("settings").is_object()
+                         ? parse_queue_order(str(j.at("settings"), "order"))
                          : std::nullopt;
   if (!order)
     throw InputError(path, "/settings/order", "expected volume, decide or worst", "give the file --state-file wrote");
@@ -364,38 +367,38 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
       throw InputError(path, "/settings/order", std::string("the run was started with order = ") + queue_order_name(*order) +
                            " and this command line asks for " + queue_order_name(cfg.order),
                        "resume without --order, or start a new run without --resume");
-    adopt_settings(j["settings"], c, path);
-    const auto& r = j["region"];
+    adopt_settings(j.at("settings"), c, path);
+    const nlohmann::json& r = j.at("region");
     Region& reg = s.res.region;
-    reg.kind = r["kind"].get<std::string>();
-    for (const auto& b : r["cells"]) reg.cells.push_back({vec(b[0]), vec(b[1])});
-    reg.domain = {vec(r["domain"][0]), vec(r["domain"][1])};
-    reg.volume_fraction_of_domain = r["volume_fraction_of_domain"].get<double>();
-    reg.data_file = r["data_file"].get<std::string>();
+    reg.kind = r.at("kind").get<std::string>();
+    for (const auto& b : r.at("cells")) reg.cells.push_back({vec(b.at(0)), vec(b.at(1))});
+    reg.domain = {vec(r.at("domain").at(0)), vec(r.at("domain").at(1))};
+    reg.volume_fraction_of_domain = r.at("volume_fraction_of_domain").get<double>();
+    reg.data_file = r.at("data_file").get<std::string>();
     reg.data_sha256 = r.value("data_sha256", std::string());
-    reg.cells_per_axis = r["cells_per_axis"].get<int>();
-    reg.dilate = r["dilate"].get<int>();
-    s.next_id = j["next_id"].get<std::uint64_t>();
-    s.res.boxes = j["boxes"].get<std::size_t>();
-    s.res.decided_by_affine = j["decided_by"][0].get<std::size_t>();
-    s.res.decided_by_interval = j["decided_by"][1].get<std::size_t>();
+    reg.cells_per_axis = r.at("cells_per_axis").get<int>();
+    reg.dilate = r.at("dilate").get<int>();
+    s.next_id = j.at("next_id").get<std::uint64_t>();
+    s.res.boxes = j.at("boxes").get<std::size_t>();
+    s.res.decided_by_affine = j.at("decided_by").at(0).get<std::size_t>();
+    s.res.decided_by_interval = j.at("decided_by").at(1).get<std::size_t>();
     s.res.sub_boxes = j.value("sub_boxes", std::size_t{0});
-    if (!j["counterexample"].is_null()) {
+    if (!j.at("counterexample").is_null()) {
       s.res.have_counterexample = true;
-      s.res.counterexample = vec(j["counterexample"]["z"]);
-      s.res.counterexample_r_lower = num(j["counterexample"]["r"]);
+      s.res.counterexample = vec(j.at("counterexample").at("z"));
+      s.res.counterexample_r_lower = num(j.at("counterexample").at("r"));
     }
-    for (const auto& l : j["leaves"]) {
-      s.res.leaves.push_back({vec(l[0]), vec(l[1]), static_cast<Verdict>(l[2].get<int>()), bounds_from(l[3]), num(l[4]), {}, {}, nullptr, 0, 0});
-      if (l.size() > 5 && !l[5].is_null()) s.res.leaves.back().forms_lo = vec(l[5][0]), s.res.leaves.back().forms_hi = vec(l[5][1]);
-      if (l.size() > 6) s.res.leaves.back().cut = cut_from(l[6]);
+    for (const auto& l : j.at("leaves")) {
+      s.res.leaves.push_back({vec(l.at(0)), vec(l.at(1)), static_cast<Verdict>(l.at(2).get<int>()), bounds_from(l.at(3)), num(l.at(4)), {}, {}, nullptr, 0, 0});
+      if (l.size() > 5 && !l.at(5).is_null()) s.res.leaves.back().forms_lo = vec(l.at(5).at(0)), s.res.leaves.back().forms_hi = vec(l.at(5).at(1));
+      if (l.size() > 6) s.res.leaves.back().cut = cut_from(l.at(6));
       const LeafBox& leaf = s.res.leaves.back();
       if (leaf.verdict == Verdict::kCertified) s.certified += leaf.volume;
       if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
     }
-    for (const auto& n : j["queue"]) {
-      Node q{vec(n[0]), vec(n[1]), num(n[2]), n[3].get<std::uint64_t>(), num(n[4]), bounds_from(n[5]), num(n[6]),
-             n.size() > 7 ? cut_from(n[7]) : nullptr};
+    for (const auto& n : j.at("queue")) {
+      Node q{vec(n.at(0)), vec(n.at(1)), num(n.at(2)), n.at(3).get<std::uint64_t>(), num(n.at(4)), bounds_from(n.at(5)), num(n.at(6)),
+             n.size() > 7 ? cut_from(n.at(7)) : nullptr};
       q.residual = s.add_cut(q.cut, q.lo, q.hi, q.volume, 1);
       s.queue.push(std::move(q));
     }
