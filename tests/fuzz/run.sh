@@ -16,7 +16,7 @@ for t in checkpoint csv audit cert state; do
   status=0
   "$build/tests/fuzz/fuzz_$t" "$work/$t" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=30 \
       -print_final_stats=1 > "$work/$t.log" 2>&1 || status=$?
-  grep -E "^(stat::number_of_executed_units|stat::new_units_added|stat::peak_rss_mb|==|SUMMARY|Done)" "$work/$t.log" || true
+  grep -aE "^(stat::number_of_executed_units|stat::new_units_added|stat::peak_rss_mb|==|SUMMARY|Done)" "$work/$t.log" || true
   if [[ $status -ne 0 ]] || ls crash-* leak-* timeout-* oom-* 2>/dev/null | grep -q .; then
     tail -40 "$work/$t.log" >&2
     echo "fuzz_$t found a failing input:" >&2
