@@ -51,25 +51,12 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
     region["dilate"] = reg.dilate;
   }
   doc["region"] = region;
-  doc["settings"] = {{"bounder", bounder_name(c.bounder)},
-                     {"max_boxes", c.max_boxes},
-                     {"time_limit_s", c.time_limit},
-                     {"min_width", c.min_width},
-                     {"order", queue_order_name(c.order)},
-                     {"look_ahead", c.look_ahead},
-                     {"udot_pieces", c.udot_pieces},
-                     {"parent_forms", c.parent_forms},
-                     {"cuts", c.cuts},
-                     {"cut_slices", c.cut_slices},
-                     {"refine_constants", c.refine_boxes},
-                     {"batch", c.batch},
-                     {"threads", res.threads},
-                     {"drop_dMdu_udot", c.drop_dMdu_udot},
-                     {"resumed", res.resumed},
-                     {"fresh_symbols", fresh_symbols_name(c.affine.fresh_symbols)},
-                     {"fresh_symbol_budget", c.affine.fresh_symbol_budget},
-                     {"carry_fresh_symbols", c.affine.carry_fresh_symbols},
-                     {"second_order", c.affine.second_order}};
+  nlohmann::json settings = result_settings(c);
+  settings["max_boxes"] = c.max_boxes;
+  settings["time_limit_s"] = c.time_limit;
+  settings["threads"] = res.threads;
+  settings["resumed"] = res.resumed;
+  doc["settings"] = settings;
   doc["certified_fraction"] = res.certified_fraction;
   doc["violated_fraction"] = res.violated_fraction;
   doc["undecided_fraction"] = res.undecided_fraction;

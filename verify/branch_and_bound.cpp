@@ -215,10 +215,9 @@ struct State {
   }
 };
 
-// Every setting that shapes the result, as the state file records it (the
-// budgets, --threads and --state-file / --checkpoint-every do not: they are the
-// resuming command line's).
-nlohmann::json state_settings(const VerifyConfig& c) {
+}  // namespace
+
+nlohmann::json result_settings(const VerifyConfig& c) {
   return {{"min_width", c.min_width},
           {"batch", c.batch},
           {"drop_dMdu_udot", c.drop_dMdu_udot},
@@ -235,6 +234,10 @@ nlohmann::json state_settings(const VerifyConfig& c) {
           {"carry_fresh_symbols", c.affine.carry_fresh_symbols},
           {"second_order", c.affine.second_order}};
 }
+
+namespace {
+
+nlohmann::json state_settings(const VerifyConfig& c) { return result_settings(c); }
 
 // Takes the state's settings into `c`:
 // for each one the resuming command line gave (c.explicit_settings) with another

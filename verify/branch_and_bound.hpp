@@ -30,6 +30,7 @@
 // Soundness: a verdict rests only on the outward-rounded enclosures; floating-
 // point sampling never certifies anything.
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <functional>
@@ -194,6 +195,11 @@ struct VerifyResult {
   int threads = 1;
   bool resumed = false;
 };
+
+/// Every setting that shapes the result (the state file records these; the
+/// budgets, --threads and --state-file / --checkpoint-every are the resuming
+/// command line's). The certificate's settings are these and the run's budgets.
+nlohmann::json result_settings(const VerifyConfig& config);
 
 /// Verifies the region.
 VerifyResult verify(const Model& model, const Region& region, const VerifyConfig& config);

@@ -6,15 +6,9 @@
 #include "tests/fuzz/fuzz_common.hpp"
 #include "verify/recheck.hpp"
 
-namespace {
-const asnde::Model& model() {
-  static const asnde::Model m = asnde::load_checkpoint(ASNDE_FUZZ_CHECKPOINT);
-  return m;
-}
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const asnde::Model& m = model();
+  const asnde::Model& m = asnde::fuzz::test_model();
   const std::string path = asnde::fuzz::write_input(data, size, ".cert.json");
   asnde::RecheckOptions opt;
   opt.split_depth = 1;  // the reader is the target, not the proving effort

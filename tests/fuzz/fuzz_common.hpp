@@ -12,6 +12,7 @@
 #include <fstream>
 #include <string>
 
+#include "models/checkpoint.hpp"
 #include "models/error.hpp"
 
 namespace asnde::fuzz {
@@ -31,6 +32,12 @@ void expect_clean(F&& read) {
   } catch (const CheckFailed&) {
   } catch (const std::bad_alloc&) {  // the CLI maps it to exit 2 as well
   }
+}
+
+/// The small test checkpoint the cert and state targets read against.
+inline const Model& test_model() {
+  static const Model m = load_checkpoint(ASNDE_FUZZ_CHECKPOINT);
+  return m;
 }
 
 }  // namespace asnde::fuzz

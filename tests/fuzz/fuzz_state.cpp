@@ -4,15 +4,9 @@
 #include "tests/fuzz/fuzz_common.hpp"
 #include "verify/branch_and_bound.hpp"
 
-namespace {
-const asnde::Model& model() {
-  static const asnde::Model m = asnde::load_checkpoint(ASNDE_FUZZ_CHECKPOINT);
-  return m;
-}
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const asnde::Model& m = model();
+  const asnde::Model& m = asnde::fuzz::test_model();
   const std::string path = asnde::fuzz::write_input(data, size, ".state.json");
   asnde::VerifyConfig cfg;
   cfg.max_boxes = 0;
