@@ -85,6 +85,7 @@ add_library(asnde
   sampling/sobol.cpp
   sampling/statistics.cpp
   verify/affine_bounds.cpp
+  verify/eigen_bounds.cpp
   verify/affine_network.cpp
   verify/box_bounds.cpp
   verify/branch_and_bound.cpp

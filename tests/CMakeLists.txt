@@ -8,6 +8,7 @@ add_executable(asnde_tests
   test_checkpoint.cpp
   test_exact_volume.cpp
   test_exact_rounding.cpp
+  test_eigen_bounds.cpp
   test_interval.cpp
   test_network_bounds.cpp
   test_residual.cpp

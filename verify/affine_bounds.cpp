@@ -14,6 +14,7 @@
 #include "models/metric_impl.hpp"
 #include "models/network_impl.hpp"
 #include "models/residual_impl.hpp"
+#include "verify/eigen_bounds.hpp"
 #include "verify/long_affine.hpp"
 #include "verify/residual_bounds.hpp"
 
@@ -45,18 +46,6 @@ ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd&
 
 namespace {
 
-// The top eigenvector of a symmetric matrix (e_0 when n = 1 or the solver fails):
-// the direction of the Rayleigh lower bounds. Any vector gives a sound bound.
-Eigen::VectorXd top_eigenvector(const Eigen::MatrixXd& C) {
-  const Eigen::Index n = C.rows();
-  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
-  if (n > 1) {
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
-    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
-  }
-  return w;
-}
-
 // The symbols any entry of the upper triangle uses.
 std::vector<int> symbols_of(const Mat<Affine>& S) {
   std::vector<int> used;
@@ -73,6 +62,12 @@ bool all_finite(const Mat<Affine>& S) {
   for (Eigen::Index i = 0; i < S.size(); ++i)
     if (!S(i).is_finite()) return false;
   return true;
+}
+
+Mat<LongAffine> long_forms(const Mat<Affine>& S) {
+  Mat<LongAffine> L(S.rows(), S.cols());
+  for (Eigen::Index i = 0; i < S.size(); ++i) L(i) = LongAffine(S(i));
+  return L;
 }
 
 // An upper bound of max_a sum_b e_ab (a bound of ||D||_2 for |D| <= e, e symmetric).
@@ -129,11 +124,12 @@ void affine_lambda_max_bounds(const Mat<Affine>& S, double& lower, double& upper
   bool ranged = false;
   for_each_vertex(S, [&](const IMat& V, bool with_remainder) {
     double lo = 0, hi = 0;
-    lambda_max_bounds(V, lo, hi);
+    lambda_max_bounds(V, lo, hi, false);  // the set is rotated below
     worst = std::max(worst, hi);
     ranged = with_remainder;
   });
   upper = ranged ? worst : (Interval(worst) + Interval(rho)).hi();
+  if (n > 2) upper = std::min(upper, lambda_max_upper_rotated(QuadForms(long_forms(S))));
 
   // Lower: the Rayleigh quotient at the centre matrix's top eigenvector w.
   Eigen::MatrixXd C(n, n);
@@ -168,11 +164,15 @@ double affine_lambda_min_lower(const Mat<Affine>& S) {
     IMat negV(n, n);
     for (Eigen::Index i = 0; i < V.size(); ++i) negV(i) = -V(i);
     double lo = 0, hi = 0;
-    lambda_max_bounds(negV, lo, hi);
+    lambda_max_bounds(negV, lo, hi, false);
     least = std::min(least, -hi);
     ranged = with_remainder;
   });
-  return ranged ? least : (Interval(least) - Interval(rho)).lo();
+  const double lower = ranged ? least : (Interval(least) - Interval(rho)).lo();
+  if (n <= 2) return lower;
+  Mat<LongAffine> N = long_forms(S);
+  for (Eigen::Index i = 0; i < N.size(); ++i) N(i) = -N(i);
+  return std::max(lower, -lambda_max_upper_rotated(QuadForms(N)));
 }
 
 BoxBounds affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
@@ -240,233 +240,7 @@ namespace {
 using affine_detail::kU;
 using affine_detail::up;
 
-double gamma_k(double k) { return k * kU / (1 - k * kU); }
 
-// A symmetric matrix of long forms (upper triangle), laid out for quadratic
-// forms w^T S w: one column of coefficients per entry (i <= j), zero-padded.
-struct QuadForms {
-  Eigen::Index n = 0, K = 0;
-  std::vector<std::pair<Eigen::Index, Eigen::Index>> entries;
-  Eigen::MatrixXd coef;      // K x P
-  Eigen::VectorXd centre, rem, absum;  // per entry: c, e, sum_k |a_k| (rounded)
-  bool finite = true;
-  double norm_bound = 0;     // >= ||S||_2 for every matrix of the set
-  double deviation_bound = 0;  // n = 2: >= sqrt(((S00 - S11) / 2)^2 + S01^2) over the set
-  double spread = 0;           // sum over the entries of their radii (coefficients and remainder)
-
-  explicit QuadForms(const Mat<LongAffine>& S) : n(S.rows()) {
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = i; j < n; ++j) {
-        entries.emplace_back(i, j);
-        K = std::max<Eigen::Index>(K, static_cast<Eigen::Index>(S(i, j).a.size()));
-        finite = finite && S(i, j).is_finite();
-      }
-    const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-    coef.resize(K, P);
-    centre.resize(P);
-    rem.resize(P);
-    absum.resize(P);
-    double norm = 0;
-    for (Eigen::Index p = 0; p < P; ++p) {
-      const LongAffine& s = S(entries[static_cast<std::size_t>(p)].first, entries[static_cast<std::size_t>(p)].second);
-      const Eigen::Index len = static_cast<Eigen::Index>(s.a.size());
-      std::copy(s.a.begin(), s.a.end(), coef.col(p).data());
-      coef.col(p).tail(K - len).setZero();
-      centre[p] = s.c;
-      rem[p] = s.e;
-      absum[p] = up(s.linear_radius() * (1 + gamma_k(static_cast<double>(K + 1))));
-      spread += absum[p] + s.e;
-      const double entry = up(std::fabs(s.c) + absum[p] + s.e);
-      norm += entries[static_cast<std::size_t>(p)].first == entries[static_cast<std::size_t>(p)].second ? entry
-                                                                                                        : 2 * entry;
-    }
-    // ||X||_2 <= ||X||_F <= sum_ab |X_ab| for every X of the set.
-    norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
-    if (n == 2) {
-      // sqrt(((X00 - X11) / 2)^2 + X01^2) <= |X00 - X11| / 2 + |X01| for every X of
-      // the set (entries 0: (0, 0), 1: (0, 1), 2: (1, 1)).
-      const double dev = 0.5 * (std::fabs(centre[0] - centre[2]) + absum[0] + absum[2] + rem[0] + rem[2]) +
-                         std::fabs(centre[1]) + absum[1] + rem[1];
-      deviation_bound = up(dev * (1 + gamma_k(8)));
-    }
-  }
-
-  // A cut: the set restricted to eps with sum_{k < h.size()} h_k eps_k <= tau.
-  std::vector<double> cut_h;
-  double cut_tau = 0;
-
-  // max over eps in the cube with h . eps <= tau of t . eps (first h.size()
-  // coordinates), bounded above by weak duality: for mu >= 0,
-  // t . eps = (t - mu h) . eps + mu h . eps <= sum_k |t_k - mu h_k| + mu tau;
-  // the least over mu in {0} and the breakpoints t_k / h_k > 0 (outward).
-  double cut_max(const double* t) const {
-    const std::size_t d = cut_h.size();
-    auto value = [&](double mu) {
-      Interval v = Interval(mu) * Interval(cut_tau);
-      for (std::size_t k = 0; k < d; ++k) v += abs(Interval(t[k]) - Interval(mu) * Interval(cut_h[k]));
-      return v.hi();
-    };
-    double best = value(0.0);
-    for (std::size_t k = 0; k < d; ++k)
-      if (cut_h[k] != 0) {
-        const double mu = t[k] / cut_h[k];
-        if (mu > 0) best = std::min(best, value(mu));
-      }
-    return best;
-  }
-
-  // Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
-  // remainders exactly; rounding bounded, see below).
-  void range(const double* w, double& lo, double& hi) const {
-    const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-    const Eigen::Index d = cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size())
-                               ? 0
-                               : static_cast<Eigen::Index>(cut_h.size());
-    // alpha, then the cut's t and -t (below): no allocation per call.
-    thread_local std::vector<double> scratch;
-    scratch.resize(static_cast<std::size_t>(P + 2 * d));
-    double* alpha = scratch.data();
-    Interval qc(0.0), er(0.0);
-    double alpha_abs = 0;
-    for (Eigen::Index p = 0; p < P; ++p) {
-      const auto [i, j] = entries[static_cast<std::size_t>(p)];
-      const double f = i == j ? 1.0 : 2.0;  // the off-diagonal entry counts twice
-      alpha[p] = f * (w[i] * w[j]);         // the doubling is exact
-      const Interval ww = Interval(f) * Interval(w[i]) * Interval(w[j]);
-      qc += ww * Interval(centre[p]);
-      er += abs(ww) * Interval(rem[p]);
-      alpha_abs += std::fabs(alpha[p]) * absum[p];
-    }
-    // The symbols' part: max over eps in [-1, 1]^K of sum_k t_k eps_k with
-    // t_k = sum_p alpha_p a_pk (alpha exact) is sum_k |t_k|. Computed: each alpha_p
-    // errs by u |alpha_p|, each t_k by gamma_P sum_p |alpha_p| |a_pk|, and the sum of
-    // the K magnitudes by a factor 1 + gamma_K; so the exact value is below
-    // (s + (u + gamma_P) sum_p |alpha_p| A_p)(1 + gamma_K), A_p >= sum_k |a_pk|.
-    const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
-    if (d > 0) {
-      // The first d components of t = coef alpha, then the magnitudes of the rest.
-      double* t = alpha + P;
-      double* neg = t + d;
-      for (Eigen::Index k = 0; k < d; ++k) {
-        double v = 0;
-        for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
-        t[k] = v;
-        neg[k] = -v;
-      }
-      const double fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
-      // The errors of the t_k (as above) add to either side.
-      const double err = up((fresh * gk + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
-      const Interval up_part = Interval(cut_max(t)) + Interval(fresh) + Interval(err) + Interval(er.hi());
-      const Interval lo_part = Interval(cut_max(neg)) + Interval(fresh) + Interval(err) + Interval(er.hi());
-      hi = (qc + up_part).hi();
-      lo = (qc - lo_part).lo();
-      return;
-    }
-    const double s = K > 0 ? affine_detail::combination_abs_sum(coef.data(), K, alpha, P, K) : 0.0;
-    const double lin = up((s + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
-    const Interval extra = Interval(lin) + Interval(er.hi());
-    hi = (qc + extra).hi();
-    lo = (qc - extra).lo();
-  }
-  // The centre matrix's top eigenvector (the lower bound's and the cut's direction).
-  Eigen::VectorXd centre_direction() const {
-    Eigen::MatrixXd C(n, n);
-    for (std::size_t p = 0; p < entries.size(); ++p) {
-      const auto [i, j] = entries[p];
-      C(i, j) = C(j, i) = centre[static_cast<Eigen::Index>(p)];
-    }
-    return top_eigenvector(C);
-  }
-  // The same divided by ||w||^2: bounds of the Rayleigh quotient.
-  void rayleigh(const double* w, double& lo, double& hi) const {
-    double l = 0, h = 0;
-    range(w, l, h);
-    Interval nw(0.0);
-    for (Eigen::Index i = 0; i < n; ++i) nw += Interval(w[i]) * Interval(w[i]);
-    hi = (Interval(h) / nw).hi();
-    lo = (Interval(l) / nw).lo();
-  }
-};
-
-// An upper bound of lambda_max over the set for n = 2: lambda_max(S) is the
-// largest Rayleigh quotient over the unit directions v = (cos t, sin t), t in
-// [0, pi) (v and -v give the same). For a computed direction w_i and every unit v
-// within angle h of it, v^T S v <= w_i^T S w_i + |(v - w_i)^T S (v + w_i)|
-// <= q(w_i) + 2 h ||S||_2 (chord <= angle). The half circle is cut into arcs
-// whose ends are evaluated; an arc of angle b - a is within (b - a) / 2 of one of
-// its ends, so it is bounded by max(q_a, q_b) + (b - a) ||S||_2. Tighter for short
-// arcs: for each matrix X of the set, g(t) = v(t)^T X v(t) = tr/2 + d cos 2t + b sin 2t
-// (d = (X00 - X11)/2, b = X01) has |g''| <= 4 sqrt(d^2 + b^2) <= 4 R, so on an arc
-// of angle h it lies below the chord between its end values plus h^2 R / 2, and
-// the chord lies below max(q_a, q_b). Arcs are refined,
-// the worst first, until the worst arc is within a small tolerance of the best
-// end value. q(w) is the exact maximum over the symbols' cube (range() above),
-// so the only loss against the exact maximum of lambda_max over the set is this
-// tolerance: the symbols' vertex enumeration is not needed.
-double lambda_max_upper_2(const QuadForms& Q, double stop_above) {
-  const double kPi = 3.14159265358979311600;  // fl(pi) < pi: the arcs end at -w_0 exactly
-  const int kStart = 16, kMaxEvals = 320;
-  const double L = Q.norm_bound;
-  const double R = Q.deviation_bound;
-  struct Arc {
-    double a, b, qa, qb, ub;
-    bool operator<(const Arc& o) const { return ub < o.ub; }
-  };
-  auto q_at = [&](double t) {
-    const double w[2] = {std::cos(t), std::sin(t)};
-    double lo = 0, hi = 0;
-    Q.rayleigh(w, lo, hi);
-    return hi;
-  };
-  // Angle between the computed directions at a and b: b - a, up to the libm and
-  // subtraction errors (well below 1e-15).
-  auto arc_bound = [&](double a, double b, double qa, double qb) {
-    const Interval h(up((b - a) * (1 + 1e-12) + 1e-15));
-    // The computed end directions are within 1e-15 of unit vectors at the ends'
-    // angles: their quotients are within 2e-15 ||S||_2 of the exact ones.
-    const Interval ends = Interval(std::max(qa, qb)) + Interval(2e-15) * Interval(L);
-    const Interval first = h * Interval(L), second = sqr(h) * Interval(R) * Interval(0.5);
-    return (ends + Interval(std::min(first.hi(), second.hi()))).hi();
-  };
-  std::priority_queue<Arc> arcs;
-  std::vector<double> q(kStart + 1);
-  for (int i = 0; i < kStart; ++i) q[static_cast<std::size_t>(i)] = q_at(kPi * i / kStart);
-  // The last arc ends at direction -w_0 = (-1, -0), the same quadratic form as w_0 = (1, 0).
-  q[kStart] = q[0];
-  double best = -std::numeric_limits<double>::infinity();
-  for (double v : q) best = std::max(best, v);
-  for (int i = 0; i < kStart; ++i) {
-    const double a = kPi * i / kStart, b = i + 1 == kStart ? 3.14159265358979356 : kPi * (i + 1) / kStart;
-    arcs.push({a, b, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i + 1)],
-               arc_bound(a, b, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i + 1)])});
-  }
-  int evals = kStart;
-  while (true) {
-    const Arc top = arcs.top();
-    // Within 0.01% of the bound, and 0.1% of the forms' own spread (so the
-    // refinement never dominates the overestimate on small boxes).
-    const double tol = std::max(std::min(1e-4 * std::fabs(best), 1e-3 * Q.spread), 1e-9 * L);
-    // Every arc's bound is at least its ends' values: once one exceeds stop_above,
-    // so does the result.
-    if (!std::isfinite(top.ub) || top.ub - best <= tol || evals >= kMaxEvals || best > stop_above) return top.ub;
-    arcs.pop();
-    const double mid = 0.5 * (top.a + top.b);
-    const double qm = q_at(mid);
-    ++evals;
-    best = std::max(best, qm);
-    arcs.push({top.a, mid, top.qa, qm, arc_bound(top.a, mid, top.qa, qm)});
-    arcs.push({mid, top.b, qm, top.qb, arc_bound(mid, top.b, qm, top.qb)});
-  }
-}
-
-// A lower bound of lambda_max over the set: the Rayleigh quotient at the centre
-// matrix's top eigenvector, at its least over the set.
-double lambda_max_lower_long(const QuadForms& Q) {
-  const Eigen::VectorXd w = Q.centre_direction();
-  double lo = 0, hi = 0;
-  Q.rayleigh(w.data(), lo, hi);
-  return lo;
-}
 
 Mat<LongAffine> negated(const Mat<LongAffine>& S) {
   Mat<LongAffine> N(S.rows(), S.cols());
@@ -491,6 +265,10 @@ double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int s
   if (!Q.finite) return kInf;
   if (S.rows() == 1) return S(0, 0).range().hi();
   if (S.rows() == 2) return lambda_max_upper_2(Q, stop_above);
+  // n > 2: the centre's eigenbasis (the folded forms' vertices, Gershgorin's
+  // bound at each, only where it fails).
+  const double rotated = lambda_max_upper_rotated(Q);
+  if (rotated < kInf) return rotated;
   double lo_unused = 0, upper = kInf;
   affine_lambda_max_bounds(folded(S, short_symbols), lo_unused, upper);
   return upper;
@@ -510,7 +288,10 @@ void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double&
 double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols) {
   const Eigen::Index n = S.rows();
   if (n == 0) return -kInf;
-  if (n > 2) return affine_lambda_min_lower(folded(S, short_symbols));
+  if (n > 2) {
+    const Mat<LongAffine> N = negated(S);
+    return std::max(affine_lambda_min_lower(folded(S, short_symbols)), -lambda_max_upper_rotated(QuadForms(N)));
+  }
   double lo_unused = 0, hi = kInf;
   long_lambda_max_bounds(negated(S), short_symbols, lo_unused, hi);
   return -hi;

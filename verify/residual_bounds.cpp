@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "verify/eigen_bounds.hpp"
 #include "verify/network_bounds.hpp"
 
 namespace asnde {
@@ -51,7 +52,7 @@ Interval mag_interval(const Interval& x) { return abs(x); }
 
 }  // namespace
 
-void lambda_max_bounds(const IMat& S, double& lower, double& upper) {
+void lambda_max_bounds(const IMat& S, double& lower, double& upper, bool rotated) {
   const Eigen::Index n = S.rows();
   if (n == 1) {
     lower = S(0, 0).lo();
@@ -82,6 +83,12 @@ void lambda_max_bounds(const IMat& S, double& lower, double& upper) {
     upper = std::max(upper, row.hi());
     lower = std::max(lower, S(i, i).lo());
   }
+  // n > 2: Gershgorin's rows above, or the bounds in the centre's eigenbasis.
+  if (!rotated) return;
+  const QuadForms F(S);
+  if (!F.finite) return;
+  upper = std::min(upper, lambda_max_upper_rotated(F));
+  lower = std::max(lower, lambda_max_lower_long(F));
 }
 
 ResidualEnclosure enclose_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,

@@ -51,7 +51,10 @@ ResidualEnclosure enclose_residual(const Model& model, const Eigen::VectorXd& lo
 IMat interval_product(const IMat& a, const IMat& b);
 IMat interval_transpose(const IMat& a);
 
-/// Upper and lower bounds of lambda_max over a symmetric interval matrix.
-void lambda_max_bounds(const IMat& S, double& lower, double& upper);
+/// Upper and lower bounds of lambda_max over a symmetric interval matrix: exact
+/// for n <= 2; for n > 2 the better of Gershgorin's rows and the bounds in the
+/// centre's eigenbasis (verify/eigen_bounds.hpp), or Gershgorin's alone without
+/// `rotated` (cheap, for callers that bound many matrices and rotate the set).
+void lambda_max_bounds(const IMat& S, double& lower, double& upper, bool rotated = true);
 
 }  // namespace asnde

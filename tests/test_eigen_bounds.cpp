@@ -1,0 +1,229 @@
+// The eigenvalue bounds for n > 2 (verify/eigen_bounds.hpp): containment at
+// sampled members of the set against long-double eigenvalues at zero tolerance,
+// tightness where the answer is known, and the rounding terms each shown needed.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+#include "models/residual.hpp"
+#include "tests/bound_checks.hpp"
+#include "tests/random_model.hpp"
+#include "verify/affine_bounds.hpp"
+#include "verify/eigen_bounds.hpp"
+#include "verify/residual_bounds.hpp"
+
+namespace asnde {
+namespace {
+
+using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
+long double top_eig(const LMat& X) {
+  return Eigen::SelfAdjointEigenSolver<LMat>(X).eigenvalues()[X.rows() - 1];
+}
+
+// A random set: centre with a spread spectrum, K symbols, remainders.
+Mat<LongAffine> random_set(std::mt19937_64& rng, int n, int K, double coef_scale, double rem_scale) {
+  std::normal_distribution<double> g(0, 1);
+  Mat<LongAffine> S(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = i; j < n; ++j) {
+      LongAffine x(g(rng) + (i == j ? -2.0 * i : 0.0));
+      x.a.resize(static_cast<std::size_t>(K));
+      for (double& v : x.a) v = coef_scale * g(rng);
+      x.e = rem_scale * std::fabs(g(rng));
+      S(i, j) = S(j, i) = x;
+    }
+  return S;
+}
+
+// A member of the set: eps at a random vertex (lambda_max is convex: the largest
+// values are at vertices) or inside, D at random signs of e.
+LMat member(std::mt19937_64& rng, const Mat<LongAffine>& S, bool vertex) {
+  std::uniform_real_distribution<double> w(-1, 1);
+  const int n = static_cast<int>(S.rows());
+  const std::size_t K = S(0, 0).a.size();
+  std::vector<long double> eps(K);
+  for (auto& e : eps) e = vertex ? (w(rng) < 0 ? -1.0L : 1.0L) : static_cast<long double>(w(rng));
+  LMat X(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = i; j < n; ++j) {
+      const LongAffine& s = S(i, j);
+      long double v = s.c;
+      for (std::size_t k = 0; k < K; ++k) v += static_cast<long double>(s.a[k]) * eps[k];
+      v += (vertex ? (w(rng) < 0 ? -1.0L : 1.0L) : static_cast<long double>(w(rng))) * s.e;
+      X(i, j) = X(j, i) = v;
+    }
+  return X;
+}
+
+TEST(EigenBounds, RotatedBoundHoldsAtSampledMembersForEveryN) {
+  std::mt19937_64 rng(11);
+  for (int n : {3, 4, 5, 6, 8, 10, 12}) {
+    for (int t = 0; t < 12; ++t) {
+      const int K = 1 + t % 9;
+      const double scale = t % 3 == 0 ? 1e-3 : t % 3 == 1 ? 0.05 : 0.5;
+      const Mat<LongAffine> S = random_set(rng, n, K, scale, t % 4 == 0 ? 0.0 : 0.2 * scale);
+      const QuadForms F(S);
+      const double upper = lambda_max_upper_rotated(F);
+      const double lower = lambda_max_lower_long(F);
+      double l2 = 0, u2 = 0;
+      long_lambda_max_bounds(S, 0, l2, u2);
+      ASSERT_TRUE(std::isfinite(upper)) << n << " " << t;
+      long double worst = -1e300L, least = 1e300L;
+      for (int s = 0; s < 400; ++s) {
+        const long double lm = top_eig(member(rng, S, s % 2 == 0));
+        worst = std::max(worst, lm);
+        least = std::min(least, lm);
+      }
+      EXPECT_GE(static_cast<long double>(upper), worst) << "n " << n << " t " << t;
+      EXPECT_GE(static_cast<long double>(u2), worst) << "n " << n << " t " << t;
+      EXPECT_LE(static_cast<long double>(lower), least) << "n " << n << " t " << t;
+      EXPECT_LE(static_cast<long double>(l2), least) << "n " << n << " t " << t;
+      EXPECT_LE(u2, upper);  // long_lambda_max_bounds takes the tightest
+    }
+  }
+}
+
+TEST(EigenBounds, ConstantMatrixGivesItsTopEigenvalueToRounding) {
+  std::mt19937_64 rng(12);
+  for (int n = 3; n <= 12; ++n) {
+    const Mat<LongAffine> S = random_set(rng, n, 0, 0, 0);
+    LMat X(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) X(i, j) = S(std::min(i, j), std::max(i, j)).c;
+    const long double lm = top_eig(X);
+    const double upper = lambda_max_upper_rotated(QuadForms(S));
+    EXPECT_GE(static_cast<long double>(upper), lm) << n;
+    // Gershgorin's bound is off by the off-diagonal row sums (order 1 here).
+    EXPECT_LT(static_cast<long double>(upper) - lm, 1e-13L * (1 + std::fabs(static_cast<double>(lm)))) << n;
+  }
+}
+
+TEST(EigenBounds, SmallPerturbationCostsFirstOrderOnlyOnTheTopDirection) {
+  // X = diag(-1, -2, ..., -n) + eps_0 D with D all ones of size h: lambda_max is
+  // -1 + h + O(h^2) (the top diagonal entry moves by h, the coupling is second
+  // order); Gershgorin's rows would give -1 + n h.
+  for (int n : {3, 6, 10}) {
+    const double h = 1e-3;
+    Mat<LongAffine> S(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        LongAffine x(i == j ? -1.0 - i : 0.0);
+        x.a = {h};
+        S(i, j) = x;
+      }
+    const double upper = lambda_max_upper_rotated(QuadForms(S));
+    EXPECT_GE(upper, -1 + h);  // eps_0 = 1: the top entry is -1 + h
+    EXPECT_LT(upper, -1 + h + 2 * n * h * h) << n;
+  }
+}
+
+TEST(EigenBounds, OstrowskiCorrectionForANonOrthogonalBasis) {
+  // T = Q^T X Q = diag(lambda) exactly for X = Q^-T diag(lambda) Q^-1, Q = s I:
+  // lambda_max(X) = lambda_top / s^2, beyond lambda_top for s < 1 (lambda > 0)
+  // and for s > 1 (lambda < 0). Without the correction the bound would be lambda_top.
+  const int n = 3;
+  const Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n, n);
+  for (double s : {0.9, 1.1}) {
+    for (double top : {0.5, -0.5}) {
+      const Eigen::VectorXd lambda = Eigen::Vector3d(-3, -2, top);
+      const double exact = top / (s * s);
+      const double bound = eigenbasis_upper(s * Eigen::MatrixXd::Identity(n, n), lambda, W);
+      EXPECT_GE(bound, exact) << s << " " << top;
+      if ((s < 1) == (top > 0)) {
+        EXPECT_GT(exact, top);  // the case the correction is for
+      }
+    }
+  }
+  // A basis far from orthogonal gives no bound.
+  EXPECT_EQ(eigenbasis_upper(0.5 * Eigen::MatrixXd::Identity(n, n), Eigen::Vector3d(-3, -2, -1), W),
+            std::numeric_limits<double>::infinity());
+}
+
+TEST(EigenBounds, IntervalMatrixBoundsHoldAtVerticesAndAreTightForPoints) {
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_int_distribution<int> bit(0, 1);
+  for (int n : {3, 5, 8}) {
+    for (double r : {0.0, 1e-6, 0.1}) {
+      IMat X(n, n);
+      LMat C(n, n);
+      for (int i = 0; i < n; ++i)
+        for (int j = i; j < n; ++j) {
+          const double c = g(rng) - (i == j ? 1.5 * i : 0.0);
+          C(i, j) = C(j, i) = c;
+          X(i, j) = X(j, i) = Interval(c - r, c + r);
+        }
+      double lower = 0, upper = 0;
+      lambda_max_bounds(X, lower, upper);
+      for (int s = 0; s < 300; ++s) {
+        LMat V = C;
+        for (int i = 0; i < n; ++i)
+          for (int j = i; j < n; ++j) V(i, j) = V(j, i) = C(i, j) + (bit(rng) ? r : -r);
+        const long double lm = top_eig(V);
+        EXPECT_GE(static_cast<long double>(upper), lm) << n << " " << r;
+        EXPECT_LE(static_cast<long double>(lower), lm) << n << " " << r;
+      }
+      if (r == 0) {
+        const long double lm = top_eig(C);
+        EXPECT_LT(static_cast<long double>(upper) - lm, 1e-12L) << n;
+        EXPECT_GT(static_cast<long double>(lower) - lm, -1e-12L) << n;
+      }
+    }
+  }
+}
+
+// Every bounder's box bounds hold at sampled points of small boxes of random
+// models with 3 to 10 states and every metric kind.
+class HighDimBounds : public ::testing::TestWithParam<int> {};
+
+TEST_P(HighDimBounds, BoxBoundsHoldAtSampledPoints) {
+  const int n = GetParam();
+  for (MetricKind kind : {MetricKind::kConstant, MetricKind::kNetwork, MetricKind::kNetworkFull}) {
+    testing::RandomModelSpec spec;
+    spec.n = n;
+    spec.m = n >= 6 ? 2 : 1;
+    spec.metric = kind;
+    spec.hidden = 8;
+    spec.activation = Activation::kTanh;
+    const Model model = testing::random_model(spec, 40 + n);
+    const ResidualEvaluator eval(model);
+    const Box dom = model.domain.joint();
+    std::mt19937_64 rng(static_cast<std::uint64_t>(n));
+    std::uniform_real_distribution<double> w(0, 1);
+    for (double frac : {1e-4, 1e-2}) {
+      Eigen::VectorXd c(dom.lo.size());
+      for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo);
+      const Eigen::VectorXd hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+      const BoxBounds a = affine_box_bounds(model, lo, hi);
+      const BoxBounds l = long_affine_box_bounds(model, lo, hi);
+      const ResidualEnclosure e = enclose_residual(model, lo, hi);
+      ASSERT_TRUE(std::isfinite(l.r_upper)) << n << " " << metric_kind_name(kind);
+      for (int s = 0; s < 25; ++s) {
+        Eigen::VectorXd z(lo.size());
+        for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
+        const PointDetail d = eval.detail(z.data());
+        const PointSummary ps = eval.summarize(d);
+        const std::string where = "n " + std::to_string(n) + " " + metric_kind_name(kind);
+        testing::expect_bounds_hold_at(d, ps, a, where + " affine");
+        testing::expect_bounds_hold_at(d, ps, l, where + " long");
+        EXPECT_LE(ps.r, e.r_upper + 1e-12 * (1 + d.S.cwiseAbs().maxCoeff())) << where;
+        EXPECT_GE(ps.r, e.r_lower - 1e-12 * (1 + d.S.cwiseAbs().maxCoeff())) << where;
+      }
+      // On the smallest box the bounds are close: the rotated bound's loss is
+      // about the forms' spread, not Gershgorin's off-diagonal row sums.
+      if (frac == 1e-4) {
+        const PointSummary pc = eval.summarize(eval.detail(c.data()));
+        EXPECT_LT(l.r_upper - pc.r, 0.05 * (1 + std::fabs(pc.r))) << n << " " << metric_kind_name(kind);
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(States, HighDimBounds, ::testing::Values(3, 4, 6, 10));
+
+}  // namespace
+}  // namespace asnde

@@ -1,0 +1,401 @@
+#include "verify/eigen_bounds.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <vector>
+
+namespace asnde {
+namespace {
+using affine_detail::kU;
+using affine_detail::up;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+double gamma_k(double k) { return rounding::gamma(k); }
+}  // namespace
+
+// The top eigenvector of a symmetric matrix (e_0 when n = 1 or the solver fails):
+// the direction of the Rayleigh lower bounds. Any vector gives a sound bound.
+Eigen::VectorXd top_eigenvector(const Eigen::MatrixXd& C) {
+  const Eigen::Index n = C.rows();
+  Eigen::VectorXd w = Eigen::VectorXd::Unit(n, 0);
+  if (n > 1) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    if (es.info() == Eigen::Success) w = es.eigenvectors().col(n - 1);
+  }
+  return w;
+}
+
+QuadForms::QuadForms(const Mat<LongAffine>& S) : n(S.rows()) {
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j) {
+      entries.emplace_back(i, j);
+      K = std::max<Eigen::Index>(K, static_cast<Eigen::Index>(S(i, j).a.size()));
+      finite = finite && S(i, j).is_finite();
+    }
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  coef.resize(K, P);
+  centre.resize(P);
+  rem.resize(P);
+  absum.resize(P);
+  double norm = 0;
+  for (Eigen::Index p = 0; p < P; ++p) {
+    const LongAffine& s = S(entries[static_cast<std::size_t>(p)].first, entries[static_cast<std::size_t>(p)].second);
+    const Eigen::Index len = static_cast<Eigen::Index>(s.a.size());
+    std::copy(s.a.begin(), s.a.end(), coef.col(p).data());
+    coef.col(p).tail(K - len).setZero();
+    centre[p] = s.c;
+    rem[p] = s.e;
+    absum[p] = up(s.linear_radius() * (1 + gamma_k(static_cast<double>(K + 1))));
+    spread += absum[p] + s.e;
+    const double entry = up(std::fabs(s.c) + absum[p] + s.e);
+    norm += entries[static_cast<std::size_t>(p)].first == entries[static_cast<std::size_t>(p)].second ? entry
+                                                                                                      : 2 * entry;
+  }
+  // ||X||_2 <= ||X||_F <= sum_ab |X_ab| for every X of the set.
+  norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
+  if (n == 2) {
+    // sqrt(((X00 - X11) / 2)^2 + X01^2) <= |X00 - X11| / 2 + |X01| for every X of
+    // the set (entries 0: (0, 0), 1: (0, 1), 2: (1, 1)).
+    const double dev = 0.5 * (std::fabs(centre[0] - centre[2]) + absum[0] + absum[2] + rem[0] + rem[2]) +
+                       std::fabs(centre[1]) + absum[1] + rem[1];
+    deviation_bound = up(dev * (1 + gamma_k(8)));
+  }
+}
+
+
+// max over eps in the cube with h . eps <= tau of t . eps (first h.size()
+// coordinates), bounded above by weak duality: for mu >= 0,
+// t . eps = (t - mu h) . eps + mu h . eps <= sum_k |t_k - mu h_k| + mu tau;
+// the least over mu in {0} and the breakpoints t_k / h_k > 0 (outward).
+double QuadForms::cut_max(const double* t) const {
+  const std::size_t d = cut_h.size();
+  auto value = [&](double mu) {
+    Interval v = Interval(mu) * Interval(cut_tau);
+    for (std::size_t k = 0; k < d; ++k) v += abs(Interval(t[k]) - Interval(mu) * Interval(cut_h[k]));
+    return v.hi();
+  };
+  double best = value(0.0);
+  for (std::size_t k = 0; k < d; ++k)
+    if (cut_h[k] != 0) {
+      const double mu = t[k] / cut_h[k];
+      if (mu > 0) best = std::min(best, value(mu));
+    }
+  return best;
+}
+
+
+// Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
+// remainders exactly; rounding bounded, see below).
+void QuadForms::range(const double* w, double& lo, double& hi) const {
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  const Eigen::Index d = cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size())
+                             ? 0
+                             : static_cast<Eigen::Index>(cut_h.size());
+  // alpha, then the cut's t and -t (below): no allocation per call.
+  thread_local std::vector<double> scratch;
+  scratch.resize(static_cast<std::size_t>(P + 2 * d));
+  double* alpha = scratch.data();
+  Interval qc(0.0), er(0.0);
+  double alpha_abs = 0;
+  for (Eigen::Index p = 0; p < P; ++p) {
+    const auto [i, j] = entries[static_cast<std::size_t>(p)];
+    const double f = i == j ? 1.0 : 2.0;  // the off-diagonal entry counts twice
+    alpha[p] = f * (w[i] * w[j]);         // the doubling is exact
+    const Interval ww = Interval(f) * Interval(w[i]) * Interval(w[j]);
+    qc += ww * Interval(centre[p]);
+    er += abs(ww) * Interval(rem[p]);
+    alpha_abs += std::fabs(alpha[p]) * absum[p];
+  }
+  // The symbols' part: max over eps in [-1, 1]^K of sum_k t_k eps_k with
+  // t_k = sum_p alpha_p a_pk (alpha exact) is sum_k |t_k|. Computed: each alpha_p
+  // errs by u |alpha_p|, each t_k by gamma_P sum_p |alpha_p| |a_pk|, and the sum of
+  // the K magnitudes by a factor 1 + gamma_K; so the exact value is below
+  // (s + (u + gamma_P) sum_p |alpha_p| A_p)(1 + gamma_K), A_p >= sum_k |a_pk|.
+  const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
+  if (d > 0) {
+    // The first d components of t = coef alpha, then the magnitudes of the rest.
+    double* t = alpha + P;
+    double* neg = t + d;
+    for (Eigen::Index k = 0; k < d; ++k) {
+      double v = 0;
+      for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
+      t[k] = v;
+      neg[k] = -v;
+    }
+    const double fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
+    // The errors of the t_k (as above) add to either side.
+    const double err = up((fresh * gk + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
+    const Interval up_part = Interval(cut_max(t)) + Interval(fresh) + Interval(err) + Interval(er.hi());
+    const Interval lo_part = Interval(cut_max(neg)) + Interval(fresh) + Interval(err) + Interval(er.hi());
+    hi = (qc + up_part).hi();
+    lo = (qc - lo_part).lo();
+    return;
+  }
+  const double s = K > 0 ? affine_detail::combination_abs_sum(coef.data(), K, alpha, P, K) : 0.0;
+  const double lin = up((s + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
+  const Interval extra = Interval(lin) + Interval(er.hi());
+  hi = (qc + extra).hi();
+  lo = (qc - extra).lo();
+}
+
+// The centre matrix's top eigenvector (the lower bound's and the cut's direction).
+Eigen::VectorXd QuadForms::centre_direction() const {
+  Eigen::MatrixXd C(n, n);
+  for (std::size_t p = 0; p < entries.size(); ++p) {
+    const auto [i, j] = entries[p];
+    C(i, j) = C(j, i) = centre[static_cast<Eigen::Index>(p)];
+  }
+  return top_eigenvector(C);
+}
+
+// The same divided by ||w||^2: bounds of the Rayleigh quotient.
+void QuadForms::rayleigh(const double* w, double& lo, double& hi) const {
+  double l = 0, h = 0;
+  range(w, l, h);
+  Interval nw(0.0);
+  for (Eigen::Index i = 0; i < n; ++i) nw += Interval(w[i]) * Interval(w[i]);
+  hi = (Interval(h) / nw).hi();
+  lo = (Interval(l) / nw).lo();
+}
+
+// An upper bound of lambda_max over the set for n = 2: lambda_max(S) is the
+// largest Rayleigh quotient over the unit directions v = (cos t, sin t), t in
+// [0, pi) (v and -v give the same). For a computed direction w_i and every unit v
+// within angle h of it, v^T S v <= w_i^T S w_i + |(v - w_i)^T S (v + w_i)|
+// <= q(w_i) + 2 h ||S||_2 (chord <= angle). The half circle is cut into arcs
+// whose ends are evaluated; an arc of angle b - a is within (b - a) / 2 of one of
+// its ends, so it is bounded by max(q_a, q_b) + (b - a) ||S||_2. Tighter for short
+// arcs: for each matrix X of the set, g(t) = v(t)^T X v(t) = tr/2 + d cos 2t + b sin 2t
+// (d = (X00 - X11)/2, b = X01) has |g''| <= 4 sqrt(d^2 + b^2) <= 4 R, so on an arc
+// of angle h it lies below the chord between its end values plus h^2 R / 2, and
+// the chord lies below max(q_a, q_b). Arcs are refined,
+// the worst first, until the worst arc is within a small tolerance of the best
+// end value. q(w) is the exact maximum over the symbols' cube (range() above),
+// so the only loss against the exact maximum of lambda_max over the set is this
+// tolerance: the symbols' vertex enumeration is not needed.
+double lambda_max_upper_2(const QuadForms& Q, double stop_above) {
+  const double kPi = 3.14159265358979311600;  // fl(pi) < pi: the arcs end at -w_0 exactly
+  const int kStart = 16, kMaxEvals = 320;
+  const double L = Q.norm_bound;
+  const double R = Q.deviation_bound;
+  struct Arc {
+    double a, b, qa, qb, ub;
+    bool operator<(const Arc& o) const { return ub < o.ub; }
+  };
+  auto q_at = [&](double t) {
+    const double w[2] = {std::cos(t), std::sin(t)};
+    double lo = 0, hi = 0;
+    Q.rayleigh(w, lo, hi);
+    return hi;
+  };
+  // Angle between the computed directions at a and b: b - a, up to the libm and
+  // subtraction errors (well below 1e-15).
+  auto arc_bound = [&](double a, double b, double qa, double qb) {
+    const Interval h(up((b - a) * (1 + 1e-12) + 1e-15));
+    // The computed end directions are within 1e-15 of unit vectors at the ends'
+    // angles: their quotients are within 2e-15 ||S||_2 of the exact ones.
+    const Interval ends = Interval(std::max(qa, qb)) + Interval(2e-15) * Interval(L);
+    const Interval first = h * Interval(L), second = sqr(h) * Interval(R) * Interval(0.5);
+    return (ends + Interval(std::min(first.hi(), second.hi()))).hi();
+  };
+  std::priority_queue<Arc> arcs;
+  std::vector<double> q(kStart + 1);
+  for (int i = 0; i < kStart; ++i) q[static_cast<std::size_t>(i)] = q_at(kPi * i / kStart);
+  // The last arc ends at direction -w_0 = (-1, -0), the same quadratic form as w_0 = (1, 0).
+  q[kStart] = q[0];
+  double best = -std::numeric_limits<double>::infinity();
+  for (double v : q) best = std::max(best, v);
+  for (int i = 0; i < kStart; ++i) {
+    const double a = kPi * i / kStart, b = i + 1 == kStart ? 3.14159265358979356 : kPi * (i + 1) / kStart;
+    arcs.push({a, b, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i + 1)],
+               arc_bound(a, b, q[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i + 1)])});
+  }
+  int evals = kStart;
+  while (true) {
+    const Arc top = arcs.top();
+    // Within 0.01% of the bound, and 0.1% of the forms' own spread (so the
+    // refinement never dominates the overestimate on small boxes).
+    const double tol = std::max(std::min(1e-4 * std::fabs(best), 1e-3 * Q.spread), 1e-9 * L);
+    // Every arc's bound is at least its ends' values: once one exceeds stop_above,
+    // so does the result.
+    if (!std::isfinite(top.ub) || top.ub - best <= tol || evals >= kMaxEvals || best > stop_above) return top.ub;
+    arcs.pop();
+    const double mid = 0.5 * (top.a + top.b);
+    const double qm = q_at(mid);
+    ++evals;
+    best = std::max(best, qm);
+    arcs.push({top.a, mid, top.qa, qm, arc_bound(top.a, mid, top.qa, qm)});
+    arcs.push({mid, top.b, qm, top.qb, arc_bound(mid, top.b, qm, top.qb)});
+  }
+}
+
+// A lower bound of lambda_max over the set: the Rayleigh quotient at the centre
+// matrix's top eigenvector, at its least over the set.
+double lambda_max_lower_long(const QuadForms& Q) {
+  const Eigen::VectorXd w = Q.centre_direction();
+  double lo = 0, hi = 0;
+  Q.rayleigh(w.data(), lo, hi);
+  return lo;
+}
+
+QuadForms::QuadForms(const IMat& S) : n(S.rows()) {
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j) entries.emplace_back(i, j);
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  coef.resize(0, P);
+  centre.resize(P);
+  rem.resize(P);
+  absum = Eigen::VectorXd::Zero(P);
+  double norm = 0;
+  for (Eigen::Index p = 0; p < P; ++p) {
+    const auto [i, j] = entries[static_cast<std::size_t>(p)];
+    // Both triangles enclose the same real entry; their hull does too.
+    const double lo = std::min(S(i, j).lo(), S(j, i).lo()), hi = std::max(S(i, j).hi(), S(j, i).hi());
+    finite = finite && std::isfinite(lo) && std::isfinite(hi);
+    const double c = 0.5 * lo + 0.5 * hi;
+    centre[p] = c;
+    // hi - c and c - lo rounded to nearest, one step up: at least the exact ones.
+    rem[p] = std::max(next_up(hi - c), next_up(c - lo));
+    spread += rem[p];
+    const double entry = up(std::fabs(c) + rem[p]);
+    norm += i == j ? entry : 2 * entry;
+  }
+  norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
+  if (n == 2 && finite) {
+    const double dev =
+        0.5 * (std::fabs(centre[0] - centre[2]) + rem[0] + rem[2]) + std::fabs(centre[1]) + rem[1];
+    deviation_bound = up(dev * (1 + gamma_k(8)));
+  }
+  if (!finite) norm_bound = deviation_bound = kInf;
+}
+
+// a^T X b = sum_p alpha_p X_p with alpha_p = a_i b_i on the diagonal and
+// a_i b_j + a_j b_i off it, X_p = c_p + sum_k a_pk eps_k + d_p (|d_p| <= e_p).
+// The computed alpha^_p errs by at most err_p = gamma_3 (|a_i b_j| + |a_j b_i|)
+// (err_p itself, computed, is below the exact value by a factor 1 - 2u, which
+// gamma_3 against the needed gamma_2 covers). The centre part is below; the
+// symbols' part, max over the cube of |sum_k t_k eps_k| = sum_k |t_k| with
+// t_k = sum_p alpha_p a_pk, is below
+//   s (1 + gamma_K) + gamma_P sum_p |alpha^_p| A_p + sum_p err_p A_p
+// (s the computed sum of the computed |t^_k|, A_p >= sum_k |a_pk|: each t^_k is
+// within gamma_P sum_p |alpha^_p a_pk| of its value at alpha^, which is within
+// sum_p err_p |a_pk| of the exact one); the remainders' part is
+// sum_p (|alpha^_p| + err_p) e_p. The few sums over p of nonnegative terms are
+// made safe by up().
+double QuadForms::bilinear_deviation(const double* a, const double* b, double target) const {
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  thread_local std::vector<double> alpha;
+  alpha.resize(static_cast<std::size_t>(P));
+  // The centre part sum_p alpha_p c_p - target, computed in order: within
+  // gamma_{P+1} (sum_p |alpha^_p c_p| + |target|) of its value at alpha^, which
+  // is within sum_p err_p |c_p| of the exact one.
+  double centre_value = -target, centre_abs = std::fabs(target);
+  double alpha_abs = 0, err_abs = 0, rem_part = 0, err_centre = 0;
+  const double g3 = gamma_k(3);
+  for (Eigen::Index p = 0; p < P; ++p) {
+    const auto [i, j] = entries[static_cast<std::size_t>(p)];
+    double al = 0, err = 0;
+    if (i == j) {
+      al = a[i] * b[i];
+      err = g3 * std::fabs(al);
+    } else {
+      const double x = a[i] * b[j], y = a[j] * b[i];
+      al = x + y;
+      err = g3 * (std::fabs(x) + std::fabs(y));
+    }
+    alpha[static_cast<std::size_t>(p)] = al;
+    centre_value += al * centre[p];
+    centre_abs += std::fabs(al * centre[p]);
+    err_centre += err * std::fabs(centre[p]);
+    alpha_abs += std::fabs(al) * absum[p];
+    err_abs += err * absum[p];
+    rem_part += (std::fabs(al) + err) * rem[p];
+  }
+  const double mag = up(std::fabs(centre_value) + gamma_k(static_cast<double>(P + 2)) * up(centre_abs) +
+                        up(err_centre));
+  double lin = 0;
+  if (K > 0) {
+    const double s = affine_detail::combination_abs_sum(coef.data(), K, alpha.data(), P, K);
+    lin = up(s * (1 + gamma_k(static_cast<double>(K + 1))) +
+             gamma_k(static_cast<double>(P + 1)) * up(alpha_abs) + up(err_abs));
+  }
+  return (Interval(mag) + Interval(lin) + Interval(up(rem_part))).hi();
+}
+
+// For every unit v, with |T - diag(lambda)| <= W entrywise:
+//   v^T T v <= sum_a lambda_a v_a^2 + sum_ab W_ab |v_a| |v_b| = |v|^T G |v|
+//           <= lambda_max(G),
+// and G has nonnegative off-diagonal entries, so for any positive y
+// lambda_max(G) <= max_a (G y)_a / y_a (Collatz-Wielandt, for G + c I >= 0 and
+// shifted back). y is G's computed top eigenvector, made positive: any y is
+// sound, that one is close to the least bound. Then T = Q^T X Q, and by
+// Ostrowski's theorem lambda_max(T) = theta lambda_max(X) with theta between the
+// extreme eigenvalues of Q^T Q, in [1 - delta, 1 + delta] for
+// delta >= ||Q^T Q - I||_F. So lambda_max(X) <= t / (1 + delta) when the bound t
+// of lambda_max(T) is negative, t / (1 - delta) otherwise.
+double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::VectorXd& lambda, const Eigen::MatrixXd& W) {
+  const Eigen::Index n = Q.rows();
+  if (n == 0 || !Q.allFinite() || !lambda.allFinite() || !W.allFinite()) return kInf;
+  Interval frob(0.0);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b) {
+      Interval g = a == b ? Interval(-1.0) : Interval(0.0);
+      for (Eigen::Index i = 0; i < n; ++i) g += Interval(Q(i, a)) * Interval(Q(i, b));
+      frob += sqr(g);
+    }
+  const double delta = next_up(std::sqrt(frob.hi()));
+  if (!(delta < 0.5)) return kInf;
+
+  Eigen::MatrixXd G = W;
+  for (Eigen::Index a = 0; a < n; ++a) G(a, a) = (Interval(lambda[a]) + Interval(W(a, a))).hi();
+  // The bound at a positive y: max_a (G y)_a / y_a, outward.
+  auto at = [&](const Eigen::VectorXd& y) {
+    double t = -kInf;
+    for (Eigen::Index a = 0; a < n; ++a) {
+      Interval row(0.0);
+      for (Eigen::Index b = 0; b < n; ++b) row += Interval(G(a, b)) * Interval(y[b]);
+      t = std::max(t, (Interval(row.hi()) / Interval(y[a])).hi());
+    }
+    return t;
+  };
+  double t = at(Eigen::VectorXd::Ones(n));  // Gershgorin's rows of G
+  if (n > 1) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(G);
+    if (es.info() == Eigen::Success) {
+      Eigen::VectorXd y = es.eigenvectors().col(n - 1).cwiseAbs();
+      const double top = y.maxCoeff();
+      if (top > 0 && std::isfinite(top)) {
+        y = y.cwiseMax(1e-8 * top);
+        t = std::min(t, at(y));
+      }
+    }
+  }
+  if (!std::isfinite(t)) return kInf;
+  return t < 0 ? (Interval(t) / Interval(next_up(1 + delta))).hi() : (Interval(t) / Interval(next_down(1 - delta))).hi();
+}
+
+double lambda_max_upper_rotated(const QuadForms& F) {
+  const Eigen::Index n = F.n;
+  if (n == 0 || !F.finite) return kInf;
+  Eigen::MatrixXd C(n, n);
+  for (std::size_t p = 0; p < F.entries.size(); ++p) {
+    const auto [i, j] = F.entries[p];
+    C(i, j) = C(j, i) = F.centre[static_cast<Eigen::Index>(p)];
+  }
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd lambda = C.diagonal();
+  if (n > 1) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    if (es.info() != Eigen::Success) return kInf;
+    Q = es.eigenvectors();
+    lambda = es.eigenvalues();
+  }
+  Eigen::MatrixXd W(n, n);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = a; b < n; ++b)
+      W(a, b) = W(b, a) = F.bilinear_deviation(Q.col(a).data(), Q.col(b).data(), a == b ? lambda[a] : 0.0);
+  return eigenbasis_upper(Q, lambda, W);
+}
+
+}  // namespace asnde
