@@ -69,6 +69,19 @@ add_test(NAME verify_margin_model_certified
          COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/bench/paper-size.json
                  --time-limit 0 --max-boxes 50000 --out ${CMAKE_CURRENT_BINARY_DIR}/paper-size-cert.json)
 set_tests_properties(verify_margin_model_certified PROPERTIES PASS_REGULAR_EXPRESSION "\\(complete,.*certified 100%, violated 0%, undecided 0%" TIMEOUT 900)
+# Issue #19: the provable-margin models at n = 3, 4, 6, 10 (bench/margin-nN.json,
+# each with its norm proof beside it) certified on 100% of the box, and rechecked.
+foreach(N 3 4 6 10)
+  add_test(NAME verify_margin_n${N}_certified
+           COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/bench/margin-n${N}.json --boxes
+                   --time-limit 0 --max-boxes 20000 --out ${CMAKE_CURRENT_BINARY_DIR}/margin-n${N}-cert.json)
+  set_tests_properties(verify_margin_n${N}_certified PROPERTIES
+                       PASS_REGULAR_EXPRESSION "\\(complete,.*certified 100%, violated 0%, undecided 0%")
+  add_test(NAME recheck_margin_n${N}
+           COMMAND $<TARGET_FILE:asnde-audit> recheck ${PROJECT_SOURCE_DIR}/bench/margin-n${N}.json
+                   ${CMAKE_CURRENT_BINARY_DIR}/margin-n${N}-cert.json)
+  set_tests_properties(recheck_margin_n${N} PROPERTIES DEPENDS verify_margin_n${N}_certified)
+endforeach()
 # Issue #5: audit, report and gate end to end; the report's text against golden
 # files; the LaTeX compiled with pdflatex (skipped when texlive is absent).
 add_test(NAME audit_report_gate_cli

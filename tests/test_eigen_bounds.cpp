@@ -175,6 +175,43 @@ TEST(EigenBounds, IntervalMatrixBoundsHoldAtVerticesAndAreTightForPoints) {
   }
 }
 
+TEST(EigenBounds, LinearThreeStateModelIsCertifiedInOneBox) {
+  // f = A x + B u, M = P with A^T P + P A = -I, lambda so that
+  // S = -I + 2 lambda P has lambda_max exactly -0.01 everywhere (issue 19's case:
+  // Gershgorin's bound of this S was +0.186).
+  testing::RandomModelSpec spec;
+  spec.n = 3;
+  spec.metric = MetricKind::kConstant;
+  Model model = testing::random_model(spec, 5);
+  model.f.net.layers.clear();
+  Eigen::Matrix3d A;
+  A << -1.2, 0.8, 0.3, -0.5, -0.9, 0.6, 0.2, -0.7, -1.1;
+  model.f.A0 = A;
+  // vec(A^T P + P A) = (I kron A^T + A^T kron I) vec(P) = -vec(I).
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  Eigen::MatrixXd Kr(9, 9);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Kr.block(3 * i, 3 * j, 3, 3) = I(i, j) * A.transpose() + A(j, i) * I;
+  Eigen::VectorXd rhs = -Eigen::Map<const Eigen::VectorXd>(I.data(), 9);
+  const Eigen::VectorXd vp = Kr.fullPivLu().solve(rhs);
+  Eigen::Matrix3d P = Eigen::Map<const Eigen::Matrix3d>(vp.data());
+  P = 0.5 * (P + P.transpose());
+  const double top = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(P).eigenvalues()[2];
+  model.metric.constant = P;
+  model.lambda = 0.99 / (2 * top);
+  const double r = -1 + 2 * model.lambda * top;  // -0.01 up to rounding
+  const Box dom = model.domain.joint();
+  for (bool lng : {true, false}) {
+    const BoxBounds b = lng ? long_affine_box_bounds(model, dom.lo, dom.hi) : affine_box_bounds(model, dom.lo, dom.hi);
+    EXPECT_LT(b.r_upper, 0) << lng;
+    EXPECT_GE(b.r_upper, r - 1e-12) << lng;
+    EXPECT_LT(b.r_upper, r + 1e-9) << lng;
+  }
+  double lo = 0, hi = 0;
+  lambda_max_bounds(enclose_residual(model, dom.lo, dom.hi).S, lo, hi);
+  EXPECT_LT(hi, r + 1e-9);
+}
+
 // Every bounder's box bounds hold at sampled points of small boxes of random
 // models with 3 to 10 states and every metric kind.
 class HighDimBounds : public ::testing::TestWithParam<int> {};
