@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "models/error.hpp"
 #include "verify/exact_volume.hpp"
 #include "verify/region.hpp"
 #include "tests/random_model.hpp"
@@ -129,6 +130,81 @@ TEST(TubeRegion, DilationMatchesTheDirectEnumeration) {
         EXPECT_EQ(index.cell_holding(reg.cells[i].lo, reg.cells[i].hi), static_cast<long>(i));
     }
   }
+}
+
+TEST(TubeRegion, SparseDilationInEightDimensionsMatchesTheDirectEnumeration) {
+  testing::RandomModelSpec spec;
+  spec.n = 6;
+  spec.m = 2;
+  const Model model = testing::random_model(spec, 4);
+  const Box dom = model.domain.joint();
+  const int d = model.n + model.m, K = 5;
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int D : {0, 1, 2}) {
+    PointTable data;
+    data.z.resize(3, model.n + 2 * model.m);
+    for (Eigen::Index r = 0; r < data.z.rows(); ++r)
+      for (Eigen::Index k = 0; k < data.z.cols(); ++k)
+        data.z(r, k) = k < d ? dom.lo[k] + u(rng) * (dom.hi[k] - dom.lo[k]) : 0.0;
+    const Region reg = tube_region(model, data, K, D);
+    std::vector<std::vector<long>> marked;
+    for (Eigen::Index r = 0; r < data.z.rows(); ++r) {
+      std::vector<long> c(static_cast<std::size_t>(d));
+      for (int k = 0; k < d; ++k)
+        c[static_cast<std::size_t>(k)] = std::min<long>(
+            K - 1, static_cast<long>(std::floor((data.z(r, k) - dom.lo[k]) / (dom.hi[k] - dom.lo[k]) * K)));
+      marked.push_back(c);
+    }
+    std::size_t expect = 0;
+    std::vector<long> c(static_cast<std::size_t>(d));
+    for (long id = 0; id < static_cast<long>(std::pow(K, d)); ++id) {
+      long rest = id;
+      for (int k = 0; k < d; ++k) c[static_cast<std::size_t>(k)] = rest % K, rest /= K;
+      for (const auto& mk : marked) {
+        bool near = true;
+        for (int k = 0; k < d && near; ++k) near = std::labs(mk[static_cast<std::size_t>(k)] - c[static_cast<std::size_t>(k)]) <= D;
+        if (near) {
+          ++expect;
+          break;
+        }
+      }
+    }
+    EXPECT_EQ(reg.cells.size(), expect) << "D " << D;
+    EXPECT_DOUBLE_EQ(reg.volume_fraction_of_domain, static_cast<double>(expect) / std::pow(K, d));
+  }
+}
+
+TEST(TubeRegion, ThirteenDimensionalTubeIsBuiltWithoutTheGridAndCapped) {
+  // A 10-state, 3-input model's (x, u) space at 16 cells per axis: 16^13 = 4.5e15
+  // cells, never enumerated. A straight line of points visits a few hundred.
+  testing::RandomModelSpec spec;
+  spec.n = 10;
+  spec.m = 3;
+  spec.hidden = 4;
+  const Model model = testing::random_model(spec, 5);
+  const Box dom = model.domain.joint();
+  PointTable data;
+  data.z.resize(400, model.n + 2 * model.m);
+  for (Eigen::Index r = 0; r < data.z.rows(); ++r)
+    for (Eigen::Index k = 0; k < data.z.cols(); ++k) {
+      const double t = (static_cast<double>(r) + 0.5) / 400.0;
+      data.z(r, k) = k < 13 ? dom.lo[k] + (k % 2 ? t : 1 - t) * (dom.hi[k] - dom.lo[k]) : 0.0;
+    }
+  const Region plain = tube_region(model, data, 16, 0);
+  EXPECT_GE(plain.cells.size(), 16u);
+  EXPECT_LE(plain.cells.size(), 400u);
+  // Dilated by one cell, each visited cell grows to up to 3^13 = 1.6 million: over
+  // the cap of 4 million cells, an input error that names the fix.
+  try {
+    tube_region(model, data, 16, 1);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--dilate"), std::string::npos) << e.what();
+  }
+  // On a coarse grid the dilation fits: 2 cells per axis, all 2^13 of them.
+  const Region coarse = tube_region(model, data, 2, 1);
+  EXPECT_EQ(coarse.cells.size(), 8192u);
 }
 
 }  // namespace

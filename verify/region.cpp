@@ -5,7 +5,6 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <unordered_set>
 #include <vector>
 
 #include "models/error.hpp"
@@ -14,23 +13,70 @@
 
 namespace asnde {
 
+namespace {
+// The largest tube: its cells are the branch and bound's first boxes.
+constexpr std::size_t kMaxTubeCells = 4000000;
+
+// The box dilation of a set of grid cells along one axis: every cell within D
+// steps along axis k (stride = K^k in the ids) of one of the set. The cells of a
+// line (all coordinates but k equal) are consecutive once sorted by (line, c_k),
+// and their dilated intervals are merged, so every cell is emitted once and the
+// work and memory are the result's size, never the grid's.
+std::vector<std::uint64_t> dilate_axis(const std::vector<std::uint64_t>& cells, std::uint64_t stride, long K,
+                                       long D, std::size_t cap) {
+  std::vector<std::pair<std::uint64_t, long>> by_line;
+  by_line.reserve(cells.size());
+  for (std::uint64_t id : cells) {
+    const long c = static_cast<long>((id / stride) % static_cast<std::uint64_t>(K));
+    by_line.emplace_back(id - static_cast<std::uint64_t>(c) * stride, c);
+  }
+  std::sort(by_line.begin(), by_line.end());
+  std::vector<std::uint64_t> out;
+  std::size_t i = 0;
+  while (i < by_line.size()) {
+    const std::uint64_t line = by_line[i].first;
+    long from = -1, to = -2;  // the current merged interval of the line
+    auto emit = [&] {
+      for (long c = from; c <= to; ++c) {
+        if (out.size() >= cap)
+          throw InputError("--dilate", "",
+                           "the dilated tube has more than " + std::to_string(cap) + " cells",
+                           "use fewer cells per axis (--cells) or a smaller dilation (--dilate)");
+        out.push_back(line + static_cast<std::uint64_t>(c) * stride);
+      }
+    };
+    for (; i < by_line.size() && by_line[i].first == line; ++i) {
+      const long a = std::max(0L, by_line[i].second - D), b = std::min(K - 1, by_line[i].second + D);
+      if (a > to + 1) {
+        emit();
+        from = a;
+      }
+      to = std::max(to, b);
+    }
+    emit();
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
 Region tube_region(const Model& model, const PointTable& data, int K, int dilate, TubeStats* stats) {
   if (K < 1) throw InputError("--cells", "", "expected at least 1 cell per axis, found " + std::to_string(K));
   if (dilate < 0) throw InputError("--dilate", "", "expected a dilation >= 0 cells, found " + std::to_string(dilate));
   const int n = model.n, m = model.m, d = n + m;
   const Box dom = model.domain.joint();
-  double total = std::pow(static_cast<double>(K), d);
-  if (total > 4e6)
-    throw InputError("--cells", "", "a grid of " + std::to_string(K) + "^" + std::to_string(d) + " cells is too large",
-                     "use fewer cells per axis (at most 4 million cells in all)");
+  // The grid is never enumerated: cells are ids sum_k c_k K^k, which must fit in 63 bits.
+  const double total = std::pow(static_cast<double>(K), d);
+  if (!(static_cast<double>(d) * std::log2(static_cast<double>(K)) <= 62))
+    throw InputError("--cells", "", "a grid of " + std::to_string(K) + "^" + std::to_string(d) + " cells is too fine",
+                     "use fewer cells per axis (K^(n + m) below 2^62)");
   auto index_of = [&](const std::vector<long>& c) {
     std::uint64_t id = 0;
     for (int k = d - 1; k >= 0; --k) id = id * static_cast<std::uint64_t>(K) + static_cast<std::uint64_t>(c[k]);
     return id;
   };
   TubeStats st;
-  std::unordered_set<std::uint64_t> marked;
-  std::vector<std::vector<long>> marked_list;
+  std::vector<std::uint64_t> marked;
   for (Eigen::Index r = 0; r < data.z.rows(); ++r) {
     ++st.points;
     std::vector<long> c(d);
@@ -49,45 +95,28 @@ Region tube_region(const Model& model, const PointTable& data, int K, int dilate
       ++st.outside;
       continue;
     }
-    if (marked.insert(index_of(c)).second) marked_list.push_back(c);
+    marked.push_back(index_of(c));
   }
-  st.marked_cells = marked_list.size();
-  // Dilation: every cell within `dilate` steps per axis of a marked one (a box
-  // of side 2 dilate + 1 around it). The box dilation is the composition of the
-  // dilations along each axis, done on the dense grid (at most 4 million cells)
-  // with a running distance to the nearest marked cell along the line: d passes
-  // over the grid, whatever the dilation (never a (2 dilate + 1)^d loop per cell).
+  std::sort(marked.begin(), marked.end());
+  marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
+  st.marked_cells = marked.size();
+  if (marked.size() > kMaxTubeCells)
+    throw InputError("--cells", "", "the data visit more than " + std::to_string(kMaxTubeCells) + " cells",
+                     "use fewer cells per axis (--cells)");
+  // Dilation: every cell within `dilate` steps per axis of a marked one (a box of
+  // side 2 dilate + 1 around it), the composition of the dilations along each
+  // axis: d passes over the sparse set (never the grid, never a
+  // (2 dilate + 1)^d loop per cell).
   const long D = std::min<long>(dilate, K - 1);  // farther reaches nothing more
-  const std::size_t G = static_cast<std::size_t>(total);
-  std::vector<unsigned char> grid(G, 0), next(G, 0);
-  for (const auto& c : marked_list) grid[index_of(c)] = 1;
+  std::vector<std::uint64_t> cells = std::move(marked);
   std::uint64_t stride = 1;
   for (int k = 0; k < d; ++k) {
-    if (D > 0) {
-      const std::uint64_t line = stride * static_cast<std::uint64_t>(K);
-      for (std::uint64_t base = 0; base < G; base += line)
-        for (std::uint64_t off = 0; off < stride; ++off) {
-          const std::uint64_t first = base + off;
-          long last = -1 - D;  // forward: distance to the last marked cell at or before i
-          for (long i = 0; i < K; ++i) {
-            const std::uint64_t at = first + static_cast<std::uint64_t>(i) * stride;
-            if (grid[at]) last = i;
-            next[at] = i - last <= D;
-          }
-          last = K + D;  // backward
-          for (long i = K - 1; i >= 0; --i) {
-            const std::uint64_t at = first + static_cast<std::uint64_t>(i) * stride;
-            if (grid[at]) last = i;
-            next[at] = next[at] || last - i <= D;
-          }
-        }
-      grid.swap(next);
-    }
+    if (D > 0) cells = dilate_axis(cells, stride, K, D, kMaxTubeCells);
     stride *= static_cast<std::uint64_t>(K);
   }
   std::vector<std::vector<long>> cell_list;
-  for (std::uint64_t id = 0; id < G; ++id) {
-    if (!grid[id]) continue;
+  cell_list.reserve(cells.size());
+  for (std::uint64_t id : cells) {
     std::vector<long> q(d);
     std::uint64_t rest = id;
     for (int k = 0; k < d; ++k) {
@@ -102,6 +131,7 @@ Region tube_region(const Model& model, const PointTable& data, int K, int dilate
   reg.domain = dom;
   reg.cells_per_axis = K;
   reg.dilate = dilate;
+  reg.cells.reserve(cell_list.size());
   for (const auto& c : cell_list) {
     Box b{dom.lo, dom.hi};
     for (int k = 0; k < d; ++k) {
