@@ -85,6 +85,9 @@ add_library(asnde
   sampling/sobol.cpp
   sampling/statistics.cpp
   verify/affine_bounds.cpp
+  verify/box_forms.cpp
+  verify/cuts.cpp
+  verify/udot_vertices.cpp
   verify/eigen_bounds.cpp
   verify/affine_network.cpp
   verify/box_bounds.cpp

@@ -17,7 +17,9 @@
 //   r_upper = max over the 2^d vertices of an outward bound of lambda_max(S_lin(v))
 //             + max row sum of e.
 // Each vertex matrix is evaluated in interval arithmetic and bounded by
-// lambda_max_bounds (exact for n <= 2). A lower bound, for the violated verdict:
+// lambda_max_bounds (exact for n <= 2); for n > 2 the set is also bounded in its
+// centre's eigenbasis (verify/eigen_bounds.hpp), which is the tighter unless the
+// box is wide. A lower bound, for the violated verdict:
 // for the top eigenvector w of the centre matrix, lambda_max(S(z)) >= w^T S(z) w / w^T w
 // for every z, and w^T S(z) w is affine in eps plus a remainder; its minimum over
 // the cube is the centre value minus the coefficient magnitudes.
@@ -82,8 +84,8 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
 /// Bounds of lambda_max over the set of a symmetric matrix of long forms: the
 /// lower bound from the Rayleigh quotient at the centre's top eigenvector; the
 /// upper bound for n <= 2 exact over the symbols' cube up to a small tolerance
-/// (angle refinement), for n > 2 from the short forms over the first
-/// `short_symbols` symbols.
+/// (angle refinement), for n > 2 in the centre's eigenbasis (or, where that
+/// fails, from the short forms over the first `short_symbols` symbols).
 void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper);
 double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols);
 /// Everything the branch and bound needs, from the long forms (udot carried as a symbol).

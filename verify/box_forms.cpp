@@ -1,0 +1,253 @@
+// LongBoxForms: one evaluation of the networks on long forms over a box, its
+// bounds with udot at the vertices, the bounds of its sub-boxes from the
+// restricted forms, and the splitter's scores.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "models/error.hpp"
+#include "verify/affine_bounds_detail.hpp"
+
+namespace asnde {
+namespace {
+using affine_detail::kU;
+using affine_detail::up;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+namespace {
+
+bool udot_at_vertices(const Model& model, const EvalOptions& options) {
+  return model.m > 0 && model.m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
+}
+
+// The splitter's score with udot at the vertices and second-order forms: per
+// (x, u) coordinate k, how much halving it shrinks the nonlinear part of S (the
+// part that no cut or bound over the box can get past), and 0 for udot.
+// Halving k (eps_k = +-1/2 + eta_k / 2) takes 3/4 of a monomial eps_k^2's
+// coefficient and half of each eps_k eps_l's into the kids' linear parts; the
+// rest of the nonlinear part (fresh symbols, remainders) is shared by relative
+// width. The linear part does not count: halving along it moves a kid's centre
+// by what it takes off its radius, so the worse kid's bound stays where it was,
+// and a box the surface r = 0 crosses keeps its slab of undecided volume, whose
+// thickness the nonlinear part sets. udot does not count either: S is affine in
+// udot and bounded exactly at its vertices (joint cuts carry it as a symbol).
+// On the trained Duffing box at 90 s (2 threads), 1.07% left undecided against
+// 1.85% with width x sensitivity (udot's weight 1/4: 1.50%, 1/8: 1.10%). Empty
+// when the nonlinear part is 0 or not finite (the caller's fallback).
+Eigen::VectorXd curvature_split_score(const Mat<LongAffine>& S, const LongMonomials& ml, double rem,
+                                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n, int m) {
+  const int nu = n + m, d = n + 2 * m;
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(d);
+  double mono = 0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j)
+      for (int k = 0; k < nu; ++k)
+        for (int l = k; l < nu; ++l) {
+          const std::size_t q = ml.base + static_cast<std::size_t>(affine_detail::monomial_index(k, l, nu));
+          const double c = std::fabs(S(i, j).coef(q));
+          mono += c;
+          if (k == l) {
+            t[k] += 0.75 * c;
+          } else {
+            t[k] += 0.5 * c;
+            t[l] += 0.5 * c;
+          }
+        }
+  double wsum = 0;
+  for (int k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
+  const double rest = std::max(0.0, rem - mono);  // rem holds the monomials' magnitudes too
+  if (wsum > 0)
+    for (int k = 0; k < nu; ++k) t[k] += rest * (hi[k] - lo[k]) / wsum;
+  const double total = t.sum();
+  return std::isfinite(total) && total > 0 ? t : Eigen::VectorXd();
+}
+
+// r's bounds over the box [lo, hi] from forms p that hold on it (S, and with
+// udot at the vertices S without its dM/du udot term and dM/du), into b; the
+// splitter's score and the udot pieces if asked.
+// With decide_only the upper bound is refined only while it could still certify,
+// and not computed when the lower bound proves a violation (b's r_upper is kept).
+void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool vertices, const Eigen::VectorXd& lo,
+              const Eigen::VectorXd& hi, BoxBounds& b, Eigen::VectorXd* split_score, const UdotPieceRequest& pieces,
+              bool decide_only = false, Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
+              const LongMonomials* monomials = nullptr) {
+  const int n = model.n, m = model.m, d = n + 2 * m;
+  std::optional<UdotVertexBounder> V;
+  std::vector<double> ulo, uhi;
+  if (vertices) {
+    V.emplace(p, n, m, decide_only ? 0.0 : kInf);
+    for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
+    if (decide_only) {
+      b.r_lower = V->lower(ulo, uhi);
+      if (!(b.r_lower > 0)) b.r_upper = V->upper(ulo, uhi);
+    } else {
+      V->bounds(ulo, uhi, b.r_lower, b.r_upper);
+    }
+  } else {
+    long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
+  }
+  // width x sensitivity: |coefficient| of each input symbol in S, plus the
+  // nonlinear part (remainder and fresh symbols) shared among the (x, u)
+  // coordinates by relative width (it shrinks when they are split, not when udot
+  // is); for udot_j, |dM/du_j| times its half-width.
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
+  double rem = 0;
+  if (split_score) split_score->resize(0);
+  if (split_score || linear || (pieces.out && vertices)) {
+    const Mat<LongAffine> S = vertices ? V->at(ulo) : p.S;
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i; j < n; ++j) {
+        for (int k = 0; k < n + m; ++k) s[k] += std::fabs(S(i, j).coef(static_cast<std::size_t>(k)));
+        if (!vertices)
+          for (int k = n + m; k < d; ++k) s[k] += std::fabs(S(i, j).coef(static_cast<std::size_t>(k)));
+        rem += S(i, j).e + S(i, j).linear_radius_from(static_cast<std::size_t>(d));
+        if (vertices)
+          for (int k = 0; k < m; ++k) {
+            const LongAffine& D = p.dM_du[static_cast<std::size_t>(k)](i, j);
+            s[n + m + k] += (std::fabs(D.c) + D.linear_radius() + D.e) * 0.5 * (hi[n + m + k] - lo[n + m + k]);
+          }
+      }
+    if (split_score && vertices && monomials && monomials->nu == static_cast<std::size_t>(n + m))
+      *split_score = curvature_split_score(S, *monomials, rem, lo, hi, n, m);
+  }
+  if (linear) *linear = s, *nonlinear = rem;
+  if (split_score && split_score->size() == 0) *split_score = finish_split_score(s, rem, lo, hi, n + m);
+  if (pieces.out) {
+    pieces.out->clear();
+    if (vertices && undecided(b.r_lower, b.r_upper)) {
+      int axis = 0;  // the udot coordinate S is most sensitive to
+      for (int k = 1; k < m; ++k)
+        if (s[n + m + k] > s[n + m + axis]) axis = k;
+      const double w = pieces.min_width.size() == d ? pieces.min_width[n + m + axis] : 0.0;
+      *pieces.out = udot_pieces(*V, ulo, uhi, axis, w, b);
+    }
+  }
+}
+
+}  // namespace
+
+LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half,
+                      const LongMonomials& monomials) {
+  LongAffine r = x;
+  // Each product and sum errs by at most u times its computed magnitude (plus
+  // underflow, which up() covers); a coefficient's error multiplies |eta_k| <= 1.
+  double acc = 0;
+  bool changed = false;
+  const std::size_t d = std::min(mid.size(), x.a.size());
+  for (std::size_t k = 0; k < d; ++k) {
+    if (x.a[k] == 0 || (mid[k] == 0 && half[k] == 1)) continue;
+    const double t = x.a[k] * mid[k];
+    r.c += t;
+    r.a[k] = x.a[k] * half[k];
+    acc += std::fabs(t) + std::fabs(r.c) + std::fabs(r.a[k]);
+    changed = true;
+  }
+  // The monomials of eps_k = m_k + h_k eta_k, exactly in the eta_k and their own
+  // monomials (zeta_kl = eta_k eta_l, zeta_kk = 2 eta_k^2 - 1):
+  //   eps_k eps_l = m_k m_l + m_k h_l eta_l + m_l h_k eta_k + h_k h_l zeta_kl,
+  //   2 eps_k^2 - 1 = 2 m_k^2 - 1 + h_k^2 + 4 m_k h_k eta_k + h_k^2 zeta_kk.
+  const std::size_t nu = std::min(monomials.nu, d);
+  if (nu == monomials.nu && nu > 0) {
+    const Eigen::Index nn = static_cast<Eigen::Index>(nu);
+    for (std::size_t k = 0; k < nu; ++k)
+      for (std::size_t l = k; l < nu; ++l) {
+        const std::size_t i = monomials.base + static_cast<std::size_t>(affine_detail::monomial_index(
+                                                   static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(l), nn));
+        if (i >= x.a.size() || x.a[i] == 0) continue;
+        const double a = x.a[i], mk = mid[k], hk = half[k], ml = mid[l], hl = half[l];
+        if (mk == 0 && hk == 1 && ml == 0 && hl == 1) continue;
+        double c0, ck, cl, cm;
+        if (k == l) {
+          c0 = a * ((2 * (mk * mk) - 1) + hk * hk);
+          ck = a * (4 * (mk * hk));
+          cl = 0;
+          cm = a * (hk * hk);
+        } else {
+          c0 = a * (mk * ml);
+          ck = a * (ml * hk);
+          cl = a * (mk * hl);
+          cm = a * (hk * hl);
+        }
+        r.c += c0;
+        r.a[k] += ck;
+        r.a[l] += cl;
+        r.a[i] = cm;
+        // Up to five roundings in each term, each within u of its magnitude.
+        const double mag0 = std::fabs(a) * (k == l ? 2 * (mk * mk) + 1 + hk * hk : std::fabs(mk * ml));
+        acc += 6 * mag0 + 6 * (std::fabs(ck) + std::fabs(cl) + std::fabs(cm)) +
+               std::fabs(r.c) + std::fabs(r.a[k]) + std::fabs(r.a[l]) + std::fabs(r.a[i]);
+        changed = true;
+      }
+  }
+  if (changed) r.e = up(x.e + kU * acc);
+  return r;
+}
+
+LongBoxForms::LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                           EvalOptions options)
+    : model_(model), lo_(lo), hi_(hi), vertices_(udot_at_vertices(model, options)) {
+  EvalOptions without = options;
+  if (vertices_) without.drop_dMdu_udot = true;
+  p_ = long_affine_residual(model, lo, hi, without);
+  monomials_ = long_monomials();
+}
+
+BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
+  BoxBounds b;
+  long_metric_bounds(model_, p_, b);
+  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces, false, nullptr, nullptr, &monomials_);
+  return b;
+}
+
+BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                       const BoxBounds& inherited, Eigen::VectorXd* linear, double* nonlinear,
+                                       UdotPieceRequest pieces) const {
+  const int n = model_.n, m = model_.m, d = n + 2 * m;
+  // Symbol k is x_k = c_k + r_k eps_k with [c_k - r_k, c_k + r_k] containing
+  // [lo_k, hi_k] of the box (Affine::symbol); the sub-box's [l_k, h_k] lies in
+  // c_k + r_k [alpha, beta] for alpha <= (l_k - c_k) / r_k and beta >= (h_k - c_k) / r_k
+  // (outward, clamped to [-1, 1]), and [alpha, beta] in [mid - half, mid + half].
+  std::vector<double> mid(static_cast<std::size_t>(d), 0.0), half(static_cast<std::size_t>(d), 1.0);
+  for (int k = 0; k < d; ++k) {
+    if (!(lo_[k] <= lo[k] && hi[k] <= hi_[k]))
+      throw InternalError("LongBoxForms::sub_box_bounds: the sub-box is not inside the box");
+    if (lo[k] == lo_[k] && hi[k] == hi_[k]) continue;
+    const Affine s = Affine::symbol(lo_[k], hi_[k], k);
+    const double r = s.a[k];
+    if (!(r > 0)) continue;  // a point: no symbol
+    const double alpha = std::max(-1.0, ((Interval(lo[k]) - Interval(s.c)) / Interval(r)).lo());
+    const double beta = std::min(1.0, ((Interval(hi[k]) - Interval(s.c)) / Interval(r)).hi());
+    const std::size_t q = static_cast<std::size_t>(k);
+    mid[q] = 0.5 * alpha + 0.5 * beta;
+    half[q] = std::max((Interval(beta) - Interval(mid[q])).hi(), (Interval(mid[q]) - Interval(alpha)).hi());
+  }
+  ResidualParts<LongAffine> sub;
+  sub.S = p_.S;
+  for (Eigen::Index i = 0; i < sub.S.size(); ++i) sub.S(i) = restricted(p_.S(i), mid, half, monomials_);
+  if (vertices_) {
+    sub.dM_du = p_.dM_du;
+    for (Mat<LongAffine>& D : sub.dM_du)
+      for (Eigen::Index i = 0; i < D.size(); ++i) D(i) = restricted(D(i), mid, half, monomials_);
+  }
+  BoxBounds b = inherited;
+  r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);
+  return b;
+}
+
+BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                 EvalOptions options, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
+  return LongBoxForms(model, lo, hi, options).bounds(split_score, pieces);
+}
+
+Eigen::VectorXd finish_split_score(Eigen::VectorXd s, double rem, const Eigen::VectorXd& lo,
+                                   const Eigen::VectorXd& hi, Eigen::Index nu) {
+  double wsum = 0;
+  for (Eigen::Index k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
+  if (wsum > 0)
+    for (Eigen::Index k = 0; k < nu; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
+  return std::isfinite(s.sum()) ? s : Eigen::VectorXd();
+}
+
+}  // namespace asnde
