@@ -10,7 +10,8 @@
 // networks' fresh symbols into remainders at their outputs; "affine/carried" (the
 // verifier's default) carries them through the residual as long forms.
 //
-// usage: bench_verify CKPT [--data CSV] [--seconds S] [--orders decide,volume,worst]
+// usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S]
+//                     [--overestimate-boxes N] [--orders decide,volume,worst]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +19,8 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include <omp.h>
 
 #include "models/checkpoint.hpp"
 #include "sampling/csv.hpp"
@@ -107,6 +110,9 @@ void decided_against_time(const Model& model, const Region& region, double secon
               100 * (res.certified_fraction + res.violated_fraction), res.stop_reason.c_str());
   std::printf("  boxes decided by affine %zu, by interval %zu; proven r <= %.6g on the region\n", res.decided_by_affine,
               res.decided_by_interval, res.r_upper_bound);
+  const int threads = std::max(1, omp_get_max_threads());
+  std::printf("  %.1f boxes/s per thread (%d threads)\n", static_cast<double>(res.boxes) / res.wall_s / threads,
+              threads);
   undecided_that_straddles(model, res);
 }
 
@@ -114,15 +120,21 @@ void decided_against_time(const Model& model, const Region& region, double secon
 
 int run_bench(int argc, char** argv) {
   if (argc < 2 || argv[1][0] == '-') {
-    std::fprintf(stderr, "usage: bench_verify CKPT [--data CSV] [--seconds S]\n");
+    std::fprintf(stderr,
+                 "usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S] "
+                 "[--overestimate-boxes N] [--orders decide,volume,worst]\n");
     return 2;
   }
   std::string data;
   double seconds = 120;
+  int cells = 16, dilate = 1, over_boxes = 200;
   std::vector<QueueOrder> orders = {QueueOrder::kVolume};
   for (int a = 2; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
     if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--cells")) cells = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--dilate")) dilate = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--overestimate-boxes")) over_boxes = std::atoi(argv[a + 1]);
     if (!std::strcmp(argv[a], "--orders")) {
       orders.clear();
       for (const char* o : {"decide", "volume", "worst"})
@@ -134,7 +146,7 @@ int run_bench(int argc, char** argv) {
   const Box dom = model.domain.joint();
   std::printf("asnde-audit %s verifier benchmark: %s\n", ASNDE_VERSION, model.name.c_str());
   std::printf("\nmedian overestimate of lambda_max(S) (upper bound - sampled max) by relative box half-width,\n"
-              "200 random boxes each; boxes/s on one thread\n");
+              "%d random boxes each; boxes/s on one thread\n", over_boxes);
   std::printf("  %-20s %12s %12s %12s %12s\n", "bounder", "3e-2", "3e-3", "3e-4", "boxes/s");
   struct Row { const char* name; Bounder b; FreshSymbols f; bool carry; };
   const Row rows[] = {{"interval", Bounder::kInterval, FreshSymbols::kAll, false},
@@ -153,7 +165,7 @@ int run_bench(int argc, char** argv) {
       std::mt19937_64 rng(42);
       std::uniform_real_distribution<double> w(0, 1);
       std::vector<double> over;
-      for (int b = 0; b < 200; ++b) {
+      for (int b = 0; b < over_boxes; ++b) {
         Eigen::VectorXd lo(dom.size()), hi(dom.size());
         for (Eigen::Index k = 0; k < dom.size(); ++k) {
           const double W = dom.hi[k] - dom.lo[k];
@@ -175,14 +187,16 @@ int run_bench(int argc, char** argv) {
       }
       std::printf(" %12.4g", median(over));
     }
-    std::printf(" %12.0f\n", total_boxes / total_time);
+    std::printf(" %12.0f\n", total_time > 0 ? total_boxes / total_time : 0.0);
   }
   for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
   if (!data.empty()) {
     TubeStats st;
-    Region tube = tube_region(model, read_points_csv(data, model.n, model.m), 16, 1, &st);
+    Region tube = tube_region(model, read_points_csv(data, model.n, model.m), cells, dilate, &st);
     tube.data_file = data;
-    for (QueueOrder o : orders) decided_against_time(model, tube, seconds, "data tube (16 cells per axis, dilated by 1)", o);
+    const std::string label =
+        "data tube (" + std::to_string(cells) + " cells per axis, dilated by " + std::to_string(dilate) + ")";
+    for (QueueOrder o : orders) decided_against_time(model, tube, seconds, label.c_str(), o);
   }
   return 0;
 }
