@@ -125,12 +125,11 @@ TEST(EigenBounds, OstrowskiCorrectionForANonOrthogonalBasis) {
   // lambda_max(X) = lambda_top / s^2, beyond lambda_top for s < 1 (lambda > 0)
   // and for s > 1 (lambda < 0). Without the correction the bound would be lambda_top.
   const int n = 3;
-  const Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n, n);
   for (double s : {0.9, 1.1}) {
     for (double top : {0.5, -0.5}) {
-      const Eigen::VectorXd lambda = Eigen::Vector3d(-3, -2, top);
+      const Eigen::MatrixXd G = Eigen::Vector3d(-3, -2, top).asDiagonal();
       const double exact = top / (s * s);
-      const double bound = eigenbasis_upper(s * Eigen::MatrixXd::Identity(n, n), lambda, W);
+      const double bound = eigenbasis_upper(s * Eigen::MatrixXd::Identity(n, n), G);
       EXPECT_GE(bound, exact) << s << " " << top;
       if ((s < 1) == (top > 0)) {
         EXPECT_GT(exact, top);  // the case the correction is for
@@ -138,7 +137,7 @@ TEST(EigenBounds, OstrowskiCorrectionForANonOrthogonalBasis) {
     }
   }
   // A basis far from orthogonal gives no bound.
-  EXPECT_EQ(eigenbasis_upper(0.5 * Eigen::MatrixXd::Identity(n, n), Eigen::Vector3d(-3, -2, -1), W),
+  EXPECT_EQ(eigenbasis_upper(0.5 * Eigen::MatrixXd::Identity(n, n), Eigen::Matrix3d(Eigen::Vector3d(-3, -2, -1).asDiagonal())),
             std::numeric_limits<double>::infinity());
 }
 

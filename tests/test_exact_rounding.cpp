@@ -11,6 +11,7 @@
 #include <random>
 
 #include "verify/affine.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/interval.hpp"
 #include "verify/rounding.hpp"
 
@@ -116,6 +117,63 @@ TEST(ExactRounding, NextUpIsTheNeighbour) {
 
 // The premises hold in the test process (round to nearest, subnormals kept,
 // the libm's error within its bound).
+// The exact share of [0, 1]^d below the plane a . y <= b (a_k > 0), in rationals.
+mpq_class exact_halfspace(const std::vector<double>& a, double b) {
+  const std::size_t d = a.size();
+  mpq_class sum = 0, denom = 1;
+  for (std::size_t k = 0; k < d; ++k) denom *= mpq_class(static_cast<double>(k + 1)) * mpq_class(a[k]);
+  for (std::size_t mask = 0; mask < (std::size_t{1} << d); ++mask) {
+    mpq_class t = b;
+    int bits = 0;
+    for (std::size_t k = 0; k < d; ++k)
+      if ((mask >> k) & 1) t -= mpq_class(a[k]), ++bits;
+    if (t <= 0) continue;
+    mpq_class p = 1;
+    for (std::size_t k = 0; k < d; ++k) p *= t;
+    sum += bits % 2 ? -p : p;
+  }
+  const mpq_class v = sum / denom;
+  return v < 0 ? mpq_class(0) : v > 1 ? mpq_class(1) : v;
+}
+
+TEST(ExactRounding, HalfspaceFractionNeverExceedsTheExactShare) {
+  // The cuts' shares count as certified volume: in every dimension up to 14,
+  // halfspace_fraction is at most the exact share (and close to it while few
+  // coefficients are dropped). The inclusion-exclusion formula in doubles, with
+  // a relative 1e-9 taken off, exceeded the exact share by up to 1.7e-5 for
+  // coefficients a thousand times apart (the two cases below, d = 8 and 10: a
+  // PMSM joint cut has 8).
+  const std::vector<std::pair<std::vector<double>, double>> spread = {
+      {{0.6247110201504287, 0.003277518187022298, 0.0014755273915980542, 0.10331673010900597, 0.7698563522434054,
+        0.0064856108621144295, 0.0016441137703816662, 0.003130953878888639},
+       0.6103278565523459},
+      {{0.0012764678069991087, 0.8254746713606141, 0.1725679161676527, 0.003890967915330951, 0.003940185834341258,
+        0.037254298649556254, 0.10744438844570814, 0.018125490830372352, 0.0024914378700460036,
+        0.020471883855404185},
+       0.986655426156288}};
+  for (const auto& [a, b] : spread) {
+    const mpq_class exact = exact_halfspace(a, b);
+    EXPECT_TRUE(mpq_class(halfspace_fraction(a, b)) <= exact) << a.size();
+    EXPECT_GT(halfspace_fraction(a, b), exact.get_d() - 0.05) << a.size();  // the cancellation, bounded
+  }
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> w(0.05, 1);
+  for (std::size_t d = 1; d <= 14; ++d) {
+    for (int t = 0; t < (d <= 10 ? 12 : 3); ++t) {
+      std::vector<double> a(d);
+      double total = 0;
+      for (double& v : a) v = w(rng), total += v;
+      const double b = total * (0.2 + 0.6 * w(rng));
+      const mpq_class exact = exact_halfspace(a, b);
+      const double f = halfspace_fraction(a, b);
+      EXPECT_TRUE(mpq_class(f) <= exact) << "d " << d << " t " << t << ": " << f << " > " << exact.get_d();
+      if (d <= 8) {
+        EXPECT_GT(f, exact.get_d() - 1e-9) << "d " << d;
+      }
+    }
+  }
+}
+
 TEST(ExactRounding, PremisesHold) { EXPECT_EQ(rounding::check_premises(), ""); }
 
 }  // namespace

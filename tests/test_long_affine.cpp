@@ -640,8 +640,8 @@ void straddled_box(Model& model, double frac, std::mt19937_64& rng, Eigen::Vecto
   model.lambda -= ps.r / (2 * ps.metric_eig_max);
 }
 
-// LongBoxForms::cut on random boxes of random models (n = 2, every network and
-// metric kind), lambda shifted so that r changes sign in the box, both kinds of
+// LongBoxForms::cut on random boxes of random models (n = 2 and 3, every network
+// and metric kind), lambda shifted so that r changes sign in the box, both kinds of
 // cut (sliced: a plane in (x, u); joint: in (x, u, udot), where udot is at the
 // vertices): at points sampled in the box, every point in the certified part has
 // r <= 0 and every point in the violated part r > 0; confirms() proves the cut
@@ -650,11 +650,10 @@ void straddled_box(Model& model, double frac, std::mt19937_64& rng, Eigen::Vecto
 TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
   for (bool joint : {false, true}) {
     SCOPED_TRACE(joint ? "joint" : "sliced");
-    int cuts = 0, certified_points = 0, violated_points = 0;
+    int cuts = 0, certified_points = 0, violated_points = 0, cuts_n3 = 0;
     const auto specs = testing::all_specs();
     for (std::size_t si = 0; si < specs.size(); ++si) {
       Model model = testing::random_model(specs[si], 8100 + static_cast<int>(si));
-      if (model.n != 2) continue;
       const Box dom = model.domain.joint();
       const Eigen::Index dim = dom.size();
       const int nu = model.n + model.m;
@@ -674,6 +673,7 @@ TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
         const int hd = static_cast<int>(cut.h.size());
         EXPECT_EQ(hd, joint && vertices ? static_cast<int>(dim) : nu) << "spec " << si;
         ++cuts;
+        cuts_n3 += model.n == 3;
         EXPECT_TRUE(forms.confirms(cut));
         FormsCut raised = cut;
         if (raised.certified_below > -1e300) raised.certified_below = 2.5;  // the whole box, which is undecided
@@ -707,6 +707,7 @@ TEST(Cuts, CutPartsHoldTheirVerdictsAtSampledPoints) {
       }
     }
     EXPECT_GE(cuts, 10);
+    EXPECT_GE(cuts_n3, 5);
     EXPECT_GE(certified_points, 100);
     EXPECT_GE(violated_points, 100);
   }

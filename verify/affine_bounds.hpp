@@ -141,9 +141,9 @@ struct FormsCut {
 /// range (the slices' udot ranges do not overlap; their (x, u) are the box's).
 using CutSlices = std::vector<FormsCut>;
 
-/// The fraction of [0, 1]^d where a . y <= b (d small; the closed form over the
-/// cube's vertices), reduced by a relative 1e-9 and with coefficients below 1e-3
-/// of the largest taken at their worst, so that it does not exceed the exact one.
+/// A lower bound of the fraction of [0, 1]^d where a . y <= b: the closed form
+/// over the cube's vertices in interval arithmetic, with coefficients below 1e-3
+/// of the largest, and all but the 12 largest, taken at their worst.
 double halfspace_fraction(const std::vector<double>& a, double b);
 /// The shares of the box [lo, hi] (inside the cut's forms box; over its (x, u)
 /// coordinates) in the cut's certified and violated parts.

@@ -1,11 +1,13 @@
 // Cuts: a half-space of the box's (x, u) symbols (or of (x, u, udot), joint) on
 // whose two sides the forms decide, and the shares of boxes in their parts.
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <vector>
 
 #include "verify/affine_bounds_detail.hpp"
+#include "verify/interval.hpp"
 
 namespace asnde {
 namespace {
@@ -15,38 +17,63 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // ---------------------------------------------------------------------------
 // Cuts: a half-space of the box's (x, u) symbols on which the forms decide.
 
-double halfspace_fraction(const std::vector<double>& a_in, double b) {
-  // a . y <= b over y in [0, 1]^d. A negative a_k: y_k -> 1 - y_k. A coefficient
-  // below 1e-3 of the largest is taken at its worst (b -= |a_k|), which only
-  // shrinks the set, and keeps the formula's cancellation small.
-  std::vector<double> a;
+double halfspace_fraction(const std::vector<double>& a_in, double b_in) {
+  // The volume of { y in [0, 1]^d : a . y <= b }, bounded below in interval
+  // arithmetic (the inclusion-exclusion formula below cancels badly as d grows;
+  // its interval's lower end is what is returned). A negative a_k: y_k -> 1 - y_k
+  // (b gains |a_k|). Coefficients below 1e-3 of the largest, and all but the
+  // kMaxTerms largest, are taken at their worst (b loses |a_k|): that only
+  // shrinks the set and keeps the formula's 2^d terms few.
+  constexpr std::size_t kMaxTerms = 12;
+  Interval b(b_in);
   double amax = 0;
   for (double v : a_in) amax = std::max(amax, std::fabs(v));
+  std::vector<double> mags;
   for (double v : a_in) {
-    if (v < 0) b -= v;
+    if (v < 0) b -= Interval(v);
     const double m = std::fabs(v);
     if (m == 0) continue;
-    if (m < 1e-3 * amax) b -= m;
-    else a.push_back(m);
+    if (m < 1e-3 * amax) b -= Interval(m);
+    else mags.push_back(m);
   }
+  std::sort(mags.begin(), mags.end(), std::greater<double>());
+  for (std::size_t k = kMaxTerms; k < mags.size(); ++k) b -= Interval(mags[k]);
+  if (mags.size() > kMaxTerms) mags.resize(kMaxTerms);
+  const std::vector<double>& a = mags;
   const std::size_t d = a.size();
-  if (!std::isfinite(b)) return b > 0 ? 1.0 : 0.0;
-  if (d == 0) return b >= 0 ? 1.0 : 0.0;
-  double total = 0;
-  for (double v : a) total += v;
-  if (b <= 0) return 0.0;
-  if (b >= total) return 1.0;
-  // vol = sum over subsets J of (-1)^|J| max(0, b - sum_J a)^d / (d! prod a).
-  double sum = 0, denom = 1;
-  for (std::size_t k = 0; k < d; ++k) denom *= static_cast<double>(k + 1) * a[k];
+  const double blo = b.lo();
+  if (std::isnan(blo)) return 0.0;
+  if (!std::isfinite(blo)) return blo > 0 ? 1.0 : 0.0;
+  if (d == 0) return blo >= 0 ? 1.0 : 0.0;
+  // sum_k a_k from above: exactly when no addition rounded (Knuth's two-sum
+  // error is 0 for each), else outward.
+  Interval total(0.0);
+  double exact = 0;
+  bool is_exact = true;
+  for (double v : a) {
+    total += Interval(v);
+    const double t = exact + v, bv = t - exact;
+    is_exact = is_exact && (exact - (t - bv)) + (v - bv) == 0;
+    exact = t;
+  }
+  if (blo <= 0) return 0.0;
+  if (blo >= (is_exact ? exact : total.hi())) return 1.0;
+  // vol = sum over subsets J of (-1)^|J| max(0, blo - sum_J a)^d / (d! prod a).
+  Interval sum(0.0), denom(1.0);
+  for (std::size_t k = 0; k < d; ++k) denom *= Interval(static_cast<double>(k + 1)) * Interval(a[k]);
   for (std::size_t mask = 0; mask < (std::size_t{1} << d); ++mask) {
-    double t = b;
+    Interval t(blo);
     int bits = 0;
     for (std::size_t k = 0; k < d; ++k)
-      if ((mask >> k) & 1) t -= a[k], ++bits;
-    if (t > 0) sum += (bits % 2 ? -1.0 : 1.0) * std::pow(t, static_cast<double>(d));
+      if ((mask >> k) & 1) t -= Interval(a[k]), ++bits;
+    if (!(t.hi() > 0)) continue;  // max(0, t) = 0
+    const Interval base(std::max(0.0, t.lo()), t.hi());
+    Interval p(1.0);
+    for (std::size_t k = 0; k < d; ++k) p *= base;
+    if (bits % 2) sum -= p;
+    else sum += p;
   }
-  return std::clamp(sum / denom * (1 - 1e-9), 0.0, 1.0);
+  return std::clamp((sum / denom).lo(), 0.0, 1.0);
 }
 
 namespace {
@@ -131,14 +158,15 @@ void with_cut_layouts(const Model& model, const ResidualParts<LongAffine>& p, bo
 }
 
 // Upper bound of lambda_max over the part h . eps <= tau of the set, for every
-// layout (n = 2); refined only while it could still come out <= 0 (once it
-// cannot, the value so far, > 0; inf if not a number).
+// layout (n = 2: the direction search, refined only while it could still come
+// out <= 0; n > 2: the centre's eigenbasis); once it cannot be <= 0, the value so
+// far, > 0; inf if not a number.
 double cut_upper(CutLayouts& L, const std::vector<double>& h, double tau) {
   double u = -kInf;
   for (auto& [S, Q] : L.at) {
     Q->cut_h = h;
     Q->cut_tau = tau;
-    const double v = lambda_max_upper_2(*Q, 0.0);
+    const double v = Q->n == 2 ? lambda_max_upper_2(*Q, 0.0) : lambda_max_upper_rotated(*Q);
     Q->cut_h.clear();
     if (std::isnan(v)) return kInf;
     u = std::max(u, v);
@@ -173,14 +201,14 @@ bool all_finite(const CutLayouts& L) {
   return !L.at.empty();
 }
 
-// The cut over the layouts L of the box [lo, hi] (n = 2: the direction search
-// takes the half-space). With udot at the vertices the parts hold for every udot
+// The cut over the layouts L of the box [lo, hi] (n >= 2; the eigenvalue bounds
+// take the half-space). With udot at the vertices the parts hold for every udot
 // of the box's range, since each vertex's layout is bounded over the part.
 FormsCut make_cut(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, CutLayouts& L,
                   double r_upper, double r_lower) {
   FormsCut cut;
   const int n = model.n;
-  if (n != 2 || !all_finite(L)) return cut;
+  if (n < 2 || !all_finite(L)) return cut;
   // The normal: the Rayleigh quotient's coefficients of the (x, u) symbols at w,
   // summed over the layouts (the direction in which r grows).
   std::vector<double> h(static_cast<std::size_t>(L.hdim), 0.0);
@@ -293,7 +321,7 @@ CutSlices LongBoxForms::slice_cuts(const Eigen::VectorXd& lo, const Eigen::Vecto
 bool LongBoxForms::confirms(const FormsCut& c) const {
   const int nu = model_.n + model_.m;
   const int d = static_cast<int>(c.h.size());
-  if ((d != nu && d != nu + model_.m) || model_.n != 2) return false;
+  if ((d != nu && d != nu + model_.m) || model_.n < 2) return false;
   bool ok = false;
   with_cut_layouts(model_, p_, vertices_, lo_, hi_, d > nu, [&](CutLayouts& L) {
     ok = all_finite(L) && L.hdim == d;

@@ -274,23 +274,27 @@ QuadForms::QuadForms(const IMat& S) : n(S.rows()) {
 // a_i b_j + a_j b_i off it, X_p = c_p + sum_k a_pk eps_k + d_p (|d_p| <= e_p).
 // The computed alpha^_p errs by at most err_p = gamma_3 (|a_i b_j| + |a_j b_i|)
 // (err_p itself, computed, is below the exact value by a factor 1 - 2u, which
-// gamma_3 against the needed gamma_2 covers). The centre part is below; the
-// symbols' part, max over the cube of |sum_k t_k eps_k| = sum_k |t_k| with
-// t_k = sum_p alpha_p a_pk, is below
-//   s (1 + gamma_K) + gamma_P sum_p |alpha^_p| A_p + sum_p err_p A_p
-// (s the computed sum of the computed |t^_k|, A_p >= sum_k |a_pk|: each t^_k is
-// within gamma_P sum_p |alpha^_p a_pk| of its value at alpha^, which is within
-// sum_p err_p |a_pk| of the exact one); the remainders' part is
-// sum_p (|alpha^_p| + err_p) e_p. The few sums over p of nonnegative terms are
-// made safe by up().
-double QuadForms::bilinear_deviation(const double* a, const double* b, double target) const {
+// gamma_3 against the needed gamma_2 covers).
+//  * The centre part sum_p alpha_p c_p, computed in order, is within
+//    gamma_{P+1} sum_p |alpha^_p c_p| of its value at alpha^, which is within
+//    sum_p err_p |c_p| of the exact one.
+//  * The symbols' part sum_k t_k eps_k, t_k = sum_p alpha_p a_pk: over the cube
+//    its extremes are +-sum_k |t_k|; with a cut, the first d symbols' share is
+//    cut_max of t^ (or of -t^) and the rest's is sum_{k >= d} |t^_k|. The
+//    computed t^_k is within gamma_P sum_p |alpha^_p a_pk| of its value at
+//    alpha^, which is within sum_p err_p |a_pk| of the exact one; summed over k,
+//    below gamma_P sum_p |alpha^_p| A_p + sum_p err_p A_p (A_p >= sum_k |a_pk|),
+//    and the computed sum of the magnitudes is within a factor 1 + gamma_K.
+//  * The remainders' part is within sum_p (|alpha^_p| + err_p) e_p.
+// The few sums over p of nonnegative terms are made safe by up().
+void QuadForms::bilinear_range(const double* a, const double* b, double& lo, double& hi) const {
   const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-  thread_local std::vector<double> alpha;
-  alpha.resize(static_cast<std::size_t>(P));
-  // The centre part sum_p alpha_p c_p - target, computed in order: within
-  // gamma_{P+1} (sum_p |alpha^_p c_p| + |target|) of its value at alpha^, which
-  // is within sum_p err_p |c_p| of the exact one.
-  double centre_value = -target, centre_abs = std::fabs(target);
+  const Eigen::Index d =
+      cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size()) ? 0 : static_cast<Eigen::Index>(cut_h.size());
+  thread_local std::vector<double> scratch;
+  scratch.resize(static_cast<std::size_t>(P + 2 * d));
+  double* alpha = scratch.data();
+  double centre_value = 0, centre_abs = 0;
   double alpha_abs = 0, err_abs = 0, rem_part = 0, err_centre = 0;
   const double g3 = gamma_k(3);
   for (Eigen::Index p = 0; p < P; ++p) {
@@ -304,7 +308,7 @@ double QuadForms::bilinear_deviation(const double* a, const double* b, double ta
       al = x + y;
       err = g3 * (std::fabs(x) + std::fabs(y));
     }
-    alpha[static_cast<std::size_t>(p)] = al;
+    alpha[p] = al;
     centre_value += al * centre[p];
     centre_abs += std::fabs(al * centre[p]);
     err_centre += err * std::fabs(centre[p]);
@@ -312,19 +316,37 @@ double QuadForms::bilinear_deviation(const double* a, const double* b, double ta
     err_abs += err * absum[p];
     rem_part += (std::fabs(al) + err) * rem[p];
   }
-  const double mag = up(std::fabs(centre_value) + gamma_k(static_cast<double>(P + 2)) * up(centre_abs) +
-                        up(err_centre));
-  double lin = 0;
+  const double centre_err = up(gamma_k(static_cast<double>(P + 1)) * up(centre_abs) + up(err_centre));
+  const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
+  // The symbols' part's extremes, +up_part and -lo_part, and the errors of the t_k.
+  double up_part = 0, lo_part = 0;
   if (K > 0) {
-    const double s = affine_detail::combination_abs_sum(coef.data(), K, alpha.data(), P, K);
-    lin = up(s * (1 + gamma_k(static_cast<double>(K + 1))) +
-             gamma_k(static_cast<double>(P + 1)) * up(alpha_abs) + up(err_abs));
+    const double t_err = up(gp * up(alpha_abs) + up(err_abs));
+    if (d > 0) {
+      double* t = alpha + P;
+      double* neg = t + d;
+      for (Eigen::Index k = 0; k < d; ++k) {
+        double v = 0;
+        for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
+        t[k] = v;
+        neg[k] = -v;
+      }
+      const double fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
+      const double rest = up(fresh * (1 + gk));
+      up_part = (Interval(cut_max(t)) + Interval(rest) + Interval(t_err)).hi();
+      lo_part = (Interval(cut_max(neg)) + Interval(rest) + Interval(t_err)).hi();
+    } else {
+      const double s = affine_detail::combination_abs_sum(coef.data(), K, alpha, P, K);
+      up_part = lo_part = up(s * (1 + gk) + t_err);
+    }
   }
-  return (Interval(mag) + Interval(lin) + Interval(up(rem_part))).hi();
+  const double rp = up(rem_part);
+  hi = (Interval(centre_value) + Interval(centre_err) + Interval(up_part) + Interval(rp)).hi();
+  lo = (Interval(centre_value) - Interval(centre_err) - Interval(lo_part) - Interval(rp)).lo();
 }
 
-// For every unit v, with |T - diag(lambda)| <= W entrywise:
-//   v^T T v <= sum_a lambda_a v_a^2 + sum_ab W_ab |v_a| |v_b| = |v|^T G |v|
+// For every unit v, with T_aa <= G_aa and |T_ab| <= G_ab (a != b):
+//   v^T T v <= sum_a G_aa v_a^2 + sum_{a != b} G_ab |v_a| |v_b| = |v|^T G |v|
 //           <= lambda_max(G),
 // and G has nonnegative off-diagonal entries, so for any positive y
 // lambda_max(G) <= max_a (G y)_a / y_a (Collatz-Wielandt, for G + c I >= 0 and
@@ -334,9 +356,9 @@ double QuadForms::bilinear_deviation(const double* a, const double* b, double ta
 // extreme eigenvalues of Q^T Q, in [1 - delta, 1 + delta] for
 // delta >= ||Q^T Q - I||_F. So lambda_max(X) <= t / (1 + delta) when the bound t
 // of lambda_max(T) is negative, t / (1 - delta) otherwise.
-double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::VectorXd& lambda, const Eigen::MatrixXd& W) {
+double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& G) {
   const Eigen::Index n = Q.rows();
-  if (n == 0 || !Q.allFinite() || !lambda.allFinite() || !W.allFinite()) return kInf;
+  if (n == 0 || !Q.allFinite() || !G.allFinite()) return kInf;
   Interval frob(0.0);
   for (Eigen::Index a = 0; a < n; ++a)
     for (Eigen::Index b = 0; b < n; ++b) {
@@ -346,9 +368,6 @@ double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::VectorXd& lambda,
     }
   const double delta = next_up(std::sqrt(frob.hi()));
   if (!(delta < 0.5)) return kInf;
-
-  Eigen::MatrixXd G = W;
-  for (Eigen::Index a = 0; a < n; ++a) G(a, a) = (Interval(lambda[a]) + Interval(W(a, a))).hi();
   // The bound at a positive y: max_a (G y)_a / y_a, outward.
   auto at = [&](const Eigen::VectorXd& y) {
     double t = -kInf;
@@ -384,18 +403,20 @@ double lambda_max_upper_rotated(const QuadForms& F) {
     C(i, j) = C(j, i) = F.centre[static_cast<Eigen::Index>(p)];
   }
   Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(n, n);
-  Eigen::VectorXd lambda = C.diagonal();
   if (n > 1) {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
     if (es.info() != Eigen::Success) return kInf;
     Q = es.eigenvectors();
-    lambda = es.eigenvalues();
   }
-  Eigen::MatrixXd W(n, n);
+  // G: the diagonal's upper bounds, the off-diagonal's magnitudes, of Q^T X Q.
+  Eigen::MatrixXd G(n, n);
   for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = a; b < n; ++b)
-      W(a, b) = W(b, a) = F.bilinear_deviation(Q.col(a).data(), Q.col(b).data(), a == b ? lambda[a] : 0.0);
-  return eigenbasis_upper(Q, lambda, W);
+    for (Eigen::Index b = a; b < n; ++b) {
+      double lo = 0, hi = 0;
+      F.bilinear_range(Q.col(a).data(), Q.col(b).data(), lo, hi);
+      G(a, b) = G(b, a) = a == b ? hi : std::max(std::fabs(lo), std::fabs(hi));
+    }
+  return eigenbasis_upper(Q, G);
 }
 
 }  // namespace asnde

@@ -6,11 +6,12 @@
 //  * for n = 2, the direction search over the half circle (lambda_max_upper_2),
 //    exact up to a small tolerance;
 //  * for any n, the bound in the centre's eigenbasis (lambda_max_upper_rotated):
-//    with Q the centre's computed eigenvectors, T = Q^T X Q is diag(lambda) up to
-//    deviations |T - diag(lambda)| <= W over the set, bounded entry by entry from
-//    the forms; lambda_max(T) is at most the top eigenvalue of the nonnegative-
-//    off-diagonal matrix G = diag(lambda) + W, and Ostrowski's theorem takes the
-//    bound back from T to X through the computed Q's departure from orthogonality.
+//    with Q the centre's computed eigenvectors, T = Q^T X Q is nearly diagonal;
+//    upper bounds of its diagonal and of its off-diagonal magnitudes over the
+//    set, entry by entry from the forms, make a matrix G with nonnegative
+//    off-diagonal entries whose top eigenvalue bounds lambda_max(T), and
+//    Ostrowski's theorem takes the bound back from T to X through the computed
+//    Q's departure from orthogonality.
 //    For a constant X it is X's top eigenvalue up to rounding; a small box's
 //    first-order term is the Rayleigh range at the top eigenvector, the coupling
 //    to the other eigenvectors second order (W_ab^2 over the eigenvalue gap).
@@ -58,9 +59,8 @@ struct QuadForms {
   /// Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
   /// remainders exactly; rounding bounded).
   void range(const double* w, double& lo, double& hi) const;
-  /// Bounds of a^T S b - target over the set (the cut ignored: the whole cube),
-  /// as an upper bound of its magnitude.
-  double bilinear_deviation(const double* a, const double* b, double target) const;
+  /// Bounds of a^T S b over the set (restricted by the cut, if any).
+  void bilinear_range(const double* a, const double* b, double& lo, double& hi) const;
   /// The centre matrix's top eigenvector (the lower bound's and the cut's direction).
   Eigen::VectorXd centre_direction() const;
   /// range() divided by ||w||^2: bounds of the Rayleigh quotient.
@@ -74,11 +74,11 @@ double lambda_max_upper_2(const QuadForms& Q, double stop_above);
 /// matrix's top eigenvector, at its least over the set.
 double lambda_max_lower_long(const QuadForms& Q);
 
-/// An upper bound of lambda_max(X) for every symmetric X with
-/// |Q^T X Q - diag(lambda)| <= W entrywise, Q any nonsingular matrix (here the
+/// An upper bound of lambda_max(X) for every symmetric X with T = Q^T X Q,
+/// T_aa <= G_aa and |T_ab| <= G_ab (a != b), Q any nonsingular matrix (here the
 /// computed eigenvectors of a centre); +inf when Q is too far from orthogonal.
-double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::VectorXd& lambda, const Eigen::MatrixXd& W);
-/// The bound in the centre's eigenbasis over the set (the cut ignored).
+double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& G);
+/// The bound in the centre's eigenbasis over the set (restricted by the cut, if any).
 double lambda_max_upper_rotated(const QuadForms& F);
 
 }  // namespace asnde
