@@ -10,7 +10,7 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev coinor-libipopt-dev libnlopt-dev libnlopt-cxx-dev
   libcli11-dev nlohmann-json3-dev libsleef-dev libgmp-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libmpfr-dev
   python3 python3-numpy python3-scipy python3-torch
 )
 if [[ ${1:-} == --with-latex ]]; then

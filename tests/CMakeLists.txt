@@ -8,6 +8,7 @@ add_executable(asnde_tests
   test_checkpoint.cpp
   test_exact_volume.cpp
   test_exact_rounding.cpp
+  test_mpfr_kernels.cpp
   test_eigen_bounds.cpp
   test_interval.cpp
   test_network_bounds.cpp
@@ -23,7 +24,10 @@ target_compile_definitions(asnde_tests PRIVATE ASNDE_TEST_DATA_DIR="${CMAKE_CURR
                                                ASNDE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 # gmpxx: exact rationals for the zero-tolerance tests of the rounding terms.
 pkg_check_modules(GMPXX REQUIRED IMPORTED_TARGET gmpxx)
-target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main PkgConfig::GMPXX)
+# MPFR (Debian's libmpfr-dev): the correctly rounded references of the nonlinear
+# kernels' zero-tolerance tests (test_mpfr_kernels.cpp).
+pkg_check_modules(MPFR REQUIRED IMPORTED_TARGET mpfr)
+target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main PkgConfig::GMPXX PkgConfig::MPFR)
 gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60)
 
 # The program, as a user runs it.

@@ -1,0 +1,209 @@
+// The nonlinear kernels' enclosures against MPFR at zero tolerance (issue 21,
+// part 14): each interval kernel (exp, log1p, tanh, sigmoid, softplus and the
+// derivatives the forward passes use) contains the correctly rounded 256-bit
+// value of the function at points sampled in its argument, and each activation
+// on an affine form contains the exact activation at sampled values of its
+// symbol, with the form's value at the symbol evaluated exactly. The kernels
+// trust the library's exp, log1p and tanh to kLibmUlps (verify/rounding.hpp);
+// with that widening set to zero the interval kernels' test fails (exp at a
+// point). The activation forms keep holding then: their linearization is
+// itself outward-rounded interval arithmetic, a few ulps wider.
+#include <gtest/gtest.h>
+#include <mpfr.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+#include <string>
+
+#include "verify/affine.hpp"
+#include "verify/interval.hpp"
+
+namespace asnde {
+namespace {
+
+constexpr mpfr_prec_t kPrec = 256;
+
+// A 256-bit MPFR number.
+class Big {
+ public:
+  Big() { mpfr_init2(v_, kPrec); }
+  explicit Big(double x) : Big() { mpfr_set_d(v_, x, MPFR_RNDN); }  // exact
+  ~Big() { mpfr_clear(v_); }
+  Big(const Big& o) : Big() { mpfr_set(v_, o.v_, MPFR_RNDN); }
+  Big& operator=(const Big& o) {
+    mpfr_set(v_, o.v_, MPFR_RNDN);
+    return *this;
+  }
+  mpfr_ptr get() { return v_; }
+  mpfr_srcptr get() const { return v_; }
+  // Exact comparisons with a double.
+  bool le(double x) const { return mpfr_cmp_d(v_, x) <= 0; }
+  bool ge(double x) const { return mpfr_cmp_d(v_, x) >= 0; }
+  double approx() const { return mpfr_get_d(v_, MPFR_RNDN); }
+
+ private:
+  mpfr_t v_;
+};
+
+using BigFn = std::function<Big(const Big&)>;
+
+Big big_exp(const Big& x) {
+  Big r;
+  mpfr_exp(r.get(), x.get(), MPFR_RNDN);
+  return r;
+}
+Big big_log1p(const Big& x) {
+  Big r;
+  mpfr_log1p(r.get(), x.get(), MPFR_RNDN);
+  return r;
+}
+Big big_tanh(const Big& x) {
+  Big r;
+  mpfr_tanh(r.get(), x.get(), MPFR_RNDN);
+  return r;
+}
+Big big_sigmoid(const Big& x) {  // 1 / (1 + e^-x)
+  Big r, t;
+  mpfr_neg(t.get(), x.get(), MPFR_RNDN);
+  mpfr_exp(t.get(), t.get(), MPFR_RNDN);
+  mpfr_add_ui(t.get(), t.get(), 1, MPFR_RNDN);
+  mpfr_ui_div(r.get(), 1, t.get(), MPFR_RNDN);
+  return r;
+}
+Big big_softplus(const Big& x) {  // log(1 + e^x)
+  Big r;
+  mpfr_exp(r.get(), x.get(), MPFR_RNDN);
+  mpfr_log1p(r.get(), r.get(), MPFR_RNDN);
+  return r;
+}
+Big big_tanh_derivative(const Big& x) {  // 1 - tanh^2
+  Big t = big_tanh(x), r;
+  mpfr_sqr(r.get(), t.get(), MPFR_RNDN);
+  mpfr_ui_sub(r.get(), 1, r.get(), MPFR_RNDN);
+  return r;
+}
+Big big_sigmoid_derivative(const Big& x) {  // s (1 - s)
+  Big s = big_sigmoid(x), r;
+  mpfr_ui_sub(r.get(), 1, s.get(), MPFR_RNDN);
+  mpfr_mul(r.get(), r.get(), s.get(), MPFR_RNDN);
+  return r;
+}
+
+// Random intervals over many scales, including points and wide ones.
+Interval random_interval(std::mt19937_64& rng, double scale) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::uniform_int_distribution<int> kind(0, 3);
+  const double c = scale * u(rng);
+  const int k = kind(rng);
+  const double r = k == 0 ? 0.0 : k == 1 ? 1e-9 * scale * std::fabs(u(rng)) : scale * std::fabs(u(rng));
+  return Interval(c - r, c + r);
+}
+
+struct Kernel {
+  const char* name;
+  std::function<Interval(const Interval&)> enclose;
+  BigFn exact;
+  double scale;  // argument scale
+};
+
+TEST(MpfrKernels, IntervalKernelsContainTheExactValue) {
+  const Kernel kernels[] = {
+      {"exp", [](const Interval& x) { return exp(x); }, big_exp, 30},
+      {"log1p", [](const Interval& x) { return log1p(x); }, big_log1p, 0},  // arguments > -1, below
+      {"tanh", [](const Interval& x) { return tanh(x); }, big_tanh, 20},
+      {"sigmoid", [](const Interval& x) { return sigmoid(x); }, big_sigmoid, 40},
+      {"softplus", [](const Interval& x) { return softplus(x); }, big_softplus, 40},
+      {"tanh'", [](const Interval& x) { return tanh_derivative(x); }, big_tanh_derivative, 10},
+      {"sigmoid'", [](const Interval& x) { return sigmoid_derivative(x); }, big_sigmoid_derivative, 20},
+  };
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> w(0, 1);
+  for (const Kernel& k : kernels) {
+    int checked = 0;
+    for (int t = 0; t < 4000; ++t) {
+      Interval x;
+      if (k.scale == 0) {  // log1p: (-1, 1e6]
+        const double a = -1 + std::pow(10.0, -12 * w(rng)), b = a + std::pow(10.0, 6 * w(rng) - 6) * (1 + a);
+        x = Interval(a, t % 3 == 0 ? a : b);
+      } else {
+        x = random_interval(rng, k.scale * std::pow(10.0, -4 * w(rng)));
+      }
+      const Interval y = k.enclose(x);
+      for (int s = 0; s < 3; ++s) {
+        const double v = s == 0 ? x.lo() : s == 1 ? x.hi() : x.lo() + w(rng) * (x.hi() - x.lo());
+        if (!(v >= x.lo() && v <= x.hi())) continue;
+        const Big exact = k.exact(Big(v));
+        ++checked;
+        ASSERT_TRUE(exact.ge(y.lo()) && exact.le(y.hi()))
+            << k.name << "(" << v << ") = " << exact.approx() << " outside [" << y.lo() << ", " << y.hi() << "]";
+      }
+    }
+    EXPECT_GT(checked, 10000) << k.name;
+  }
+}
+
+// The exact value of a short form at eps: c + sum_k a_k eps_k, with its
+// remainder e as the allowed distance.
+Big form_at(const Affine& f, const std::vector<double>& eps) {
+  Big r(f.c), t;
+  for (int k = 0; k < kAffineSymbols; ++k) {
+    if (f.a[k] == 0) continue;
+    mpfr_set_d(t.get(), f.a[k], MPFR_RNDN);
+    mpfr_mul_d(t.get(), t.get(), eps[static_cast<std::size_t>(k)], MPFR_RNDN);  // exact at 256 bits
+    mpfr_add(r.get(), r.get(), t.get(), MPFR_RNDN);                             // exact at 256 bits
+  }
+  return r;
+}
+
+TEST(MpfrKernels, ActivationFormsContainTheExactActivation) {
+  struct Act {
+    const char* name;
+    std::function<Affine(const Affine&)> form;
+    BigFn exact;
+    double scale;
+  };
+  const Act acts[] = {
+      {"tanh", [](const Affine& x) { return affine_detail::tanh_form(x); }, big_tanh, 8},
+      {"sigmoid", [](const Affine& x) { return affine_detail::sigmoid_form(x); }, big_sigmoid, 16},
+      {"softplus", [](const Affine& x) { return affine_detail::softplus_form(x); }, big_softplus, 16},
+  };
+  std::mt19937_64 rng(78);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  for (const Act& act : acts) {
+    int checked = 0;
+    for (int t = 0; t < 3000; ++t) {
+      // x = c + a0 eps0 + a1 eps1 + e eps_r over a range of scales.
+      const double s = act.scale * std::pow(10.0, -5 * w(rng));
+      // Every fifth a point (the enclosure is then as tight as the rounding lets it be).
+      Affine x(act.scale * u(rng));
+      const bool point = t % 5 == 0;
+      x.a[0] = point ? 0.0 : s * u(rng);
+      x.a[1] = !point && t % 2 ? s * u(rng) : 0.0;
+      x.e = point || t % 3 == 0 ? 0.0 : 0.1 * s * w(rng);
+      const Affine y = act.form(x);
+      for (int q = 0; q < 4; ++q) {
+        std::vector<double> eps(kAffineSymbols, 0.0);
+        eps[0] = q == 0 ? -1.0 : q == 1 ? 1.0 : u(rng);
+        eps[1] = u(rng);
+        // A point of x's set: its linear part at eps plus a share of its remainder.
+        const double d = (q == 3 ? u(rng) : 0.0) * x.e;
+        Big arg = form_at(x, eps);
+        mpfr_add_d(arg.get(), arg.get(), d, MPFR_RNDN);  // exact at 256 bits
+        const Big gx = act.exact(arg);
+        // y's value at eps is exact in MPFR; y's set holds it within y.e.
+        const Big yv = form_at(y, eps);
+        Big diff;
+        mpfr_sub(diff.get(), gx.get(), yv.get(), MPFR_RNDN);
+        mpfr_abs(diff.get(), diff.get(), MPFR_RNDN);
+        ++checked;
+        ASSERT_TRUE(diff.le(y.e)) << act.name << " at x = " << x.c << " + " << x.a[0] << " eps0 + " << x.a[1]
+                                  << " eps1 +- " << x.e << ": off by " << diff.approx() << " > e = " << y.e;
+      }
+    }
+    EXPECT_GT(checked, 10000) << act.name;
+  }
+}
+
+}  // namespace
+}  // namespace asnde
