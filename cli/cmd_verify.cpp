@@ -134,13 +134,16 @@ void add_verify_command(CLI::App& app) {
     b.second_order = !a->first_order;
     if (const std::string bad = b.invalid(); !bad.empty()) throw InputError("--fresh-budget", "", bad);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
+    // Progress on stderr: a live line on a terminal, a log line every 10 s elsewhere.
     const bool tty = ::isatty(STDERR_FILENO) == 1;
-    if (tty)
-      a->config.progress = [](const VerifyProgress& p) {
-        std::fprintf(stderr, "\r%zu boxes, %zu queued: certified %.3f%%, violated %.3f%%, undecided %.3f%% (%.0f s)   ",
-                     p.boxes, p.queued, 100 * p.certified, 100 * p.violated, 100 * p.undecided, p.elapsed_s);
-        std::fflush(stderr);
-      };
+    a->config.progress = [tty, next = 10.0](const VerifyProgress& p) mutable {
+      if (!tty && p.elapsed_s < next) return;
+      next = p.elapsed_s + 10;
+      std::fprintf(stderr, "%s%zu boxes, %zu queued: certified %.3f%%, violated %.3f%%, undecided %.3f%% (%.0f s)%s",
+                   tty ? "\r" : "", p.boxes, p.queued, 100 * p.certified, 100 * p.violated, 100 * p.undecided,
+                   p.elapsed_s, tty ? "   " : "\n");
+      std::fflush(stderr);
+    };
     VerifyResult res;
     if (!a->resume.empty()) {
       res = resume_verify(model, a->resume, a->config);

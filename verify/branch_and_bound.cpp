@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -645,8 +646,31 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       s.add_cut(batch.back().cut, batch.back().lo, batch.back().hi, batch.back().volume, -1);
     }
     std::vector<Outcome> out(batch.size());
+    // A round of slow boxes (a 10-state model's take about a second each) must
+    // not overrun the time limit: once it has passed, the boxes not yet started
+    // go back to the queue unbounded (without a time limit every box of the
+    // round is bounded, so box budgets give the same rounds). Thread 0 also
+    // reports progress inside a long round.
+    std::atomic<std::size_t> done{0};
+    std::vector<char> skipped(batch.size(), 0);
+    double last_report = elapsed();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(res.threads)
     for (long i = 0; i < static_cast<long>(batch.size()); ++i) {
+      if (cfg.time_limit > 0 && elapsed() > cfg.time_limit) {
+        skipped[static_cast<std::size_t>(i)] = 1;
+        continue;
+      }
+      if (cfg.progress && omp_get_thread_num() == 0 && elapsed() - last_report >= 2) {
+        last_report = elapsed();
+        VerifyProgress p;
+        p.boxes = res.boxes + done.load();
+        p.queued = s.queue.size() + batch.size() - done.load();
+        p.certified = s.certified + s.cut_certified;
+        p.violated = s.violated + s.cut_violated;
+        p.undecided = 1 - p.certified - p.violated;
+        p.elapsed_s = last_report;
+        cfg.progress(p);
+      }
       const Node& b = batch[static_cast<std::size_t>(i)];
       Outcome& o = out[static_cast<std::size_t>(i)];
       std::vector<UdotPiece> pieces;
@@ -722,12 +746,18 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         o.kids = std::move(kept);
       }
       if (forms && c.cuts && !decided(o.b) && pieces.empty()) o.cut = cuts_of(*forms, b.lo, b.hi, o.b);
+      ++done;
     }
-    res.boxes += batch.size();
+    res.boxes += done.load();
     for (const Outcome& o : out) res.sub_boxes += o.sub_boxes;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       const Node& b = batch[i];
       const Outcome& o = out[i];
+      if (skipped[i]) {  // back to the queue as it was
+        s.add_cut(b.cut, b.lo, b.hi, b.volume, 1);
+        s.queue.push(b);
+        continue;
+      }
       if (o.centre_violates && (!res.have_counterexample || o.centre_r_lower > res.counterexample_r_lower)) {
         res.have_counterexample = true;
         res.counterexample = o.centre;
