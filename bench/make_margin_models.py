@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Writes the provable-margin benchmark models bench/margin-n{3,4,6,10}.json, each
-with its margin proof bench/margin-nN.proof.json.
+with its margin proof bench/margin-nN.proof.json, and the same family at the
+default initialization scale without a proof, bench/init-n{3,4,6}.json.
 
 Each is a paper-size AS-NDE model (vector field 4 x 64 tanh on [x; u] with the
 prior A = -I, metric 3 x 48 tanh on [x; u] with the tril factor, m = 1, lambda
@@ -122,6 +123,15 @@ def main():
             json.dump(proof, fh, indent=1)
             fh.write("\n")
         print(n, "scale", proof["f_scale"], "proven r <=", proof["r_upper_bound"])
+    # The same family at PyTorch's default scale (f weights x 1, metric x 1/4):
+    # no margin proof (the norm argument gives none), sampled max r about -1.25 to
+    # -1.37; wide boxes are where their bounds fail (docs/benchmarks.md).
+    for n, seed in [(3, 21), (4, 21), (6, 21)]:
+        ck, _ = model(n, seed, 1.0, 0.25)
+        ck["name"] = f"bench/init-n{n}"
+        with open(os.path.join(HERE, f"init-n{n}.json"), "w") as fh:
+            json.dump(ck, fh)
+            fh.write("\n")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,10 @@
 
     python3 examples/python/train_asnde.py SYSTEM VARIANT [--iters N] [--seed S] [--out DIR]
 
-SYSTEM: duffing | pmsm. VARIANT:
+SYSTEM: duffing | pmsm | cartpole (n = 4, m = 1: a cart-pole under a fixed LQR
+feedback driven by an exogenous force) | quadrotor (n = 10, m = 3: C3M's 10-state
+quadrotor under a fixed LQR feedback at hover, driven by exogenous rate commands).
+VARIANT:
   node            plain NODE, f(x) reads the state only, no stability loss
   input-node      input-conditioned NODE f(x, u), no stability loss
   asnde-fixed     AS-NDE with a learned constant metric M
@@ -153,6 +156,113 @@ def pmsm_data(seed):
             "x_names": ["i_d", "i_q"], "u_names": ["v_d", "v_q", "w_e"]}
 
 
+def closed_loop_data(rhs, n, m, x0_box, amp, band, dt, T, runs, seed, sub=10):
+    """Trajectories of a closed loop x' = rhs(x, v) driven by the exogenous input v:
+    per channel a sum of three sinusoids (amplitude U(0.2, 1) amp / 3 each, frequency
+    in `band` rad/s, phase U(0, 2 pi)), so v and its rate are known exactly;
+    initial states uniform in x0_box; fixed-step RK4 with `sub` steps per sample."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(T) * dt
+
+    def one(bnd):
+        a = rng.uniform(0.2, 1.0, (m, 3)) * np.asarray(amp)[:, None] / 3
+        w = rng.uniform(*bnd, (m, 3))
+        p = rng.uniform(0, 2 * np.pi, (m, 3))
+        v = lambda s: (a * np.sin(w * s + p)).sum(1)
+        vd = lambda s: (a * w * np.cos(w * s + p)).sum(1)
+        x = np.array([rng.uniform(lo, hi) for lo, hi in x0_box])
+        X, U, UD = np.zeros((T, n)), np.zeros((T, m)), np.zeros((T, m))
+        h = dt / sub
+        for k in range(T):
+            X[k], U[k], UD[k] = x, v(t[k]), vd(t[k])
+            for j in range(sub):
+                s = t[k] + j * h
+                k1 = rhs(x, v(s)); k2 = rhs(x + h / 2 * k1, v(s + h / 2))
+                k3 = rhs(x + h / 2 * k2, v(s + h / 2)); k4 = rhs(x + h * k3, v(s + h))
+                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return {"x": X, "u": U, "udot": UD, "mask": np.ones(T, bool)}
+
+    lo_band, hi_band = band
+    train = [one(lo_band) for _ in range(runs)]
+    val = [one(lo_band) for _ in range(max(2, runs // 5))]
+    test = [one(hi_band) for _ in range(max(2, runs // 4))]
+    return train, val, test
+
+
+def lqr_gain(A, B, Q, R):
+    from scipy.linalg import solve_continuous_are
+    P = solve_continuous_are(A, B, Q, R)
+    return np.linalg.solve(R, B.T @ P)
+
+
+def cartpole_data(seed):
+    """Cart-pole (cart 1 kg, pole 0.1 kg, half-length 0.5 m, g = 9.81) balanced upright by
+    a fixed LQR state feedback F = -K x + v, v the exogenous input (a force, N; the
+    learned model's u). States (p, p', theta, theta'); the standard frictionless
+    equations. Training and validation inputs: sinusoids at 0.3 to 1.5 rad/s with
+    amplitude up to 2 N; test: 1.5 to 3 rad/s. Initial states p in [-0.5, 0.5] m,
+    theta in [-0.15, 0.15] rad, velocities in [-0.2, 0.2]. 0.02 s sampling, 10 s runs."""
+    mc, mp, l, g = 1.0, 0.1, 0.5, 9.81
+    tot = mc + mp
+
+    def plant(x, F):
+        p, pd, th, thd = x
+        s, c = np.sin(th), np.cos(th)
+        tmp = (F + mp * l * thd ** 2 * s) / tot
+        thdd = (g * s - c * tmp) / (l * (4 / 3 - mp * c ** 2 / tot))
+        pdd = tmp - mp * l * thdd * c / tot
+        return np.array([pd, pdd, thd, thdd])
+
+    # The linearization at the upright equilibrium, by central differences.
+    A = np.zeros((4, 4))
+    for j in range(4):
+        e = np.zeros(4); e[j] = 1e-6
+        A[:, j] = (plant(e, 0.0) - plant(-e, 0.0)) / 2e-6
+    B = ((plant(np.zeros(4), 1e-6) - plant(np.zeros(4), -1e-6)) / 2e-6)[:, None]
+    K = lqr_gain(A, B, np.diag([1.0, 1.0, 10.0, 1.0]), np.array([[1.0]]))
+    rhs = lambda x, v: plant(x, float(-K[0] @ x + v[0]))
+    box = [(-0.5, 0.5), (-0.2, 0.2), (-0.15, 0.15), (-0.2, 0.2)]
+    train, val, test = closed_loop_data(rhs, 4, 1, box, [2.0], ((0.3, 1.5), (1.5, 3.0)), 0.02, 500, 40, seed)
+    return {"dt": 0.02, "train": train, "val": val, "test": test, "n": 4, "m": 1, "lam": 0.1,
+            "x_names": ["p", "p_dot", "theta", "theta_dot"], "u_names": ["v"], "controller": {"K": K.tolist()}}
+
+
+def quadrotor_data(seed):
+    """The 10-state quadrotor of C3M (Sun, Jha, Fan 2020) and of the immrax-based
+    contraction work: position p (3), velocity v (3), normalized thrust f, roll, pitch,
+    yaw; v' = g e3 - f R(roll, pitch, yaw) e3 (z down, unit mass), f' and the angles'
+    rates the commands. A fixed LQR feedback at hover (f = g) closes the loop;
+    the exogenous input (m = 3) adds to the thrust-rate, roll-rate and pitch-rate
+    commands (the yaw-rate command is the feedback's alone). Training inputs:
+    sinusoids at 0.3 to 1.5 rad/s (amplitudes 2, 0.5, 0.5); test: 1.5 to 3 rad/s.
+    Initial positions in [-1, 1] m, velocities [-0.3, 0.3] m/s, thrust g +- 0.5,
+    angles +- 0.1 rad. 0.02 s sampling, 8 s runs."""
+    g = 9.81
+
+    def plant(x, w):
+        vx, vy, vz, f, ph, th, ps = x[3:]
+        cph, sph, cth, sth, cps, sps = np.cos(ph), np.sin(ph), np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
+        acc = np.array([-f * (cph * sth * cps + sph * sps), -f * (cph * sth * sps - sph * cps), g - f * cph * cth])
+        return np.r_[x[3:6], acc, w]
+
+    x_eq = np.zeros(10); x_eq[6] = g
+    A = np.zeros((10, 10)); B = np.zeros((10, 4))
+    for j in range(10):
+        e = np.zeros(10); e[j] = 1e-6
+        A[:, j] = (plant(x_eq + e, np.zeros(4)) - plant(x_eq - e, np.zeros(4))) / 2e-6
+    for j in range(4):
+        e = np.zeros(4); e[j] = 1e-6
+        B[:, j] = (plant(x_eq, e) - plant(x_eq, -e)) / 2e-6
+    K = lqr_gain(A, B, np.diag([1, 1, 1, 1, 1, 1, 0.5, 2, 2, 1.0]), np.eye(4))
+    rhs = lambda x, v: plant(x, -K @ (x - x_eq) + np.r_[v, 0.0])
+    box = [(-1, 1)] * 3 + [(-0.3, 0.3)] * 3 + [(g - 0.5, g + 0.5)] + [(-0.1, 0.1)] * 3
+    train, val, test = closed_loop_data(rhs, 10, 3, box, [2.0, 0.5, 0.5], ((0.3, 1.5), (1.5, 3.0)), 0.02, 400,
+                                        40, seed)
+    return {"dt": 0.02, "train": train, "val": val, "test": test, "n": 10, "m": 3, "lam": 0.1,
+            "x_names": ["px", "py", "pz", "vx", "vy", "vz", "f", "roll", "pitch", "yaw"],
+            "u_names": ["v_f", "v_roll", "v_pitch"], "controller": {"K": K.tolist()}}
+
+
 # ----------------------------------------------------------------------------- models
 def mlp(k_in, k_out, width, depth):
     layers, w = [], k_in
@@ -297,7 +407,7 @@ def train(system, variant, iters, seed, out_dir):
     torch.set_num_threads(1)
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed + 1)
-    data = duffing_data(2026) if system == "duffing" else pmsm_data(2026)
+    data = SYSTEMS[system](2026)
     n, m, dt, lam = data["n"], data["m"], data["dt"], data["lam"]
     allx = np.concatenate([t["x"] for t in data["train"]])
     allu = np.concatenate([t["u"] for t in data["train"]])
@@ -420,9 +530,12 @@ def train(system, variant, iters, seed, out_dir):
           f"{wall:.0f} s")
 
 
+SYSTEMS = {"duffing": duffing_data, "pmsm": pmsm_data, "cartpole": cartpole_data, "quadrotor": quadrotor_data}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("system", choices=["duffing", "pmsm"])
+    ap.add_argument("system", choices=sorted(SYSTEMS))
     ap.add_argument("variant", choices=VARIANTS)
     ap.add_argument("--iters", type=int, default=1200)
     ap.add_argument("--seed", type=int, default=1)
