@@ -87,6 +87,25 @@ double QuadForms::cut_max(const double* t) const {
 
 // Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
 // remainders exactly; rounding bounded, see below).
+// With a cut over the first d symbols: t = coef^T alpha's first d components
+// (computed in order; written after alpha's P entries, in the caller's scratch
+// of P + 2 d), the weak-duality maxima of t . eps and -t . eps over the cut part
+// of the cube, and sum_{k >= d} |t_k| for the rest of the symbols.
+void QuadForms::cut_extremes(double* alpha, Eigen::Index d, double& up_cut, double& lo_cut, double& fresh) const {
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  double* t = alpha + P;
+  double* neg = t + d;
+  for (Eigen::Index k = 0; k < d; ++k) {
+    double v = 0;
+    for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
+    t[k] = v;
+    neg[k] = -v;
+  }
+  fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
+  up_cut = cut_max(t);
+  lo_cut = cut_max(neg);
+}
+
 void QuadForms::range(const double* w, double& lo, double& hi) const {
   const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
   const Eigen::Index d = cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size())
@@ -114,20 +133,12 @@ void QuadForms::range(const double* w, double& lo, double& hi) const {
   // (s + (u + gamma_P) sum_p |alpha_p| A_p)(1 + gamma_K), A_p >= sum_k |a_pk|.
   const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
   if (d > 0) {
-    // The first d components of t = coef alpha, then the magnitudes of the rest.
-    double* t = alpha + P;
-    double* neg = t + d;
-    for (Eigen::Index k = 0; k < d; ++k) {
-      double v = 0;
-      for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
-      t[k] = v;
-      neg[k] = -v;
-    }
-    const double fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
+    double up_cut = 0, lo_cut = 0, fresh = 0;
+    cut_extremes(alpha, d, up_cut, lo_cut, fresh);
     // The errors of the t_k (as above) add to either side.
     const double err = up((fresh * gk + 2 * (kU + gp) * alpha_abs * (1 + gk)) * (1 + gk));
-    const Interval up_part = Interval(cut_max(t)) + Interval(fresh) + Interval(err) + Interval(er.hi());
-    const Interval lo_part = Interval(cut_max(neg)) + Interval(fresh) + Interval(err) + Interval(er.hi());
+    const Interval up_part = Interval(up_cut) + Interval(fresh) + Interval(err) + Interval(er.hi());
+    const Interval lo_part = Interval(lo_cut) + Interval(fresh) + Interval(err) + Interval(er.hi());
     hi = (qc + up_part).hi();
     lo = (qc - lo_part).lo();
     return;
@@ -323,18 +334,11 @@ void QuadForms::bilinear_range(const double* a, const double* b, double& lo, dou
   if (K > 0) {
     const double t_err = up(gp * up(alpha_abs) + up(err_abs));
     if (d > 0) {
-      double* t = alpha + P;
-      double* neg = t + d;
-      for (Eigen::Index k = 0; k < d; ++k) {
-        double v = 0;
-        for (Eigen::Index q = 0; q < P; ++q) v += alpha[q] * coef(k, q);
-        t[k] = v;
-        neg[k] = -v;
-      }
-      const double fresh = affine_detail::combination_abs_sum(coef.data() + d, K, alpha, P, K - d);
+      double up_cut = 0, lo_cut = 0, fresh = 0;
+      cut_extremes(alpha, d, up_cut, lo_cut, fresh);
       const double rest = up(fresh * (1 + gk));
-      up_part = (Interval(cut_max(t)) + Interval(rest) + Interval(t_err)).hi();
-      lo_part = (Interval(cut_max(neg)) + Interval(rest) + Interval(t_err)).hi();
+      up_part = (Interval(up_cut) + Interval(rest) + Interval(t_err)).hi();
+      lo_part = (Interval(lo_cut) + Interval(rest) + Interval(t_err)).hi();
     } else {
       const double s = affine_detail::combination_abs_sum(coef.data(), K, alpha, P, K);
       up_part = lo_part = up(s * (1 + gk) + t_err);

@@ -56,6 +56,10 @@ struct QuadForms {
   /// t . eps = (t - mu h) . eps + mu h . eps <= sum_k |t_k - mu h_k| + mu tau;
   /// the least over mu in {0} and the breakpoints t_k / h_k > 0 (outward).
   double cut_max(const double* t) const;
+  /// With a cut over the first d symbols and alpha (P entries, then scratch for
+  /// 2 d): the largest t . eps and -t . eps over the cut part for t's first d
+  /// components, t = coef^T alpha, and the magnitude sum of t's other components.
+  void cut_extremes(double* alpha, Eigen::Index d, double& up_cut, double& lo_cut, double& fresh) const;
   /// Bounds of w^T S w over the set, for the doubles w (the symbols' cube and the
   /// remainders exactly; rounding bounded).
   void range(const double* w, double& lo, double& hi) const;
