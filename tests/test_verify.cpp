@@ -133,6 +133,39 @@ TEST(Verify, AffineBounderDecidesMoreThanIntervalPropagation) {
   EXPECT_GT(b.certified_fraction + b.violated_fraction, 0.5);
 }
 
+TEST(Verify, ARoundStopsAtTheTimeLimitAndReturnsItsUnboundedBoxes) {
+  // 64 cells in one round (batch 256) of a model whose boxes are slow: with a
+  // time limit far below the round's length, the round stops early, and the
+  // cells it did not bound are undecided leaves; the leaves still cover the
+  // region. (Before, the whole round was bounded first.)
+  testing::RandomModelSpec spec;
+  spec.n = 8;
+  spec.hidden = 24;
+  spec.depth = 3;
+  const Model model = testing::random_model(spec, 31);
+  Region region = box_region(model);
+  const Box dom = region.domain;
+  region.kind = "tube";
+  region.cells.clear();
+  for (int k = 0; k < 64; ++k) {
+    Box b = dom;
+    b.lo[0] = dom.lo[0] + (dom.hi[0] - dom.lo[0]) * k / 64;
+    b.hi[0] = k == 63 ? dom.hi[0] : dom.lo[0] + (dom.hi[0] - dom.lo[0]) * (k + 1) / 64;
+    region.cells.push_back(b);
+  }
+  VerifyConfig c;
+  c.time_limit = 0.3;
+  c.max_boxes = 100000;
+  const VerifyResult res = verify(model, region, c);
+  EXPECT_EQ(res.stop_reason, "time_limit");
+  EXPECT_GE(res.boxes, 1u);
+  EXPECT_LT(res.boxes, 64u);
+  double volume = 0;
+  for (const LeafBox& l : res.leaves) volume += l.volume;
+  EXPECT_NEAR(volume, 1.0, 1e-12);
+  EXPECT_NEAR(res.certified_fraction + res.violated_fraction + res.undecided_fraction, 1.0, 1e-12);
+}
+
 TEST(Verify, ResumedRunReachesTheSameResultAsAnUninterruptedOne) {
   testing::RandomModelSpec spec;
   spec.lambda = 0.05;
