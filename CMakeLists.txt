@@ -104,6 +104,7 @@ add_library(asnde
   verify/residual_bounds.cpp
   verify/rounding.cpp
   verify/worst_case.cpp
+  verify/max_bound.cpp
   reports/audit_document.cpp
   reports/audit_json.cpp
   reports/figures.cpp

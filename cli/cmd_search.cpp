@@ -1,5 +1,6 @@
 // asnde-audit search CKPT --out worst.json [--method ipopt|direct|mlsl] ...
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "cli/commands.hpp"
@@ -7,15 +8,22 @@
 #include "models/error.hpp"
 #include "reports/atomic_file.hpp"
 #include "reports/worst_json.hpp"
+#include "verify/max_bound.hpp"
 #include "verify/worst_case.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
 
 namespace asnde::cli {
 
 namespace {
 struct SearchArgs {
-  std::string checkpoint, out, method = "ipopt";
+  std::string checkpoint, out, method = "portfolio", bounder = "affine";
   std::vector<std::string> starts;
   SearchConfig config;
+  bool prove = false;
+  MaxBoundConfig proof;
 };
 
 Eigen::VectorXd parse_point(const std::string& s) {
@@ -46,9 +54,10 @@ void add_search_command(CLI::App& app) {
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   sub->add_option("--out", a->out, "the result JSON (asnde-worst/1) to write")->required();
   sub->add_option("--method", a->method,
-                  "ipopt: multi-start Ipopt (default); direct: NLopt DIRECT-L (global, derivative-free); "
-                  "mlsl: NLopt MLSL with BOBYQA; NLopt results are polished by Ipopt")
-      ->check(CLI::IsMember({"ipopt", "direct", "mlsl"}));
+                  "portfolio (default): all of the following in one budget, the best kept and each listed;\n"
+                  "ipopt: multi-start Ipopt; direct: NLopt DIRECT-L (global, derivative-free); mlsl: NLopt MLSL\n"
+                  "with BOBYQA; NLopt results are polished by Ipopt")
+      ->check(CLI::IsMember({"portfolio", "ipopt", "direct", "mlsl"}));
   sub->add_option("--seed-points", c.seed_points, "scrambled Sobol points evaluated to choose starts (default 16384)")
       ->check(kNonNegative);
   sub->add_option("--starts", c.top_starts, "starts from the best Sobol points (default 12)")
@@ -59,8 +68,11 @@ void add_search_command(CLI::App& app) {
   sub->add_option("--tol", c.tolerance, "Ipopt tolerance (default 1e-10)")->check(kPositive);
   sub->add_option("--max-iter", c.max_iterations, "Ipopt iterations per start (default 500)")
       ->check(kNonNegative);
-  sub->add_option("--time-limit", c.time_limit, "wall-clock limit of the search in seconds (default: none)")
-      ->check(kNonNegative);
+  auto* time_opt =
+      sub->add_option("--time-limit", c.time_limit,
+                      "wall-clock limit in seconds (default: none; with --prove, of the whole run, default 60,\n"
+                      "a quarter of it for the search)")
+          ->check(kNonNegative);
   sub->add_option("--nlopt-evals", c.nlopt_max_evals, "NLopt evaluation budget (default 20000)")
       ->check(kNonNegative);
   sub->add_option("--seed", c.seed, "seed of the Sobol scramble and the random starts (default 0)");
@@ -70,17 +82,54 @@ void add_search_command(CLI::App& app) {
                   "search the box grown by DELTA of each side (the exterior shell's outer box); default 0")
       ->check(kNonNegative);
   sub->add_flag("--drop-dmdu-udot", c.drop_dMdu_udot, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot");
-  sub->callback([a] {
+  sub->add_flag("--prove", a->prove,
+                "after the search, a branch and bound on the verifier's proven upper bound: max r as a proven\n"
+                "bracket [r_max_lower_bound, r_max_upper_bound], written to worst.json");
+  sub->add_option("--rel-tol", a->proof.rel_tol, "with --prove: stop when the bracket is within T of r_max, relative "
+                                                 "(default 1e-3)")
+      ->check(kNonNegative);
+  sub->add_option("--abs-tol", a->proof.abs_tol, "with --prove: or within this absolute width (default 0)")
+      ->check(kNonNegative);
+  sub->add_option("--prove-boxes", a->proof.max_boxes,
+                  "with --prove: boxes bounded at most (default 10^7); with --time-limit 0 the result does not\n"
+                  "depend on the machine or the thread count")
+      ->check(kNonNegative);
+  sub->add_option("--bounder", a->bounder, "with --prove: affine (default), interval, or best")
+      ->check(CLI::IsMember({"affine", "interval", "best"}));
+  sub->callback([a, time_opt] {
     refuse_output_over_inputs(a->out, {a->checkpoint});
     SearchConfig cfg = a->config;
-    cfg.method = a->method == "direct" ? SearchConfig::Method::kDirect
-                 : a->method == "mlsl" ? SearchConfig::Method::kMlsl
-                                       : SearchConfig::Method::kIpopt;
+    cfg.method = a->method == "direct"  ? SearchConfig::Method::kDirect
+                 : a->method == "mlsl"  ? SearchConfig::Method::kMlsl
+                 : a->method == "ipopt" ? SearchConfig::Method::kIpopt
+                                        : SearchConfig::Method::kPortfolio;
     for (const std::string& s : a->starts) cfg.given_starts.push_back(parse_point(s));
     const Model model = load_checkpoint(a->checkpoint);
-    const SearchResult res = worst_case_search(model, cfg);
-    write_file_atomic(a->out, worst_case_json(model, res).dump(2) + "\n");
-    std::cerr << worst_case_summary(model, res) << "  wrote " << a->out << "\n";
+    // With --prove the time limit is the whole run's: a quarter for the search.
+    const double total = a->prove ? (time_opt->count() ? cfg.time_limit : 60.0) : cfg.time_limit;
+    if (a->prove && total > 0) cfg.time_limit = total / 4;
+    SearchResult res = worst_case_search(model, cfg);
+    std::optional<MaxBoundResult> proof;
+    if (a->prove) {
+      MaxBoundConfig pc = a->proof;
+      pc.threads = cfg.threads;
+      pc.bounder = *parse_bounder(a->bounder);
+      pc.options = EvalOptions{cfg.drop_dMdu_udot, {}};
+      pc.time_limit = total > 0 ? std::max(1e-3, total - res.wall_s) : 0;
+      const bool tty = ::isatty(STDERR_FILENO) == 1;
+      pc.progress = [tty, next = 10.0](const MaxBoundProgress& p) mutable {
+        if (!tty && p.elapsed_s < next) return;
+        next = p.elapsed_s + 10;
+        std::fprintf(stderr, "%sprove: %zu boxes, %zu open: max r in [%.10g, %.10g] (%.0f s)%s", tty ? "\r" : "",
+                     p.boxes, p.open, p.lower, p.upper, p.elapsed_s, tty ? "   " : "\n");
+        std::fflush(stderr);
+      };
+      proof = prove_max_r(model, res.box, res.argmax, pc);
+      if (tty) std::fprintf(stderr, "\r\033[K");
+      adopt_best_point(model, res, proof->argmax, "proof");
+    }
+    write_file_atomic(a->out, worst_case_json(model, res, proof ? &*proof : nullptr).dump(2) + "\n");
+    std::cerr << worst_case_summary(model, res, proof ? &*proof : nullptr) << "  wrote " << a->out << "\n";
   });
 }
 

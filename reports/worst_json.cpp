@@ -1,5 +1,6 @@
 #include "reports/worst_json.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "reports/audit_json.hpp"
@@ -7,7 +8,38 @@
 
 namespace asnde {
 
-nlohmann::json worst_case_json(const Model& model, const SearchResult& res) {
+namespace {
+// A bound that may be infinite (no proof): null.
+nlohmann::json bound_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+}  // namespace
+
+nlohmann::json max_bound_json(const Model& model, const MaxBoundResult& p) {
+  const MaxBoundConfig& c = p.config;
+  return {{"r_max_lower_bound", p.r_max_lower_bound},
+          {"r_max", p.r_max},
+          {"r_max_upper_bound", bound_or_null(p.r_max_upper_bound)},
+          {"relative_gap", bound_or_null(p.relative_gap())},
+          {"argmax", point_json(model, p.argmax)},
+          {"initial_upper_bound", bound_or_null(p.initial_upper_bound)},
+          {"boxes", p.boxes},
+          {"open_boxes", p.open},
+          {"pruned_boxes", p.pruned},
+          {"stop_reason", p.stop_reason},
+          {"wall_time_s", p.wall_s},
+          {"threads", p.threads},
+          {"settings",
+           {{"rel_tol", c.rel_tol},
+            {"abs_tol", c.abs_tol},
+            {"time_limit_s", c.time_limit},
+            {"max_boxes", c.max_boxes},
+            {"max_open", c.max_open},
+            {"batch", c.batch},
+            {"min_width", c.min_width},
+            {"bounder", bounder_name(c.bounder)},
+            {"drop_dMdu_udot", c.options.drop_dMdu_udot}}}};
+}
+
+nlohmann::json worst_case_json(const Model& model, const SearchResult& res, const MaxBoundResult* proof) {
   const SearchConfig& c = res.config;
   nlohmann::json doc = document_header(
       model, "asnde-worst/1", "search",
@@ -33,10 +65,23 @@ nlohmann::json worst_case_json(const Model& model, const SearchResult& res) {
                      {"udot", "bounded variables, then exact polish over the 2^m vertices of the udot box"}};
   doc["r_max"] = res.r_max;
   doc["argmax"] = point_json(model, res.argmax);
+  doc["found_by"] = res.best_origin;
+  if (proof) {
+    doc["r_max_lower_bound"] = proof->r_max_lower_bound;
+    doc["r_max_upper_bound"] = bound_or_null(proof->r_max_upper_bound);
+    doc["proof"] = max_bound_json(model, *proof);
+  }
   doc["eigenvector"] = vector_json(res.eigvec);
   doc["on_boundary"] = res.on_boundary;
   doc["active_bounds"] = res.active_bounds;
   doc["seed_sample_r_max"] = res.seed_r_max;
+  nlohmann::json methods = nlohmann::json::array();
+  for (const MethodResult& mr : res.methods) {
+    nlohmann::json j = {{"method", mr.method}, {"r_max", mr.r_max}, {"argmax", point_json(model, mr.argmax)},
+                        {"starts", mr.starts}, {"wall_time_s", mr.wall_s}, {"evaluations", mr.evals}};
+    methods.push_back(j);
+  }
+  doc["methods"] = methods;
   nlohmann::json maxima = nlohmann::json::array();
   for (const LocalMaximum& mx : res.maxima) {
     nlohmann::json j = point_json(model, mx.z);
@@ -64,21 +109,28 @@ nlohmann::json worst_case_json(const Model& model, const SearchResult& res) {
   return doc;
 }
 
-std::string worst_case_summary(const Model& model, const SearchResult& res) {
+std::string worst_case_summary(const Model& model, const SearchResult& res, const MaxBoundResult* proof) {
   std::ostringstream o;
   o << model.name << ": worst-case search (" << SearchConfig::method_name(res.config.method) << ", "
     << res.starts.size() << " starts, " << res.workers << " workers)\n";
   o << "  r_max = " << format_double(res.r_max) << " at x = " << res.argmax.head(model.n).transpose();
   if (model.m) o << ", u = " << res.argmax.segment(model.n, model.m).transpose()
                  << ", udot = " << res.argmax.tail(model.m).transpose();
-  o << "\n  seed sample best r = " << format_double(res.seed_r_max) << "; " << res.maxima.size()
-    << " distinct local maxima";
+  o << "\n  by method:";
+  for (const MethodResult& mr : res.methods) o << " " << mr.method << " " << format_double(mr.r_max) << ";";
+  o << " " << res.maxima.size() << " distinct local maxima";
   if (res.on_boundary) {
     o << "; on the box boundary (";
     for (std::size_t i = 0; i < res.active_bounds.size(); ++i) o << (i ? ", " : "") << res.active_bounds[i];
     o << "): the domain, not the model, sets this worst case";
   }
-  o << "\n  a search result is a lower bound on max r, not a proof; " << res.wall_s << " s\n";
+  if (proof) {
+    o << "\n  proven: max r in [" << format_double(proof->r_max_lower_bound) << ", "
+      << format_double(proof->r_max_upper_bound) << "] (relative gap " << format_double(proof->relative_gap())
+      << ", " << proof->boxes << " boxes, stopped: " << proof->stop_reason << ", " << proof->wall_s << " s)\n";
+  } else {
+    o << "\n  a search result is a lower bound on max r, not a proof; " << res.wall_s << " s\n";
+  }
   return o.str();
 }
 

@@ -17,6 +17,7 @@ add_executable(asnde_tests
   test_reports.cpp
   test_sampling.cpp
   test_search.cpp
+  test_max_bound.cpp
   test_verify.cpp
 )
 target_include_directories(asnde_tests PRIVATE ${PROJECT_SOURCE_DIR})

@@ -113,4 +113,42 @@ inline std::vector<RandomModelSpec> all_specs() {
   return specs;
 }
 
+/// f = (-x1 + a tanh(w (x1 - p)), -x2) with M = I on [-1, 1]^4 (n = 2, m = 1):
+/// r(z) = 2 (-1 + a w sech^2(w (x1 - p))) + 2 lambda, whose maximum over the box,
+/// 2 (-1 + a w) + 2 lambda, lies exactly at x1 = p (for |p| < 1).
+inline Model known_maximum_model(double a, double w, double p, double lambda = 0.1) {
+  Model model;
+  model.n = 2;
+  model.m = 1;
+  model.f.A0 = Eigen::MatrixXd::Zero(2, 2);
+  model.f.A0(0, 0) = -1;
+  model.f.A0(1, 1) = -1;
+  model.f.B0 = Eigen::MatrixXd::Zero(2, 1);
+  model.f.c = Eigen::VectorXd::Zero(2);
+  Network& net = model.f.net;
+  net.inputs = NetworkInputs::kX;
+  net.input_mean = Eigen::VectorXd::Zero(2);
+  net.input_std = Eigen::VectorXd::Ones(2);
+  Layer h;
+  h.weight = Eigen::MatrixXd::Zero(1, 2);
+  h.weight(0, 0) = w;
+  h.bias = Eigen::VectorXd::Constant(1, -w * p);
+  h.activation = Activation::kTanh;
+  Layer o;
+  o.weight = Eigen::MatrixXd::Zero(2, 1);
+  o.weight(0, 0) = a;
+  o.bias = Eigen::VectorXd::Zero(2);
+  net.layers = {h, o};
+  net.output_scale = Eigen::VectorXd::Ones(2);
+  net.output_offset = Eigen::VectorXd::Zero(2);
+  model.metric.n = 2;
+  model.metric.kind = MetricKind::kIdentity;
+  model.lambda = lambda;
+  model.E = Eigen::MatrixXd::Identity(2, 2);
+  model.domain.x = Box{Eigen::VectorXd::Constant(2, -1), Eigen::VectorXd::Constant(2, 1)};
+  model.domain.u = Box{Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1)};
+  model.domain.udot = Box{Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1)};
+  return model;
+}
+
 }  // namespace asnde::testing

@@ -92,41 +92,10 @@ TEST(Search, LinearSystemGivesTheClosedFormAndSurvivesAFlatObjective) {
   for (const StartResult& s : res.starts) EXPECT_NEAR(s.r, expected, 1e-12) << s.status;
 }
 
-// f = (-x1 + a tanh(w (x1 - p)), -x2) with M = I: r(z) = 2 (-1 + a w sech^2(w (x1 - p))) + 2 lambda,
-// the largest eigenvalue of diag(.., -2) + 2 lambda, peaking exactly at x1 = p.
+// The model of testing::known_maximum_model: the maximum exactly at x1 = p.
 TEST(Search, FindsAKnownInteriorMaximum) {
-  Model model;
-  model.n = 2;
-  model.m = 1;
-  model.f.A0 = Eigen::MatrixXd::Zero(2, 2);
-  model.f.A0(0, 0) = -1;
-  model.f.A0(1, 1) = -1;
-  model.f.B0 = Eigen::MatrixXd::Zero(2, 1);
-  model.f.c = Eigen::VectorXd::Zero(2);
   const double a = 0.8, w = 2.5, p = 0.3137;
-  Network& net = model.f.net;
-  net.inputs = NetworkInputs::kX;
-  net.input_mean = Eigen::VectorXd::Zero(2);
-  net.input_std = Eigen::VectorXd::Ones(2);
-  Layer h;
-  h.weight = Eigen::MatrixXd::Zero(1, 2);
-  h.weight(0, 0) = w;
-  h.bias = Eigen::VectorXd::Constant(1, -w * p);
-  h.activation = Activation::kTanh;
-  Layer o;
-  o.weight = Eigen::MatrixXd::Zero(2, 1);
-  o.weight(0, 0) = a;
-  o.bias = Eigen::VectorXd::Zero(2);
-  net.layers = {h, o};
-  net.output_scale = Eigen::VectorXd::Ones(2);
-  net.output_offset = Eigen::VectorXd::Zero(2);
-  model.metric.n = 2;
-  model.metric.kind = MetricKind::kIdentity;
-  model.lambda = 0.1;
-  model.E = Eigen::MatrixXd::Identity(2, 2);
-  model.domain.x = Box{Eigen::VectorXd::Constant(2, -1), Eigen::VectorXd::Constant(2, 1)};
-  model.domain.u = Box{Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1)};
-  model.domain.udot = Box{Eigen::VectorXd::Constant(1, -1), Eigen::VectorXd::Constant(1, 1)};
+  const Model model = testing::known_maximum_model(a, w, p);
   const SearchResult res = worst_case_search(model, small_config());
   EXPECT_NEAR(res.r_max, 2 * (-1 + a * w) + 2 * 0.1, 1e-12);
   EXPECT_NEAR(res.argmax[0], p, 1e-8);

@@ -31,6 +31,7 @@ const char* SearchConfig::method_name(Method m) {
     case Method::kIpopt: return "ipopt";
     case Method::kDirect: return "direct";
     case Method::kMlsl: return "mlsl";
+    case Method::kPortfolio: return "portfolio";
   }
   return "?";
 }
@@ -234,12 +235,14 @@ double nlopt_objective(unsigned nvar, const double* x, double*, void* data) {
   return std::isfinite(r) ? r : -1e300;
 }
 
-StartResult run_nlopt(const ResidualEvaluator& eval, const Box& box, const SearchConfig& cfg, double time_left) {
+// One global NLopt run (`direct` or `mlsl`), from the box's centre.
+StartResult run_nlopt(const ResidualEvaluator& eval, const Box& box, const SearchConfig& cfg, bool direct,
+                      double time_left) {
   NloptData data{&eval, box.center(), {}, 0};
   for (int k = 0; k < box.size(); ++k)
     if (box.hi[k] > box.lo[k]) data.free.push_back(k);
   StartResult s;
-  s.origin = cfg.method == SearchConfig::Method::kDirect ? "nlopt-direct" : "nlopt-mlsl";
+  s.origin = direct ? "nlopt-direct" : "nlopt-mlsl";
   const auto t0 = Clock::now();
   Eigen::VectorXd z = data.base;
   if (!data.free.empty()) {
@@ -251,9 +254,9 @@ StartResult run_nlopt(const ResidualEvaluator& eval, const Box& box, const Searc
       x[i] = data.base[data.free[i]];
     }
     nlopt_srand(cfg.seed);
-    nlopt_opt opt = nlopt_create(cfg.method == SearchConfig::Method::kDirect ? NLOPT_GN_DIRECT_L : NLOPT_G_MLSL_LDS, nf);
+    nlopt_opt opt = nlopt_create(direct ? NLOPT_GN_DIRECT_L : NLOPT_G_MLSL_LDS, nf);
     nlopt_opt local = nullptr;
-    if (cfg.method == SearchConfig::Method::kMlsl) {
+    if (!direct) {
       local = nlopt_create(NLOPT_LN_BOBYQA, nf);
       nlopt_set_xtol_rel(local, 1e-8);
       nlopt_set_maxeval(local, 2000);
@@ -267,7 +270,8 @@ StartResult run_nlopt(const ResidualEvaluator& eval, const Box& box, const Searc
     double f = 0;
     const nlopt_result res = nlopt_optimize(opt, x.data(), &f);
     s.status = std::string("nlopt:") + nlopt_result_to_string(res);
-    for (unsigned i = 0; i < nf; ++i) z[data.free[i]] = x[i];
+    // NLopt may end a hair outside its bounds (MLSL's local steps do).
+    for (unsigned i = 0; i < nf; ++i) z[data.free[i]] = std::min(hi[i], std::max(lo[i], x[i]));
     nlopt_destroy(opt);
     if (local) nlopt_destroy(local);
   } else {
@@ -389,12 +393,34 @@ double normalized_distance(const Box& box, const Eigen::VectorXd& a, const Eigen
   return d;
 }
 
+// Which bounds of the box the best point lies on (on_boundary: an x or u one).
+void mark_active_bounds(const Model& model, SearchResult& res) {
+  const int n = model.n, m = model.m, d = model.point_dim();
+  (void)m;
+  res.active_bounds.clear();
+  res.on_boundary = false;
+  const char* part[3] = {"x", "u", "udot"};
+  for (int k = 0; k < d; ++k) {
+    const int which = k < n ? 0 : (k < n + m ? 1 : 2);
+    const int idx = which == 0 ? k + 1 : (which == 1 ? k - n + 1 : k - n - m + 1);
+    const double w = res.box.hi[k] - res.box.lo[k];
+    const double tol = 1e-7 * std::max(w, 1e-300);
+    std::string side;
+    if (w > 0 && res.argmax[k] <= res.box.lo[k] + tol) side = "lo";
+    if (w > 0 && res.argmax[k] >= res.box.hi[k] - tol) side = "hi";
+    if (side.empty()) continue;
+    res.active_bounds.push_back(std::string(part[which]) + std::to_string(idx) + " = " + side);
+    if (which < 2) res.on_boundary = true;
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
 SearchResult worst_case_search(const Model& model, const SearchConfig& cfg) {
   const auto t_start = Clock::now();
   const int n = model.n, m = model.m, d = model.point_dim();
+  const bool ipopt_starts = cfg.method == SearchConfig::Method::kIpopt || cfg.method == SearchConfig::Method::kPortfolio;
   const EvalOptions opts{cfg.drop_dMdu_udot, {}};
   const ResidualEvaluator eval(model, opts);
   const ContractionObjective obj(model, opts);
@@ -439,7 +465,7 @@ SearchResult worst_case_search(const Model& model, const SearchConfig& cfg) {
     };
     seed_best = point(order[0]);
     res.seed_r_max = r_at(eval, seed_best);
-    if (cfg.method == SearchConfig::Method::kIpopt) {
+    if (ipopt_starts) {
       for (std::size_t i : order) {
         if (static_cast<int>(starts.size()) >= cfg.top_starts) break;
         const Eigen::VectorXd p = point(i);
@@ -453,7 +479,7 @@ SearchResult worst_case_search(const Model& model, const SearchConfig& cfg) {
       }
     }
   }
-  if (cfg.method == SearchConfig::Method::kIpopt && cfg.random_starts > 0) {
+  if (ipopt_starts && cfg.random_starts > 0) {
     const UniformPoints rnd(res.box, static_cast<std::size_t>(cfg.random_starts), cfg.seed, 7);
     std::vector<double> z(static_cast<std::size_t>(cfg.random_starts * d));
     rnd.fill(0, static_cast<std::size_t>(cfg.random_starts), z.data());
@@ -476,18 +502,35 @@ SearchResult worst_case_search(const Model& model, const SearchConfig& cfg) {
     st.z0 = g;
     starts.push_back(st);
   }
-  if (cfg.method != SearchConfig::Method::kIpopt) {
-    const double left = cfg.time_limit > 0 ? std::max(1e-3, cfg.time_limit - elapsed()) : 0;
-    starts.insert(starts.begin(), run_nlopt(eval, res.box, cfg, left));
+  // The global runs go first, so that with several workers they run beside the
+  // first local solves; each is a start of its own, polished by Ipopt like the rest.
+  std::vector<StartResult> global;
+  if (cfg.method == SearchConfig::Method::kMlsl || cfg.method == SearchConfig::Method::kPortfolio) {
+    global.emplace_back();
+    global.back().origin = "nlopt-mlsl";
   }
+  if (cfg.method == SearchConfig::Method::kDirect || cfg.method == SearchConfig::Method::kPortfolio) {
+    global.emplace_back();
+    global.back().origin = "nlopt-direct";
+  }
+  starts.insert(starts.begin(), global.begin(), global.end());
   for (std::size_t i = 0; i < starts.size(); ++i) {
     starts[i].index = static_cast<int>(i);
     if (starts[i].origin.rfind("nlopt", 0) != 0) starts[i].r0 = r_at(eval, starts[i].z0);
   }
+  // In the portfolio a global run may use at most half of the time limit, so that
+  // the local solves keep theirs.
+  const double global_share = cfg.method == SearchConfig::Method::kPortfolio ? 0.5 : 1.0;
 
   // ---- local solves, in worker processes -----------------------------------------
   const auto job = [&](int i) -> StartResult {
     StartResult st = starts[static_cast<std::size_t>(i)];
+    if (st.origin.rfind("nlopt", 0) == 0) {
+      const double left = cfg.time_limit > 0 ? std::max(1e-3, global_share * cfg.time_limit - elapsed()) : 0;
+      const int index = st.index;
+      st = run_nlopt(eval, res.box, cfg, st.origin == "nlopt-direct", left);
+      st.index = index;
+    }
     const double left = cfg.time_limit > 0 ? cfg.time_limit - elapsed() : 0;
     if (cfg.time_limit > 0 && left <= 0) {
       st.status = "not_run:time_limit";
@@ -542,21 +585,47 @@ SearchResult worst_case_search(const Model& model, const SearchConfig& cfg) {
   res.argmax = res.maxima.front().z;
   res.eigvec = top_eigenvector(eval, res.argmax);
 
-  const char* part[3] = {"x", "u", "udot"};
-  for (int k = 0; k < d; ++k) {
-    const int which = k < n ? 0 : (k < n + m ? 1 : 2);
-    const int idx = which == 0 ? k + 1 : (which == 1 ? k - n + 1 : k - n - m + 1);
-    const double w = res.box.hi[k] - res.box.lo[k];
-    const double tol = 1e-7 * std::max(w, 1e-300);
-    std::string side;
-    if (w > 0 && res.argmax[k] <= res.box.lo[k] + tol) side = "lo";
-    if (w > 0 && res.argmax[k] >= res.box.hi[k] - tol) side = "hi";
-    if (side.empty()) continue;
-    res.active_bounds.push_back(std::string(part[which]) + std::to_string(idx) + " = " + side);
-    if (which < 2) res.on_boundary = true;
+  // ---- what each method found on its own ------------------------------------------
+  auto method_of = [](const std::string& origin) {
+    return origin == "nlopt-mlsl" ? "mlsl" : origin == "nlopt-direct" ? "direct" : "ipopt";
+  };
+  for (const char* name : {"ipopt", "mlsl", "direct"}) {
+    MethodResult mr;
+    mr.method = name;
+    for (const StartResult& st : res.starts) {
+      if (std::string(method_of(st.origin)) != name) continue;
+      ++mr.starts;
+      mr.wall_s += st.wall_s;
+      mr.evals += st.f_evals + st.g_evals;
+      if (mr.starts == 1 || (std::isfinite(st.r) && !(st.r <= mr.r_max))) mr.r_max = st.r, mr.argmax = st.z;
+    }
+    if (mr.starts > 0) res.methods.push_back(mr);
   }
+  if (seed_best.size()) {
+    MethodResult mr;
+    mr.method = "sample";
+    mr.starts = 0;
+    mr.evals = static_cast<long>(cfg.seed_points);
+    mr.argmax = seed_best;
+    polish_udot(eval, res.box, n, m, mr.argmax, mr.r_max);
+    res.methods.push_back(mr);
+  }
+
+  mark_active_bounds(model, res);
   res.wall_s = elapsed();
   return res;
+}
+
+bool adopt_best_point(const Model& model, SearchResult& res, const Eigen::VectorXd& z, const std::string& origin) {
+  const ResidualEvaluator eval(model, EvalOptions{res.config.drop_dMdu_udot, {}});
+  const double r = r_at(eval, z);
+  if (!(r > res.r_max)) return false;
+  res.r_max = r;
+  res.argmax = z;
+  res.eigvec = top_eigenvector(eval, z);
+  res.best_origin = origin;
+  mark_active_bounds(model, res);
+  return true;
 }
 
 std::string ipopt_derivative_check(const Model& model, const Box& box, const Eigen::VectorXd& z0,

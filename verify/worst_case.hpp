@@ -14,9 +14,11 @@
 //
 // Multi-start: from the best points of a scrambled Sobol sample (spread apart),
 // uniform random points and any given points; converged optima are deduplicated.
-// NLopt serves as the global alternative (--method direct: DIRECT-L; mlsl: MLSL
-// with BOBYQA local steps) on r(z) itself, derivative-free, its optimum then
-// polished by Ipopt. Every reported r is re-evaluated with the plain point
+// NLopt adds global methods (DIRECT-L; MLSL with BOBYQA local steps) on r(z)
+// itself, derivative-free, each optimum then polished by Ipopt. The default is
+// the portfolio of all three: a local multi-start alone stops short on boxes with
+// many basins (a trained PMSM model: Ipopt 2535.75, DIRECT-L 2627.81, MLSL
+// 2627.91), and each method's own best is listed beside the overall one. Every reported r is re-evaluated with the plain point
 // evaluation at the reported z: never a solver's internal value. The seed
 // sample's best point is a candidate too, so the search is never beaten by the
 // sample it starts from.
@@ -28,6 +30,7 @@
 #include <Eigen/Dense>
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -37,9 +40,11 @@
 namespace asnde {
 
 struct SearchConfig {
-  enum class Method { kIpopt, kDirect, kMlsl };
-  /// Ipopt multi-start (default), NLopt DIRECT-L, or NLopt MLSL; NLopt results are polished by Ipopt.
-  Method method = Method::kIpopt;
+  enum class Method { kPortfolio, kIpopt, kDirect, kMlsl };
+  /// portfolio (default): NLopt MLSL and DIRECT-L and the Ipopt multi-start in one
+  /// budget, the best of all kept; or one of them alone. NLopt results are polished
+  /// by Ipopt. In the portfolio each NLopt run may use at most half of the time limit.
+  Method method = Method::kPortfolio;
   /// Scrambled Sobol points evaluated to choose starts. Default: 16384.
   std::size_t seed_points = 16384;
   /// Starts from the best Sobol points (kept apart by 5% of the box). Default: 12.
@@ -90,6 +95,16 @@ struct LocalMaximum {
   int start;  ///< the start that found it (-1: the seed sample)
 };
 
+/// What one method of the search found by itself (SearchResult::methods).
+struct MethodResult {
+  std::string method;  ///< "ipopt", "mlsl", "direct", or "sample" (the seed sample's best point)
+  double r_max = -std::numeric_limits<double>::infinity();  ///< re-evaluated, after the udot polish
+  Eigen::VectorXd argmax;
+  int starts = 0;      ///< its starts (0 for the sample)
+  double wall_s = 0;   ///< summed over its starts (they may have run in parallel)
+  long evals = 0;      ///< objective and gradient evaluations
+};
+
 struct SearchResult {
   SearchConfig config;
   Box box;                         ///< the box searched
@@ -98,14 +113,21 @@ struct SearchResult {
   Eigen::VectorXd eigvec;          ///< the top eigenvector of S there
   std::vector<LocalMaximum> maxima;  ///< distinct local maxima, best first
   std::vector<StartResult> starts;
+  std::vector<MethodResult> methods;  ///< per method, in the order ipopt, mlsl, direct, sample
   double seed_r_max = 0;           ///< the best r of the seed sample
   bool on_boundary = false;        ///< the best point has an x or u coordinate on the box's boundary
   std::vector<std::string> active_bounds;  ///< e.g. "x1 = lo"; udot coordinates listed too
   int workers = 1;
   double wall_s = 0;
+  std::string best_origin = "search";  ///< what found the best point: "search", or "proof" (adopt_best_point)
 };
 
 SearchResult worst_case_search(const Model& model, const SearchConfig& config);
+
+/// Makes z the result's best point if r(z), re-evaluated, beats r_max (the proof
+/// of max r, max_bound.hpp, may find a better one); `origin` records what found
+/// it. Returns whether it did.
+bool adopt_best_point(const Model& model, SearchResult& res, const Eigen::VectorXd& z, const std::string& origin);
 
 /// Runs Ipopt's first-order derivative checker on the search problem at (z0, v0)
 /// and returns what it printed ("No errors detected by derivative checker." when
