@@ -22,10 +22,11 @@ struct AuditArgs {
   std::string checkpoint, out, data, region = "box", slice, slice_at;
   bool quick = false, thorough = false, no_search = false, no_verify = false, no_invariance = false,
        no_rate = false, no_slice = false, drop = false, print_json = false, boxes = false,
-       no_time_limits = false;
+       no_time_limits = false, prove_max = false, no_prove_max = false;
   int cells = 16, dilate = 1, threads = 0;
   std::uint64_t seed = 0;
-  double verify_time = -1, search_time = -1;
+  double verify_time = -1, search_time = -1, prove_time = -1;
+  std::size_t prove_boxes = 0;
   std::size_t samples = 0, verify_boxes = 0, rate_boxes = 0, refine_constants = 0;
 };
 
@@ -105,6 +106,15 @@ void add_audit_command(CLI::App& app) {
       ->check(kNonNegative);
   sub->add_option("--search-time", a->search_time, "the search's time limit in seconds (default: the preset's, 30)")
       ->check(kNonNegative);
+  sub->add_flag("--prove-max", a->prove_max,
+                "after the search, bracket max r with proof (as search --prove): the card shows max r as\n"
+                "[proven lower, proven upper]; on in --thorough");
+  sub->add_flag("--no-prove-max", a->no_prove_max, "skip that bracket (in --thorough too)");
+  sub->add_option("--prove-time", a->prove_time, "the bracket's time limit in seconds (default 60; thorough 120)")
+      ->check(kNonNegative);
+  sub->add_option("--prove-boxes", a->prove_boxes,
+                  "the bracket's box budget (default 500000; thorough 2000000)")
+      ->check(kNonNegative);
   sub->add_flag("--no-time-limits", a->no_time_limits,
                 "every part stops on its box / iteration budget only, so the results depend on the seed alone,\n"
                 "not on the machine's speed or load (the run may then take longer than the preset's times)");
@@ -136,7 +146,13 @@ void add_audit_command(CLI::App& app) {
     c.tube_dilate = a->dilate;
     if (a->samples) c.sample.count = a->samples;
     if (a->verify_time >= 0) c.verify.time_limit = a->verify_time;
-    if (a->no_time_limits) c.search.time_limit = c.verify.time_limit = c.rate.verify.time_limit = c.invariance.time_limit = 0;
+    if (a->prove_max) c.prove_max = true;
+    if (a->no_prove_max) c.prove_max = false;
+    if (a->prove_time >= 0) c.max_bound.time_limit = a->prove_time;
+    if (a->prove_boxes) c.max_bound.max_boxes = a->prove_boxes;
+    if (a->no_time_limits)
+      c.search.time_limit = c.verify.time_limit = c.rate.verify.time_limit = c.invariance.time_limit =
+          c.max_bound.time_limit = 0;
     if (a->verify_boxes) c.verify.max_boxes = a->verify_boxes;
     if (a->rate_boxes) c.rate.verify.max_boxes = a->rate_boxes;
     c.verify.refine_boxes = a->refine_constants;
@@ -147,7 +163,7 @@ void add_audit_command(CLI::App& app) {
     c.run_rate = !a->no_rate && !a->no_verify;
     c.run_slice = c.run_slice && !a->no_slice;
     c.sample.seed = c.search.seed = c.invariance.seed = a->seed;
-    c.sample.threads = c.search.threads = c.verify.threads = c.rate.verify.threads = a->threads;
+    c.sample.threads = c.search.threads = c.verify.threads = c.rate.verify.threads = c.max_bound.threads = a->threads;
     c.sample.drop_dMdu_udot = c.search.drop_dMdu_udot = c.verify.drop_dMdu_udot = a->drop;
     if (c.run_slice) {
       parse_slice(model, *a, c.slice);

@@ -100,6 +100,10 @@ AuditDocument load_audit_document(const std::string& file) {
   d.kappa_sampled = optional_number(d, card + "/sampled/constants/kappa");
   d.gamma_u_sampled = optional_number(d, card + "/sampled/constants/gamma_u");
   d.gamma_w_sampled = optional_number(d, card + "/sampled/constants/gamma_w");
+  if (present(d, card + "/max_r_proven")) {
+    d.max_r_lower = optional_number(d, card + "/max_r_proven/lower");
+    d.max_r_upper = optional_number(d, card + "/max_r_proven/upper");
+  }
   d.verified = present(d, "/verify");
   if (d.verified) {
     d.region = string_at(d, "/verify/region/kind");

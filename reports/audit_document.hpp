@@ -28,6 +28,8 @@ struct AuditDocument {
   std::string region;
   double certified_fraction = 0, violated_fraction = 0, undecided_fraction = 0;
   std::optional<double> r_upper_bound;
+  /// The proven bracket of max r (certificate_card/max_r_proven), when the audit ran it.
+  std::optional<double> max_r_lower, max_r_upper;
   std::optional<double> kappa_proven, gamma_u_proven, gamma_w_proven, m_lo_proven, m_hi_proven;
   std::string invariance = "not checked";
   std::optional<double> rate_sampled_min, rate_proven_lower, rate_proven_upper;

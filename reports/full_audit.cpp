@@ -30,6 +30,7 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
   FullAuditConfig c;
   c.preset = name;
   c.sample.shell_delta = 0.05;
+  c.max_bound.max_boxes = 500000;
   c.slice.axis_a = 0;
   c.slice.axis_b = model.n > 1 ? 1 : model.n;  // x2, or u1 when n = 1
   if (model.n + 2 * model.m < 2) c.run_slice = false;
@@ -63,6 +64,9 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
     c.search.top_starts = 24;
     c.search.random_starts = 8;
     c.search.time_limit = 300;
+    c.prove_max = true;
+    c.max_bound.time_limit = 120;
+    c.max_bound.max_boxes = 2000000;
     c.verify.time_limit = 300;
     c.verify.max_boxes = 20000000;
     c.invariance.samples_per_face = 16384;
@@ -106,6 +110,14 @@ FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
     sc.drop_dMdu_udot = drop;
     if (interior && interior->r_argmax.size()) sc.given_starts.push_back(interior->r_argmax);
     a.search = worst_case_search(model, sc);
+    if (config.prove_max) {
+      tell("prove max r");
+      MaxBoundConfig pc = config.max_bound;
+      pc.options = EvalOptions{drop, {}};
+      if (pc.threads == 0) pc.threads = sc.threads;
+      a.max_bound = prove_max_r(model, a.search->box, a.search->argmax, pc);
+      adopt_best_point(model, *a.search, a.max_bound->argmax, "proof");
+    }
   }
 
   VerifyConfig vc = config.verify;
@@ -249,7 +261,8 @@ nlohmann::json full_audit_json(const Model& model, const FullAudit& a, const nlo
   doc["preset"] = a.config.preset;
   doc["files"] = files;
   doc["sample"] = sample_audit_json(model, a.sample);
-  doc["search"] = a.search ? worst_case_json(model, *a.search) : nlohmann::json(nullptr);
+  const MaxBoundResult* proof = a.max_bound ? &*a.max_bound : nullptr;
+  doc["search"] = a.search ? worst_case_json(model, *a.search, proof) : nlohmann::json(nullptr);
   doc["verify"] = a.verify ? cert_json(model, *a.verify, false) : nlohmann::json(nullptr);
   doc["invariance"] = a.invariance ? invariance_json(model, *a.invariance) : nlohmann::json(nullptr);
   doc["contraction_rate"] = a.rate ? rate_json(*a.rate) : nlohmann::json(nullptr);
@@ -298,6 +311,15 @@ nlohmann::json full_audit_json(const Model& model, const FullAudit& a, const nlo
     why_not.push_back("the verifier was not run");
   }
   card["proven"] = proven;
+  // max r as a proven bracket (search --prove's): both ends hold, rounding included.
+  if (proof)
+    card["max_r_proven"] = {{"evidence", "proof"},
+                            {"lower", proof->r_max_lower_bound},
+                            {"upper", num(proof->r_max_upper_bound)},
+                            {"relative_gap", num(proof->relative_gap())},
+                            {"stop_reason", proof->stop_reason}};
+  else
+    card["max_r_proven"] = nullptr;
   if (!(model.lambda > 0)) why_not.push_back("the model's lambda is not positive: no finite gains");
   if (a.invariance) {
     card["forward_invariance"] = a.invariance->verdict;
@@ -328,6 +350,7 @@ nlohmann::json full_audit_json(const Model& model, const FullAudit& a, const nlo
   nlohmann::json timings;
   timings["sample_s"] = a.sample.wall_time_s;
   if (a.search) timings["search_s"] = a.search->wall_s;
+  if (proof) timings["prove_max_s"] = proof->wall_s;
   if (a.verify) timings["verify_s"] = a.verify->wall_s;
   if (a.invariance) timings["invariance_s"] = a.invariance->wall_s;
   if (a.rate) timings["rate_s"] = a.rate->wall_s;
@@ -340,7 +363,7 @@ std::string full_audit_summary(const Model& model, const FullAudit& a) {
   std::ostringstream o;
   o.precision(4);
   o << sample_audit_summary(model, a.sample);
-  if (a.search) o << worst_case_summary(model, *a.search);
+  if (a.search) o << worst_case_summary(model, *a.search, a.max_bound ? &*a.max_bound : nullptr);
   if (a.verify) o << cert_summary(model, *a.verify);
   if (a.invariance) o << "  forward invariance of the box: " << a.invariance->verdict << "\n";
   if (a.rate) {

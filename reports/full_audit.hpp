@@ -16,6 +16,7 @@
 #include "verify/branch_and_bound.hpp"
 #include "verify/contraction_rate.hpp"
 #include "verify/invariance.hpp"
+#include "verify/max_bound.hpp"
 #include "verify/iss_constants.hpp"
 #include "verify/worst_case.hpp"
 
@@ -27,6 +28,10 @@ struct FullAuditConfig {
   SampleAuditConfig sample;
   bool run_search = true;
   SearchConfig search;
+  /// After the search, bracket max r with proof (verify/max_bound.hpp), from the
+  /// search's best point. On in the thorough preset.
+  bool prove_max = false;
+  MaxBoundConfig max_bound;
   bool run_verify = true;
   VerifyConfig verify;
   /// Verify the data's tube instead of the box (needs `tube_csv`).
@@ -48,6 +53,7 @@ struct FullAudit {
   FullAuditConfig config;
   SampleAudit sample;
   std::optional<SearchResult> search;
+  std::optional<MaxBoundResult> max_bound;
   std::optional<VerifyResult> verify;
   std::optional<InvarianceResult> invariance;
   std::optional<RateResult> rate;

@@ -30,7 +30,10 @@ std::string markdown_summary(const std::vector<AuditDocument>& docs, const Table
     }
     o << "| | sampled (evidence) | proven |\n|---|---:|---:|\n";
     o << "| max r | " << format_sig(std::max(d.r_max, d.search_r_max.value_or(d.r_max))) << " | "
-      << (d.verified ? "<= " + opt(d.r_upper_bound) : "–") << " |\n";
+      << (d.max_r_lower ? "in [" + opt(d.max_r_lower) + ", " + opt(d.max_r_upper) + "]"
+          : d.verified  ? "<= " + opt(d.r_upper_bound)
+                        : std::string("–"))
+      << " |\n";
     o << "| violation / certified | " << format_sig(100 * d.violation_rate) << "% [" << format_sig(100 * d.violation_ci_lo)
       << ", " << format_sig(100 * d.violation_ci_hi) << "] violate | "
       << (d.verified ? format_sig(100 * d.certified_fraction) + "% certified, " +

@@ -39,6 +39,25 @@ assert d['verify']['r_upper_bound'] >= d['search']['r_max']
 "$exe" recheck "$demo" "$work/audit/cert.json" > /dev/null
 check "the audit's cert.json is confirmed by recheck" "[ $? -eq 0 ]"
 
+# search --prove: a proven bracket of max r; under a box budget (--time-limit 0) the
+# same for one and two threads.
+for t in 1 2; do
+  "$exe" search "$demo" --prove --time-limit 0 --prove-boxes 4000 --threads $t --seed-points 2048 --starts 4 \
+      --out "$work/worst-$t.json" 2> /dev/null
+  check "search --prove with $t thread(s) exits 0" "[ $? -eq 0 ]"
+done
+check "search --prove brackets max r, both ends proven, each method listed" "py \"
+import json
+d = json.load(open('$work/worst-1.json')); e = json.load(open('$work/worst-2.json'))
+p = d['proof']
+assert d['r_max_lower_bound'] <= d['r_max'] <= d['r_max_upper_bound'], (d['r_max_lower_bound'], d['r_max'], d['r_max_upper_bound'])
+assert p['stop_reason'] in ('tolerance', 'max_boxes') and p['boxes'] <= 4000 + 128
+assert p['r_max_upper_bound'] <= p['initial_upper_bound']
+assert {m['method'] for m in d['methods']} == {'ipopt', 'mlsl', 'direct', 'sample'}
+assert all(m['r_max'] <= d['r_max'] for m in d['methods'])
+assert (d['r_max'], d['r_max_upper_bound'], p['boxes']) == (e['r_max'], e['r_max_upper_bound'], e['proof']['boxes'])
+\""
+
 "$exe" report "$work/audit/audit.json" "$data/report/margin-audit.json" --latex "$work/table.tex" \
     --figures "$work/fig" --markdown "$work/summary.md" 2> /dev/null
 check "report exits 0" "[ $? -eq 0 ]"
