@@ -105,6 +105,7 @@ add_library(asnde
   verify/rounding.cpp
   verify/worst_case.cpp
   verify/max_bound.cpp
+  verify/shards.cpp
   reports/audit_document.cpp
   reports/audit_json.cpp
   reports/figures.cpp

@@ -1,10 +1,13 @@
 // Benchmark of the worst-case search (not a test: it prints figures).
 //
 // For each checkpoint: the r_max found against wall time and evaluations, for
-// Ipopt multi-start, NLopt DIRECT-L and MLSL (each polished by Ipopt), and plain
-// dense sampling (scrambled Sobol) given the same wall time as Ipopt.
+// the default portfolio (and what each of its methods found inside it), each
+// method alone (Ipopt multi-start, NLopt DIRECT-L and MLSL, polished by Ipopt),
+// and plain dense sampling (scrambled Sobol) given the portfolio's wall time.
+// With --prove S: the proven bracket of max r (max_bound.hpp) to 1e-2 and 1e-3
+// relative, S seconds at most each.
 //
-// usage: bench_search CKPT...
+// usage: bench_search [--prove SECONDS] CKPT...
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -13,6 +16,7 @@
 #include "models/checkpoint.hpp"
 #include "sampling/point_set.hpp"
 #include "sampling/sampler.hpp"
+#include "verify/max_bound.hpp"
 #include "verify/worst_case.hpp"
 #include "bench/bench_main.hpp"
 
@@ -33,31 +37,38 @@ double evals_of(const SearchResult& res) {
 }  // namespace
 
 int run_bench(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_search CKPT...\n");
+  double prove_s = 0;
+  std::vector<std::string> files;
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    if (arg == "--prove" && a + 1 < argc) prove_s = std::stod(argv[++a]);
+    else files.push_back(arg);
+  }
+  if (files.empty()) {
+    std::fprintf(stderr, "usage: bench_search [--prove SECONDS] CKPT...\n");
     return 2;
   }
   std::printf("asnde-audit %s worst-case search benchmark (2 workers / threads)\n", ASNDE_VERSION);
-  for (int a = 1; a < argc; ++a) {
-    const Model model = load_checkpoint(argv[a]);
+  for (const std::string& file : files) {
+    const Model model = load_checkpoint(file);
     std::printf("\n%s: n = %d, m = %d\n", model.name.c_str(), model.n, model.m);
     std::printf("  %-34s %22s %10s %14s\n", "method", "r_max", "wall s", "evaluations");
     SearchConfig c;
     c.threads = 2;
-    const SearchResult ip = worst_case_search(model, c);
-    row("ipopt multi-start (12 + 4 starts)", ip.r_max, ip.wall_s, evals_of(ip));
-    for (long budget : {2000L, 20000L}) {
-      for (auto m : {SearchConfig::Method::kDirect, SearchConfig::Method::kMlsl}) {
-        SearchConfig g = c;
-        g.method = m;
-        g.nlopt_max_evals = budget;
-        const SearchResult r = worst_case_search(model, g);
-        const std::string label = std::string("nlopt ") + SearchConfig::method_name(m) + " " +
-                                  std::to_string(budget) + " + polish";
-        row(label.c_str(), r.r_max, r.wall_s, evals_of(r));
-      }
+    const SearchResult pf = worst_case_search(model, c);
+    row("portfolio (default)", pf.r_max, pf.wall_s, evals_of(pf));
+    for (const MethodResult& mr : pf.methods) {
+      const std::string label = "  of which " + mr.method;
+      row(label.c_str(), mr.r_max, mr.wall_s, static_cast<double>(mr.evals));
     }
-    // Dense sampling with Ipopt's wall time.
+    for (auto m : {SearchConfig::Method::kIpopt, SearchConfig::Method::kDirect, SearchConfig::Method::kMlsl}) {
+      SearchConfig g = c;
+      g.method = m;
+      const SearchResult r = worst_case_search(model, g);
+      const std::string label = std::string(SearchConfig::method_name(m)) + " alone";
+      row(label.c_str(), r.r_max, r.wall_s, evals_of(r));
+    }
+    // Dense sampling with the portfolio's wall time.
     const ResidualEvaluator eval(model);
     std::size_t count = 1u << 14;
     double wall = 0, rmax = 0;
@@ -69,10 +80,23 @@ int run_bench(int argc, char** argv) {
       const RegionStats st = sample_region(eval, pts, "interior", 1, opt);
       wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       rmax = st.r_max;
-      if (wall >= ip.wall_s || count >= (std::size_t(1) << 31)) break;
-      count = static_cast<std::size_t>(static_cast<double>(count) * std::max(1.5, 1.05 * ip.wall_s / wall));
+      if (wall >= pf.wall_s || count >= (std::size_t(1) << 31)) break;
+      count = static_cast<std::size_t>(static_cast<double>(count) * std::max(1.5, 1.05 * pf.wall_s / wall));
     }
     row("dense sobol at equal time", rmax, wall, static_cast<double>(count));
+    if (prove_s > 0) {
+      // The proven bracket from the portfolio's point, to 1e-3 and 1e-2 relative.
+      for (double tol : {1e-2, 1e-3}) {
+        MaxBoundConfig pc;
+        pc.threads = 2;
+        pc.rel_tol = tol;
+        pc.time_limit = prove_s;
+        const MaxBoundResult p = prove_max_r(model, pf.box, pf.argmax, pc);
+        std::printf("  prove to %-6g  [%.12g, %.12g]  gap %.3g  %zu boxes  %.2f s  (%s)\n", tol,
+                    p.r_max_lower_bound, p.r_max_upper_bound, p.relative_gap(), p.boxes, p.wall_s,
+                    p.stop_reason.c_str());
+      }
+    }
   }
   return 0;
 }

@@ -15,12 +15,13 @@
 #include "verify/affine_bounds.hpp"
 #include "verify/recheck.hpp"
 #include "verify/region.hpp"
+#include "verify/shards.hpp"
 
 namespace asnde::cli {
 
 namespace {
 struct VerifyArgs {
-  std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume;
+  std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume, shard;
   int cells = 16, dilate = 1, fresh_budget = 2048;
   std::string fresh = "all";
   bool boxes = false, fold = false, first_order = false;
@@ -79,6 +80,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("--state-file", c.state_file, "write the frontier here (every --checkpoint-every s and at the end)");
   sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)")
       ->check(kNonNegative);
+  sub->add_option("--shard", a->shard,
+                  "I/N: verify shard I (0-based) of N, a deterministic part of the region balanced by a first\n"
+                  "bounding pass; join the N certificates (each written with --boxes) with asnde-audit merge");
   sub->add_option("--resume", a->resume, "continue the run whose --state-file this is (same checkpoint)");
   sub->add_flag("--no-look-ahead", [a](std::int64_t) { a->config.look_ahead = false; },
                 "bound every box the splitter makes (by default a box whose centre value shows its bounds\n"
@@ -106,7 +110,7 @@ void add_verify_command(CLI::App& app) {
     if (!a->resume.empty()) {
       // The region and the settings that shape the result come from the state;
       // those given here must agree with it (resume_verify checks).
-      for (const char* opt : {"--region", "--data", "--cells", "--dilate"})
+      for (const char* opt : {"--region", "--data", "--cells", "--dilate", "--shard"})
         if (sub->count(opt) > 0)
           throw InputError(opt, "", "a resumed run verifies the region its state file records",
                            std::string("drop ") + opt + " when resuming, or start a new run without --resume");
@@ -159,6 +163,16 @@ void add_verify_command(CLI::App& app) {
                   << 100 * region.volume_fraction_of_domain << "% of the domain\n";
       } else if (!a->data.empty()) {
         throw InputError("--data", "", "--data is only read with --region tube", "add --region tube or drop --data");
+      }
+      if (!a->shard.empty()) {
+        const auto [index, count] = parse_shard(a->shard, "--shard");
+        const ShardPlan plan = plan_shards(model, region, count, a->config);
+        region = shard_region(region, plan, index);
+        double total = 0;
+        for (double l : plan.load) total += l;
+        std::cerr << "shard " << index << "/" << count << ": " << region.cells.size() << " of " << plan.units.size()
+                  << " units, " << 100 * region.volume_fraction_of_domain << "% of the domain, estimated work "
+                  << 100 * plan.load[static_cast<std::size_t>(index)] / total << "% of the region's\n";
       }
       res = verify(model, region, a->config);
     }

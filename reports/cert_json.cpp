@@ -37,7 +37,12 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
                            {"volume_fraction_of_domain", reg.volume_fraction_of_domain}};
   const bool whole = reg.cells.size() == 1 && (reg.cells[0].lo.array() == reg.domain.lo.array()).all() &&
                      (reg.cells[0].hi.array() == reg.domain.hi.array()).all();
-  if (reg.kind == "box" && !whole) {
+  if (reg.shard_count > 0) {
+    // A shard (verify/shards.hpp): its units of the region described here.
+    nlohmann::json bs = nlohmann::json::array();
+    for (const Box& b : reg.cells) bs.push_back({{"lo", vector_json(b.lo)}, {"hi", vector_json(b.hi)}});
+    region["shard"] = {{"index", reg.shard_index}, {"count", reg.shard_count}, {"units", reg.shard_units}, {"cells", bs}};
+  } else if (reg.kind == "box" && !whole) {
     // A region of boxes inside the domain (the library's verify_region): stated
     // explicitly, so that recheck knows what the fractions are of.
     nlohmann::json bs = nlohmann::json::array();

@@ -20,6 +20,7 @@
 #include "verify/exact_volume.hpp"
 #include "verify/leaf_proof.hpp"
 #include "verify/region.hpp"
+#include "verify/shards.hpp"
 #include "verify/long_affine.hpp"
 #include "verify/residual_bounds.hpp"
 
@@ -118,6 +119,18 @@ struct Outcome {
 };
 
 bool decided(const BoxBounds& b) { return b.r_upper <= 0 || b.r_lower > 0; }
+
+// What a leaf records of its bounds. A box's bounds are tightened with its
+// ancestors' (they hold on it too), which recheck cannot reproduce from the leaf:
+// a lower bound of r inherited that way may exceed anything the leaf's own box,
+// its forms box or their halves prove (a certified udot piece of the trained
+// Duffing box at 9000 boxes). The lower bound is a claim only where it is the
+// verdict (violated: then it is the leaf's own, since an ancestor with r_lower > 0
+// would have been a violated leaf itself); elsewhere it is left out.
+BoxBounds recorded_bounds(BoxBounds b, Verdict v) {
+  if (v != Verdict::kViolated) b.r_lower = -std::numeric_limits<double>::infinity();
+  return b;
+}
 
 // The splitter: the splittable axis of largest score (or, without scores, of
 // largest width relative to the domain's).
@@ -302,6 +315,7 @@ void write_state(const State& s, const Model& model, const std::string& path) {
                  {"volume_fraction_of_domain", r.volume_fraction_of_domain}, {"data_file", r.data_file},
                  {"data_sha256", r.data_sha256},
                  {"cells_per_axis", r.cells_per_axis}, {"dilate", r.dilate}};
+  if (r.shard_count > 0) j["region"]["shard"] = {{"index", r.shard_index}, {"count", r.shard_count}, {"units", r.shard_units}};
   j["next_id"] = s.next_id;
   j["boxes"] = s.res.boxes;
   j["decided_by"] = {s.res.decided_by_affine, s.res.decided_by_interval};
@@ -382,6 +396,11 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
     reg.data_sha256 = r.value("data_sha256", std::string());
     reg.cells_per_axis = r.at("cells_per_axis").get<int>();
     reg.dilate = r.at("dilate").get<int>();
+    if (r.contains("shard")) {
+      reg.shard_index = r.at("shard").at("index").get<int>();
+      reg.shard_count = r.at("shard").at("count").get<int>();
+      reg.shard_units = r.at("shard").at("units").get<std::size_t>();
+    }
     s.next_id = j.at("next_id").get<std::uint64_t>();
     s.res.boxes = j.at("boxes").get<std::size_t>();
     s.res.decided_by_affine = j.at("decided_by").at(0).get<std::size_t>();
@@ -699,7 +718,10 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
           const double share = (p.hi - p.lo) / range;
           const BoxBounds pb = tightest(p.bounds, b.parent);
           if (decided(pb)) {
-            o.leaf_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, pb});
+            // Its bounds come from this box's forms over the piece: recorded, so
+            // that recheck can prove them again from the same forms.
+            o.leaf_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated,
+                                     pb, forms.has_value()});
             continue;
           }
           Eigen::VectorXd sc = o.score;
@@ -772,7 +794,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       const std::shared_ptr<const CutSlices> cut = o.cut ? o.cut : b.cut;
       auto add_leaf = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Verdict verdict,
                           const BoxBounds& bounds, double vol, bool from_forms = false) {
-        res.leaves.push_back({lo, hi, verdict, bounds, vol, {}, {}, nullptr, 0, 0});
+        res.leaves.push_back({lo, hi, verdict, recorded_bounds(bounds, verdict), vol, {}, {}, nullptr, 0, 0});
         if (from_forms) res.leaves.back().forms_lo = b.lo, res.leaves.back().forms_hi = b.hi;
         if (verdict == Verdict::kUndecided) res.leaves.back().cut = cut, s.add_cut(cut, lo, hi, vol, 1);
         if (verdict == Verdict::kCertified) s.certified += vol;
@@ -814,7 +836,8 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   std::vector<LeafBox> leaves = res.leaves;
   for (auto q = s.queue; !q.empty(); q.pop()) {
     const Node& b = q.top();
-    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, b.parent, b.volume, {}, {}, b.cut, 0, 0});
+    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, recorded_bounds(b.parent, Verdict::kUndecided), b.volume, {},
+                      {}, b.cut, 0, 0});
   }
   res.leaves = std::move(leaves);
   if (c.refine_boxes > 0)
@@ -923,7 +946,10 @@ void validate_state(const Model& model, State& s, const std::string& path) {
   Region& reg = s.res.region;
   const int dim = model.point_dim();
   Region expect;
-  if (reg.kind == "box") {
+  const bool shard = reg.shard_count > 0;
+  if (reg.kind == "box" && shard) {
+    expect = box_region(model);
+  } else if (reg.kind == "box") {
     // The domain box, or (verify_region) boxes of the caller's inside it: each
     // must lie in the domain and no two overlap.
     expect = box_region(model);
@@ -958,6 +984,13 @@ void validate_state(const Model& model, State& s, const std::string& path) {
                        "resume with the data file the run started with");
   } else {
     throw InputError(path, "/region/kind", "expected box or tube", fix);
+  }
+  if (shard) {
+    // A shard's cells must be units of the region its settings make.
+    const std::string data_sha = expect.data_sha256;
+    expect = restrict_to_units(expect, model.n + model.m, reg.shard_index, reg.shard_count, reg.cells, path,
+                               "/region/cells");
+    expect.data_sha256 = data_sha;
   }
   bool same = expect.cells.size() == reg.cells.size() && (expect.domain.lo.array() == reg.domain.lo.array()).all() &&
               (expect.domain.hi.array() == reg.domain.hi.array()).all();

@@ -55,6 +55,10 @@ struct Region {
   // tube settings, for the record
   std::string data_file, data_sha256;
   int cells_per_axis = 0, dilate = 0;
+  /// A shard of the region (verify/shards.hpp): cells are then its units of the
+  /// region the other fields describe; shard_count 0: not a shard.
+  int shard_index = 0, shard_count = 0;
+  std::size_t shard_units = 0;  ///< the region's units for shard_count shards
 };
 
 /// The domain box as a region.

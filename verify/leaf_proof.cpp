@@ -70,7 +70,8 @@ struct Prover {
     }
     if (u && forms_lo && affine_supported(model) && holds(domain, *forms_lo, *forms_hi, lo, hi)) {
       if (!forms) forms.emplace(model, *forms_lo, *forms_hi, options);
-      b = tightest(b, forms->sub_box_bounds(lo, hi, BoxBounds{}));
+      // The forms box's own bounds hold on the leaf too (the run inherits them).
+      b = tightest(tightest(b, forms->sub_box_bounds(lo, hi, BoxBounds{})), forms->bounds());
       u = unmet_claims(b, claims);
     }
     return b;

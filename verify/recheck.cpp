@@ -17,6 +17,7 @@
 #include "verify/exact_volume.hpp"
 #include "verify/leaf_proof.hpp"
 #include "verify/region.hpp"
+#include "verify/shards.hpp"
 #include "verify/residual_bounds.hpp"
 
 namespace asnde {
@@ -115,7 +116,33 @@ Leaf read_leaf(const JsonNode& b, const Model& model) {
 }
 
 // The region the certificate names, rebuilt from the checkpoint (and a tube's data).
+Region rebuild_full_region(const Model& model, const JsonNode& reg, const std::string& file, const RecheckOptions& opt);
+
+// A shard's region: its cells, each a unit of the region the rest describes.
 Region rebuild_region(const Model& model, const JsonNode& reg, const std::string& file, const RecheckOptions& opt) {
+  const auto sh = reg.find("shard");
+  if (!sh) return rebuild_full_region(model, reg, file, opt);
+  if (reg.find("box_cells")) reg.at("box_cells").fail("a shard of a region of the caller's boxes", kFix);
+  const Region full = rebuild_full_region(model, reg, file, opt);
+  const long index = sh->at("index").integer(), count = sh->at("count").integer();
+  if (count < 1 || count > 4096 || index < 0 || index >= count)
+    sh->fail("expected a shard index and count with 0 <= index < count <= 4096", kFix);
+  const int dim = model.point_dim();
+  const JsonNode cs = sh->at("cells");
+  const std::size_t q = cs.expect_array(-1, "the shard's cells");
+  std::vector<Box> cells;
+  for (std::size_t i = 0; i < q; ++i) {
+    const JsonNode b = cs.at(i);
+    cells.push_back(Box{b.at("lo").vector(dim), b.at("hi").vector(dim)});
+  }
+  Region r = restrict_to_units(full, model.n + model.m, static_cast<int>(index), static_cast<int>(count), cells, file,
+                               "/region/shard/cells");
+  if (sh->at("units").integer() != static_cast<long>(r.shard_units))
+    sh->at("units").fail("the region has " + std::to_string(r.shard_units) + " units for this shard count", kFix);
+  return r;
+}
+
+Region rebuild_full_region(const Model& model, const JsonNode& reg, const std::string& file, const RecheckOptions& opt) {
   const std::string kind = reg.at("kind").string();
   if (kind == "box") {
     Region region = box_region(model);
