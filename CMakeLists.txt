@@ -106,6 +106,7 @@ add_library(asnde
   verify/worst_case.cpp
   verify/max_bound.cpp
   verify/shards.cpp
+  verify/merge.cpp
   reports/audit_document.cpp
   reports/audit_json.cpp
   reports/figures.cpp
@@ -133,6 +134,7 @@ add_executable(asnde-audit
   cli/cmd_sample.cpp
   cli/cmd_search.cpp
   cli/cmd_verify.cpp
+  cli/cmd_merge.cpp
   cli/cmd_audit.cpp
   cli/cmd_report.cpp
 )

@@ -52,6 +52,7 @@ void add_sample_command(CLI::App& app);
 void add_search_command(CLI::App& app);
 void add_verify_command(CLI::App& app);
 void add_recheck_command(CLI::App& app);
+void add_merge_command(CLI::App& app);
 void add_audit_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 void add_gate_command(CLI::App& app);

@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   asnde::cli::add_search_command(app);
   asnde::cli::add_verify_command(app);
   asnde::cli::add_recheck_command(app);
+  asnde::cli::add_merge_command(app);
   asnde::cli::add_audit_command(app);
   asnde::cli::add_report_command(app);
   asnde::cli::add_gate_command(app);

@@ -89,6 +89,9 @@ foreach(N 3 4 6 10)
 endforeach()
 # Issue #5: audit, report and gate end to end; the report's text against golden
 # files; the LaTeX compiled with pdflatex (skipped when texlive is absent).
+add_test(NAME shards_merge_cli
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
+set_tests_properties(shards_merge_cli PROPERTIES TIMEOUT 1200)
 add_test(NAME audit_report_gate_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/audit_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples
                  ${CMAKE_CURRENT_SOURCE_DIR}/data)

@@ -1,5 +1,7 @@
 #include "verify/leaf_proof.hpp"
 
+#include <cstdint>
+
 #include <optional>
 
 #include "verify/affine_bounds.hpp"
@@ -52,26 +54,83 @@ bool holds(const Box& domain, const Eigen::VectorXd& flo, const Eigen::VectorXd&
   return true;
 }
 
+// The forms of the last few forms boxes this thread proved leaves or cuts from,
+// and their bounds over the whole forms box: a bounded box's kids and udot
+// pieces are consecutive leaves sharing one forms box (and an undecided leaf's
+// cut often comes from another), so one network evaluation serves them all, as
+// in the run that made them.
+struct CachedForms {
+  const Model* model = nullptr;
+  Eigen::VectorXd lo, hi;
+  EvalOptions options;
+  std::optional<LongBoxForms> forms;
+  BoxBounds whole;
+  std::uint64_t used = 0;
+  bool same(const Model& m, const Eigen::VectorXd& l, const Eigen::VectorXd& h, const EvalOptions& o) const {
+    const BounderOptions& a = options.bounder;
+    const BounderOptions& b = o.bounder;
+    return forms && model == &m && lo.size() == l.size() && (lo.array() == l.array()).all() &&
+           (hi.array() == h.array()).all() && options.drop_dMdu_udot == o.drop_dMdu_udot &&
+           a.fresh_symbols == b.fresh_symbols && a.fresh_symbol_budget == b.fresh_symbol_budget &&
+           a.carry_fresh_symbols == b.carry_fresh_symbols && a.second_order == b.second_order;
+  }
+};
+struct FormsCache {
+  CachedForms entries[4];
+  std::uint64_t clock = 0;
+};
+thread_local FormsCache t_forms_cache;
+
+// The forms of [lo, hi] from this thread's cache (least recently used entry replaced).
+const CachedForms& cached_forms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                const EvalOptions& options) {
+  FormsCache& c = t_forms_cache;
+  CachedForms* victim = &c.entries[0];
+  for (CachedForms& e : c.entries) {
+    if (e.same(model, lo, hi, options)) {
+      e.used = ++c.clock;
+      return e;
+    }
+    if (e.used < victim->used) victim = &e;
+  }
+  victim->forms.reset();
+  victim->model = &model;
+  victim->lo = lo;
+  victim->hi = hi;
+  victim->options = options;
+  victim->forms.emplace(model, lo, hi, options);
+  victim->whole = victim->forms->bounds();
+  victim->used = ++c.clock;
+  return *victim;
+}
+
 struct Prover {
   const Model& model;
   const Box& domain;
   EvalOptions options;
   const BoundClaims& claims;
-  std::optional<LongBoxForms> forms;  // of the forms box, made when first needed
   const Eigen::VectorXd* forms_lo = nullptr;
   const Eigen::VectorXd* forms_hi = nullptr;
 
+  // The forms box's forms restricted to [lo, hi], and its own bounds.
+  BoxBounds from_forms(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+    const CachedForms& f = cached_forms(model, *forms_lo, *forms_hi, options);
+    return tightest(f.forms->sub_box_bounds(lo, hi, BoxBounds{}), f.whole);
+  }
+
   BoxBounds bound(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, unsigned& u) {
-    BoxBounds b = bound_box(model, lo, hi, Bounder::kBest, options);
+    const bool have_forms = forms_lo && affine_supported(model) && holds(domain, *forms_lo, *forms_hi, lo, hi);
+    BoxBounds b;
+    if (have_forms) {
+      // A leaf decided from its forms box is proven from it first (the cheap way).
+      b = from_forms(lo, hi);
+      u = unmet_claims(b, claims);
+      if (!u) return b;
+    }
+    b = tightest(b, bound_box(model, lo, hi, Bounder::kBest, options));
     u = unmet_claims(b, claims);
     if (u && affine_supported(model)) {
       b = tightest(b, affine_box_bounds(model, lo, hi, options));
-      u = unmet_claims(b, claims);
-    }
-    if (u && forms_lo && affine_supported(model) && holds(domain, *forms_lo, *forms_hi, lo, hi)) {
-      if (!forms) forms.emplace(model, *forms_lo, *forms_hi, options);
-      // The forms box's own bounds hold on the leaf too (the run inherits them).
-      b = tightest(tightest(b, forms->sub_box_bounds(lo, hi, BoxBounds{})), forms->bounds());
       u = unmet_claims(b, claims);
     }
     return b;
@@ -130,7 +189,7 @@ bool confirm_cut_slices(const Model& model, const Box& domain, const Eigen::Vect
         apart = hi[q] > lo[q] && !(cuts[b].forms_lo[q] < c.forms_hi[q] && c.forms_lo[q] < cuts[b].forms_hi[q]);
       ok = apart;
     }
-    ok = ok && LongBoxForms(model, c.forms_lo, c.forms_hi, options).confirms(c);
+    ok = ok && cached_forms(model, c.forms_lo, c.forms_hi, options).forms->confirms(c);
   }
   return ok;
 }
@@ -138,7 +197,7 @@ bool confirm_cut_slices(const Model& model, const Box& domain, const Eigen::Vect
 BoxBounds bound_again(const Model& model, const Box& domain, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                       const Eigen::VectorXd& forms_lo, const Eigen::VectorXd& forms_hi, EvalOptions options,
                       const BoundClaims& claims) {
-  Prover p{model, domain, options, claims, std::nullopt};
+  Prover p{model, domain, options, claims};
   if (forms_lo.size() == lo.size() && forms_hi.size() == lo.size()) p.forms_lo = &forms_lo, p.forms_hi = &forms_hi;
   unsigned u = 0;
   return p.bound(lo, hi, u);
@@ -147,7 +206,7 @@ BoxBounds bound_again(const Model& model, const Box& domain, const Eigen::Vector
 unsigned prove_claims(const Model& model, const Box& domain, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                       const Eigen::VectorXd& forms_lo, const Eigen::VectorXd& forms_hi, EvalOptions options,
                       const BoundClaims& claims, int depth) {
-  Prover p{model, domain, options, claims, std::nullopt};
+  Prover p{model, domain, options, claims};
   if (forms_lo.size() == lo.size() && forms_hi.size() == lo.size()) p.forms_lo = &forms_lo, p.forms_hi = &forms_hi;
   return p.run(lo, hi, depth);
 }
