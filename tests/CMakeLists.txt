@@ -29,7 +29,11 @@ pkg_check_modules(GMPXX REQUIRED IMPORTED_TARGET gmpxx)
 # kernels' zero-tolerance tests (test_mpfr_kernels.cpp).
 pkg_check_modules(MPFR REQUIRED IMPORTED_TARGET mpfr)
 target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main PkgConfig::GMPXX PkgConfig::MPFR)
-gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60)
+# The unit tests; the few that take more than a few seconds are labelled slow
+# instead, so that `ctest -L unit` stays under a minute.
+set(ASNDE_SLOW_UNIT_TESTS "Verify.CutPartsCountAndRecheck:MaxBound.UpperBoundHoldsAtEverySampledPointOfTrainedModels:Search.NeverBeatenByADenseGridOnTrainedCheckpoints:SearchPortfolio.NeverBelowItsOwnMethodsAndListsEach")
+gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${ASNDE_SLOW_UNIT_TESTS}" PROPERTIES LABELS unit)
+gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${ASNDE_SLOW_UNIT_TESTS}" PROPERTIES LABELS slow)
 
 # The program, as a user runs it.
 add_test(NAME cli_malformed_checkpoints_exit_2
@@ -87,11 +91,12 @@ foreach(N 3 4 6 10)
                    ${CMAKE_CURRENT_BINARY_DIR}/margin-n${N}-cert.json)
   set_tests_properties(recheck_margin_n${N} PROPERTIES DEPENDS verify_margin_n${N}_certified)
 endforeach()
-# Issue #5: audit, report and gate end to end; the report's text against golden
-# files; the LaTeX compiled with pdflatex (skipped when texlive is absent).
+# Issue 20: shards verified apart, merged and rechecked; misfits refused.
 add_test(NAME shards_merge_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(shards_merge_cli PROPERTIES TIMEOUT 1200)
+# Issue #5: audit, report and gate end to end; the report's text against golden
+# files; the LaTeX compiled with pdflatex (skipped when texlive is absent).
 add_test(NAME audit_report_gate_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/audit_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples
                  ${CMAKE_CURRENT_SOURCE_DIR}/data)
@@ -120,3 +125,16 @@ set_tests_properties(example_ci_gate_fails PROPERTIES TIMEOUT 600)
 add_test(NAME planted_violations_never_certified
          COMMAND $<TARGET_FILE:bench_soundness> --models 24 --boxes 1000)
 set_tests_properties(planted_violations_never_certified PROPERTIES TIMEOUT 900 LABELS slow)
+
+# Labels: `ctest -L unit` (the C++ unit tests), `-L cli` (the program end to end),
+# `-L python` (the PyTorch cross-checks and the exporter), `-L slow` (the long
+# end-to-end runs; each also carries its other label).
+set_tests_properties(cli_malformed_checkpoints_exit_2 example_sample_demo example_search_demo example_verify_demo
+                     verify_recheck_resume_cli verify_margin_model_certified shards_merge_cli audit_report_gate_cli
+                     report_golden_text report_latex_compiles example_ci_gate_passes example_ci_gate_fails
+                     PROPERTIES LABELS cli)
+foreach(N 3 4 6 10)
+  set_tests_properties(verify_margin_n${N}_certified recheck_margin_n${N} PROPERTIES LABELS cli)
+endforeach()
+set_tests_properties(torch_crosscheck exporter_round_trip trained_table_reproduces PROPERTIES LABELS python)
+set_tests_properties(verify_recheck_resume_cli shards_merge_cli audit_report_gate_cli PROPERTIES LABELS "cli;slow")
