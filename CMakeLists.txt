@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.20)
 project(asnde-audit VERSION 0.1.0 LANGUAGES CXX)
+include(GNUInstallDirs)
 
 # ---------------------------------------------------------------------------
 # Options
@@ -39,8 +40,16 @@ pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp)
 # a*b+c into an FMA by the compiler, so that results do not depend on what the
 # optimizer fuses and the rounding arguments of the bound code hold as written.
 # ---------------------------------------------------------------------------
+# Strict floating point is part of the interface: the bound code's inline
+# arithmetic (verify/interval.hpp, verify/long_affine.hpp) is compiled in every
+# translation unit that includes it, and its rounding arguments assume no
+# contraction into FMAs. The host's instruction set is not: it stays private to
+# this project's targets, so that a consumer chooses its own.
+add_library(asnde_strict_fp INTERFACE)
+target_compile_options(asnde_strict_fp INTERFACE -ffp-contract=off -fno-fast-math)
 add_library(asnde_flags INTERFACE)
-target_compile_options(asnde_flags INTERFACE -Wall -Wextra -ffp-contract=off -fno-fast-math)
+target_compile_options(asnde_flags INTERFACE -Wall -Wextra)
+target_link_libraries(asnde_flags INTERFACE asnde_strict_fp)
 if(NOT ASNDE_PORTABLE)
   target_compile_options(asnde_flags INTERFACE -march=native)
   # GCC 12 warns about its own AVX-512 intrinsics header (GCC bug 105593:
@@ -50,23 +59,29 @@ if(NOT ASNDE_PORTABLE)
     target_compile_options(asnde_flags INTERFACE -Wno-maybe-uninitialized)
   endif()
 endif()
+# The sanitizers' and the fuzzer's instrumentation must reach every object, and
+# their runtimes the link: part of the interface in those builds.
 if(ASNDE_FUZZ)
   # The library instrumented for coverage-guided fuzzing, with the sanitizers
   # that turn memory and undefined-behaviour errors into findings.
-  target_compile_options(asnde_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                                               -fno-sanitize-recover=undefined)
-  target_link_options(asnde_flags INTERFACE -fsanitize=address,undefined)
+  target_compile_options(asnde_strict_fp INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                                                   -fno-sanitize-recover=undefined)
+  target_link_options(asnde_strict_fp INTERFACE -fsanitize=address,undefined)
 endif()
 if(ASNDE_SANITIZE)
-  target_compile_options(asnde_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                                               -fno-sanitize-recover=undefined)
-  target_link_options(asnde_flags INTERFACE -fsanitize=address,undefined)
+  target_compile_options(asnde_strict_fp INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                   -fno-sanitize-recover=undefined)
+  target_link_options(asnde_strict_fp INTERFACE -fsanitize=address,undefined)
 endif()
 
 # ---------------------------------------------------------------------------
 # The toolkit library. Arrows point one way: cli -> reports -> verify -> sampling -> models.
 # ---------------------------------------------------------------------------
-add_library(asnde
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/asnde/version.hpp @ONLY)
+
+# One library per layer, so that the layering holds at link time (a layer links
+# only the layers below it); `asnde` is all four.
+add_library(asnde_models STATIC
   models/activation.cpp
   models/allocator.cpp
   models/checkpoint.cpp
@@ -77,6 +92,8 @@ add_library(asnde
   models/residual.cpp
   models/sha256.cpp
   models/vector_math.cpp
+)
+add_library(asnde_sampling STATIC
   sampling/csv.cpp
   sampling/point_set.cpp
   sampling/quantile_sketch.cpp
@@ -84,6 +101,8 @@ add_library(asnde
   sampling/sampler.cpp
   sampling/sobol.cpp
   sampling/statistics.cpp
+)
+add_library(asnde_verify STATIC
   verify/affine_bounds.cpp
   verify/box_forms.cpp
   verify/cuts.cpp
@@ -107,6 +126,8 @@ add_library(asnde
   verify/max_bound.cpp
   verify/shards.cpp
   verify/merge.cpp
+)
+add_library(asnde_reports STATIC
   reports/audit_document.cpp
   reports/audit_json.cpp
   reports/figures.cpp
@@ -120,13 +141,33 @@ add_library(asnde
   reports/point_output.cpp
   reports/atomic_file.cpp
 )
-target_include_directories(asnde PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# EIGEN_DONT_PARALLELIZE: Eigen's products never start threads of their own; the
-# toolkit parallelizes over points itself, deterministically.
-target_compile_definitions(asnde PUBLIC ASNDE_VERSION="${PROJECT_VERSION}" EIGEN_DONT_PARALLELIZE)
-target_link_libraries(asnde
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX asnde_flags
-  PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT PkgConfig::SLEEF PkgConfig::GMP)
+foreach(layer models sampling verify reports)
+  set_target_properties(asnde_${layer} PROPERTIES EXPORT_NAME ${layer} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(asnde_${layer} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include/asnde>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/asnde>)
+  # EIGEN_DONT_PARALLELIZE: Eigen's products never start threads of their own; the
+  # toolkit parallelizes over points itself, deterministically.
+  # EIGEN_MAX_*ALIGN_BYTES: one alignment for every translation unit, whatever
+  # its instruction set. Eigen derives it from the ISA (64 with AVX-512, 16 with
+  # SSE2), and objects laid out with one value and freed with another corrupt
+  # the heap (a consumer built without -march=native did, against this build).
+  target_compile_definitions(asnde_${layer} PUBLIC EIGEN_DONT_PARALLELIZE EIGEN_MAX_ALIGN_BYTES=64
+                                                   EIGEN_MAX_STATIC_ALIGN_BYTES=64)
+  target_link_libraries(asnde_${layer} PUBLIC asnde_strict_fp PRIVATE $<BUILD_INTERFACE:asnde_flags>)
+endforeach()
+target_link_libraries(asnde_models
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
+  PRIVATE PkgConfig::SLEEF)
+target_link_libraries(asnde_sampling PUBLIC asnde_models)
+target_link_libraries(asnde_verify PUBLIC asnde_sampling PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT PkgConfig::GMP)
+target_link_libraries(asnde_reports PUBLIC asnde_verify)
+add_library(asnde INTERFACE)
+set_target_properties(asnde PROPERTIES EXPORT_NAME asnde)
+target_link_libraries(asnde INTERFACE asnde_reports)
+add_library(asnde::asnde ALIAS asnde)
 
 add_executable(asnde-audit
   cli/main.cpp
@@ -138,17 +179,41 @@ add_executable(asnde-audit
   cli/cmd_audit.cpp
   cli/cmd_report.cpp
 )
-target_link_libraries(asnde-audit PRIVATE asnde CLI11::CLI11)
+target_link_libraries(asnde-audit PRIVATE asnde asnde_flags CLI11::CLI11)
 
 # Benchmarks: programs that print figures (not tests).
 add_executable(bench_residual bench/bench_residual.cpp)
-target_link_libraries(bench_residual PRIVATE asnde)
+target_link_libraries(bench_residual PRIVATE asnde asnde_flags)
 add_executable(bench_verify bench/bench_verify.cpp)
-target_link_libraries(bench_verify PRIVATE asnde)
+target_link_libraries(bench_verify PRIVATE asnde asnde_flags)
 add_executable(bench_search bench/bench_search.cpp)
-target_link_libraries(bench_search PRIVATE asnde)
+target_link_libraries(bench_search PRIVATE asnde asnde_flags)
 add_executable(bench_soundness bench/bench_soundness.cpp)
-target_link_libraries(bench_soundness PRIVATE asnde)
+target_link_libraries(bench_soundness PRIVATE asnde asnde_flags)
+
+# ---------------------------------------------------------------------------
+# Installation: the program, the libraries, their headers (under include/asnde)
+# and a CMake package, so that another project writes
+#   find_package(asnde_audit CONFIG REQUIRED)  and links  asnde::asnde.
+# ---------------------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS asnde-audit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS asnde asnde_models asnde_sampling asnde_verify asnde_reports asnde_strict_fp
+        EXPORT asnde_auditTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+foreach(layer models sampling verify reports)
+  install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asnde/${layer} FILES_MATCHING PATTERN "*.hpp")
+endforeach()
+install(FILES include/asnde/asnde.hpp ${CMAKE_CURRENT_BINARY_DIR}/include/asnde/version.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/asnde)
+install(EXPORT asnde_auditTargets NAMESPACE asnde:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asnde_audit)
+configure_package_config_file(cmake/asnde_auditConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/asnde_auditConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asnde_audit)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/asnde_auditConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/asnde_auditConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/asnde_auditConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/asnde_audit)
 
 if(ASNDE_BUILD_TESTS)
   enable_testing()

@@ -3,6 +3,7 @@
 // file) is printed with its fix and exits with status 2, like the CLI, instead
 // of terminating the program. Each benchmark defines run_bench.
 #include <cstdio>
+#include "asnde/version.hpp"
 #include <exception>
 
 #include "models/allocator.hpp"

@@ -8,6 +8,7 @@
 //
 // usage: bench_residual [--points N] CKPT...
 #include <omp.h>
+#include "asnde/version.hpp"
 
 #include <chrono>
 #include <cstdio>

@@ -11,6 +11,7 @@
 // Prints a line per model class and the totals; exit status 1 if any planted
 // point is certified (a soundness failure), 0 otherwise.
 #include <omp.h>
+#include "asnde/version.hpp"
 
 #include <chrono>
 #include <cmath>

@@ -1,6 +1,7 @@
 // asnde-audit: certify and audit learned continuous-time models.
 // Exit statuses: 0 done, 1 a check failed, 2 bad input (file, flag or value), 3 internal error.
 #include <unistd.h>
+#include "asnde/version.hpp"
 
 #include <cstdio>
 #include <iostream>

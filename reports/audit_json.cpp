@@ -1,4 +1,5 @@
 #include "reports/audit_json.hpp"
+#include "asnde/version.hpp"
 
 #include <cstdio>
 #include <sstream>

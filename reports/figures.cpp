@@ -1,4 +1,5 @@
 #include "reports/figures.hpp"
+#include "asnde/version.hpp"
 
 #include <algorithm>
 #include <cctype>

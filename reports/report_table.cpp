@@ -1,4 +1,5 @@
 #include "reports/report_table.hpp"
+#include "asnde/version.hpp"
 
 #include <cmath>
 #include <cstdio>

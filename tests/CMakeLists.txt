@@ -28,7 +28,7 @@ pkg_check_modules(GMPXX REQUIRED IMPORTED_TARGET gmpxx)
 # MPFR (Debian's libmpfr-dev): the correctly rounded references of the nonlinear
 # kernels' zero-tolerance tests (test_mpfr_kernels.cpp).
 pkg_check_modules(MPFR REQUIRED IMPORTED_TARGET mpfr)
-target_link_libraries(asnde_tests PRIVATE asnde GTest::gtest_main PkgConfig::GMPXX PkgConfig::MPFR)
+target_link_libraries(asnde_tests PRIVATE asnde asnde_flags GTest::gtest_main PkgConfig::GMPXX PkgConfig::MPFR)
 # The unit tests; the few that take more than a few seconds are labelled slow
 # instead, so that `ctest -L unit` stays under a minute.
 set(ASNDE_SLOW_UNIT_TESTS "Verify.CutPartsCountAndRecheck:MaxBound.UpperBoundHoldsAtEverySampledPointOfTrainedModels:Search.NeverBeatenByADenseGridOnTrainedCheckpoints:SearchPortfolio.NeverBelowItsOwnMethodsAndListsEach")
@@ -91,6 +91,11 @@ foreach(N 3 4 6 10)
                    ${CMAKE_CURRENT_BINARY_DIR}/margin-n${N}-cert.json)
   set_tests_properties(recheck_margin_n${N} PROPERTIES DEPENDS verify_margin_n${N}_certified)
 endforeach()
+# Issue 22: the installed CMake package used by another project.
+add_test(NAME cmake_package_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json)
+set_tests_properties(cmake_package_consumer PROPERTIES TIMEOUT 900 LABELS cli)
 # Issue 20: shards verified apart, merged and rechecked; misfits refused.
 add_test(NAME shards_merge_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
