@@ -1,6 +1,8 @@
 // asnde-audit merge S0.json S1.json ... --out cert.json [--checkpoint CKPT] [--data DATA]
 #include <unistd.h>
 
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "cli/commands.hpp"
@@ -47,7 +49,16 @@ void add_merge_command(CLI::App& app) {
     refuse_output_over_inputs(a->out, {ckpt, a->options.data_file});
     for (const std::string& f : inputs) refuse_output_over_inputs(a->out, {f});
     const Model model = load_checkpoint(ckpt);
-    a->options.scratch_file = a->out + ".merge-" + std::to_string(::getpid()) + ".tmp";
+    // The joined certificate is rechecked from a scratch file of its own.
+    std::string scratch = (std::filesystem::temp_directory_path() / "asnde-merge-XXXXXX").string();
+    const int fd = ::mkstemp(scratch.data());
+    if (fd < 0) throw InputError(scratch, "", "cannot create a scratch file", "check TMPDIR");
+    ::close(fd);
+    struct Remove {
+      std::string path;
+      ~Remove() { std::remove(path.c_str()); }
+    } remove_scratch{scratch};
+    a->options.scratch_file = scratch;
     const MergeResult r = merge_shards(model, a->shards, a->options);
     write_file_atomic(a->out, r.certificate.dump(1) + "\n");
     std::cerr << "merged " << r.shards << " shards (" << r.join_s << " s), rechecked (" << r.recheck_s << " s): "

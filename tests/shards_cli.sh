@@ -75,8 +75,12 @@ json.dump(d, open('$work/leaf.json', 'w'))
 "
 "$exe" merge "$work/s0.json" "$work/cell.json" "$work/s2.json" --out "$work/bad.json" 2> "$work/err"
 check "merge with a shard cell that is not a unit exits 2" "[ $? -eq 2 ] && grep -q 'not a unit' '$work/err' && [ ! -e '$work/bad.json' ]"
-"$exe" merge "$work/s0.json" "$work/leaf.json" "$work/s2.json" --out "$work/bad.json" 2> "$work/err"
-check "merge with a leaf falsely certified exits 1, writes nothing" "[ $? -eq 1 ] && grep -q 'not confirmed' '$work/err' && [ ! -e '$work/bad.json' ] && ! ls '$work'/bad.json.merge-* 2> /dev/null"
+mkdir -p "$work/tmp"
+TMPDIR="$work/tmp" "$exe" merge "$work/s0.json" "$work/leaf.json" "$work/s2.json" --out "$work/bad.json" 2> "$work/err"
+check "merge with a leaf falsely certified exits 1, writes nothing, leaves no scratch file" \
+      "[ $? -eq 1 ] && grep -q 'not confirmed' '$work/err' && [ ! -e '$work/bad.json' ] && [ -z \"\$(ls -A '$work/tmp')\" ]"
+TMPDIR="$work/tmp" "$exe" merge "$work/s0.json" "$work/s2.json" --out "$work/bad.json" 2> /dev/null
+check "a refused merge leaves no scratch file" "[ $? -eq 2 ] && [ -z \"\$(ls -A '$work/tmp')\" ]"
 
 # A tube's shards, one stopped and resumed from its state file.
 data=$ex/duffing-demo-data.csv

@@ -79,6 +79,9 @@ MergeResult merge_shards(const Model& model, const std::vector<std::string>& fil
       throw InputError(f, "/boxes", "the shard's certificate lists no boxes, which merge must prove again",
                        "verify the shard again with --boxes");
     root.at("boxes").expect_array(-1, "the leaf boxes");
+    root.at("settings").expect_object();
+    root.at("region").expect_object();
+    root.at("region").at("kind").string();
     const long index = sh->at("index").integer(), count = sh->at("count").integer();
     if (count < 1 || count > 4096 || index < 0 || index >= count)
       sh->fail("expected a shard index and count with 0 <= index < count <= 4096", kFix);
@@ -283,7 +286,10 @@ MergeResult merge_shards(const Model& model, const std::vector<std::string>& fil
   {
     std::ofstream o(scratch, std::ios::binary | std::ios::trunc);
     o << out.dump() << "\n";
-    if (!o) throw InputError(scratch, "", "cannot write the joined certificate to check it", "check the directory");
+    if (!o) {
+      std::remove(scratch.c_str());
+      throw InputError(scratch, "", "cannot write the joined certificate to check it", "check the directory");
+    }
   }
   const auto t1 = std::chrono::steady_clock::now();
   RecheckOptions ro;
