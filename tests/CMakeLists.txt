@@ -100,6 +100,11 @@ set_tests_properties(cmake_package_consumer PROPERTIES TIMEOUT 900 LABELS cli)
 add_test(NAME shards_merge_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(shards_merge_cli PROPERTIES TIMEOUT 1200)
+if(ASNDE_SANITIZE)
+  # 200 boxes per shard in the sanitizers' build (400 otherwise): the merge
+  # rechecks every leaf, three times in the test.
+  set_tests_properties(shards_merge_cli PROPERTIES ENVIRONMENT ASNDE_SHARD_TEST_BOXES=200)
+endif()
 # Issue #5: audit, report and gate end to end; the report's text against golden
 # files; the LaTeX compiled with pdflatex (skipped when texlive is absent).
 add_test(NAME audit_report_gate_cli
