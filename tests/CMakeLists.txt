@@ -32,6 +32,9 @@ target_link_libraries(asnde_tests PRIVATE asnde asnde_flags GTest::gtest_main Pk
 # The unit tests; the few that take more than a few seconds are labelled slow
 # instead, so that `ctest -L unit` stays under a minute.
 set(ASNDE_SLOW_UNIT_TESTS "Verify.CutPartsCountAndRecheck:MaxBound.UpperBoundHoldsAtEverySampledPointOfTrainedModels:Search.NeverBeatenByADenseGridOnTrainedCheckpoints:SearchPortfolio.NeverBelowItsOwnMethodsAndListsEach")
+if(ASNDE_SANITIZE)
+  target_compile_definitions(asnde_tests PRIVATE ASNDE_SANITIZED=1)
+endif()
 gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${ASNDE_SLOW_UNIT_TESTS}" PROPERTIES LABELS unit)
 gtest_discover_tests(asnde_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${ASNDE_SLOW_UNIT_TESTS}" PROPERTIES LABELS slow)
 

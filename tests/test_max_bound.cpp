@@ -18,6 +18,13 @@
 namespace asnde {
 namespace {
 
+// The sanitizers' build runs ten times slower: smaller budgets there.
+#ifdef ASNDE_SANITIZED
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
 Model trained(const char* name) {
   return load_checkpoint(std::string(ASNDE_EXAMPLES_DIR) + "/trained/" + name + ".json");
 }
@@ -54,31 +61,34 @@ TEST(MaxBound, UpperBoundHoldsAtEverySampledPointOfTrainedModels) {
   for (const char* name : {"duffing-asnde-adaptive", "duffing-node"}) {
     const Model model = trained(name);
     const Box box = model.domain.joint();
-    const MaxBoundResult r = prove_max_r(model, box, box.center(), budget_config(8000, 2));
+    const MaxBoundResult r = prove_max_r(model, box, box.center(), budget_config(kSanitized ? 800 : 8000, 2));
     ASSERT_TRUE(std::isfinite(r.r_max_upper_bound)) << name;
     EXPECT_LE(r.r_max_lower_bound, r.r_max) << name;
     EXPECT_LE(r.r_max, r.r_max_upper_bound) << name;
     // Zero tolerance: the proven value at each sampled point (an interval evaluation
     // at the point) must lie below the proven maximum.
-    const SobolPoints pts(box, 4096, true, 5);
-    std::vector<double> z(4096 * static_cast<std::size_t>(box.size()));
-    pts.fill(0, 4096, z.data());
+    const std::size_t P = kSanitized ? 512 : 4096;
+    const SobolPoints pts(box, P, true, 5);
+    std::vector<double> z(P * static_cast<std::size_t>(box.size()));
+    pts.fill(0, P, z.data());
     double worst = -1e300;
-    for (std::size_t i = 0; i < 4096; ++i) {
+    for (std::size_t i = 0; i < P; ++i) {
       const Eigen::VectorXd zi = Eigen::Map<const Eigen::VectorXd>(&z[i * box.size()], box.size());
       worst = std::max(worst, enclose_residual(model, zi, zi).r_lower);
     }
     EXPECT_LE(worst, r.r_max_upper_bound) << name;
     // The bracket closes on the search's value: the tolerance is reached within the
     // budget on these models (1e-3 relative, the default).
-    EXPECT_EQ(r.stop_reason, "tolerance") << name;
+    if (!kSanitized) {
+      EXPECT_EQ(r.stop_reason, "tolerance") << name;
+    }
   }
 }
 
 TEST(MaxBound, SameResultForOneAndTwoThreadsUnderABoxBudget) {
   const Model model = trained("duffing-asnde-fixed");
   const Box box = model.domain.joint();
-  MaxBoundConfig c = budget_config(600, 1);
+  MaxBoundConfig c = budget_config(kSanitized ? 200 : 600, 1);
   c.rel_tol = 0;  // run the whole budget
   const MaxBoundResult one = prove_max_r(model, box, box.center(), c);
   c.threads = 2;
