@@ -104,9 +104,11 @@ add_test(NAME shards_merge_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(shards_merge_cli PROPERTIES TIMEOUT 1200)
 if(ASNDE_SANITIZE)
-  # 200 boxes per shard in the sanitizers' build (400 otherwise): the merge
-  # rechecks every leaf, three times in the test.
-  set_tests_properties(shards_merge_cli PROPERTIES ENVIRONMENT ASNDE_SHARD_TEST_BOXES=200)
+  # The demo at 64 boxes per shard in the sanitizers' build (the trained model at
+  # 400 otherwise): the merge rechecks every leaf, three times in the test, and
+  # had not finished after 14 minutes there at 200 boxes of the trained model.
+  set_tests_properties(shards_merge_cli PROPERTIES ENVIRONMENT
+                       "ASNDE_SHARD_TEST_BOXES=64;ASNDE_SHARD_TEST_TUBE_BOXES=256;ASNDE_SHARD_TEST_CKPT=${PROJECT_SOURCE_DIR}/examples/duffing-demo.json")
 endif()
 # Issue #5: audit, report and gate end to end; the report's text against golden
 # files; the LaTeX compiled with pdflatex (skipped when texlive is absent).

@@ -8,7 +8,9 @@
 set -u
 exe=$1
 ex=$2
-ckpt=$ex/trained/duffing-asnde-adaptive.json
+# The trained Duffing model (its shards once failed recheck: a regression test);
+# the sanitizers' build uses the demo, whose networks are eight times cheaper.
+ckpt=${ASNDE_SHARD_TEST_CKPT:-$ex/trained/duffing-asnde-adaptive.json}
 demo=$ex/duffing-demo.json
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -16,6 +18,7 @@ fail=0
 check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; else echo "ok: $1"; fi; }
 py() { /usr/bin/python3 -c "$@"; }
 nb=${ASNDE_SHARD_TEST_BOXES:-400}
+tb=${ASNDE_SHARD_TEST_TUBE_BOXES:-1024}
 
 for i in 0 1 2; do
   "$exe" verify "$ckpt" --shard $i/3 --boxes --max-boxes "$nb" --time-limit 0 --out "$work/s$i.json" 2> "$work/s$i.err"
@@ -84,15 +87,15 @@ check "a refused merge leaves no scratch file" "[ $? -eq 2 ] && [ -z \"\$(ls -A 
 
 # A tube's shards, one stopped and resumed from its state file.
 data=$ex/duffing-demo-data.csv
-"$exe" verify "$demo" --region tube --data "$data" --shard 0/2 --boxes --max-boxes 256 --time-limit 0 \
+"$exe" verify "$demo" --region tube --data "$data" --shard 0/2 --boxes --max-boxes $((tb / 4)) --time-limit 0 \
     --state-file "$work/st0.json" --checkpoint-every 0 --out "$work/p0.json" 2> /dev/null
-"$exe" verify "$demo" --resume "$work/st0.json" --boxes --max-boxes 1024 --time-limit 0 --out "$work/q0.json" 2> /dev/null
+"$exe" verify "$demo" --resume "$work/st0.json" --boxes --max-boxes "$tb" --time-limit 0 --out "$work/q0.json" 2> /dev/null
 check "a tube shard resumes from its state file" "[ $? -eq 0 ] && py \"
 import json
 d = json.load(open('$work/q0.json'))
 assert d['region']['kind'] == 'tube' and d['region']['shard']['index'] == 0 and d['settings']['resumed']
 \""
-"$exe" verify "$demo" --region tube --data "$data" --shard 1/2 --boxes --max-boxes 1024 --time-limit 0 \
+"$exe" verify "$demo" --region tube --data "$data" --shard 1/2 --boxes --max-boxes "$tb" --time-limit 0 \
     --out "$work/q1.json" 2> /dev/null
 "$exe" merge "$work/q0.json" "$work/q1.json" --out "$work/tube.json" 2> /dev/null
 check "the tube's shards merge and the result rechecks" \
