@@ -10,11 +10,14 @@ src=$2
 ckpt=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cmake --install "$build" --prefix "$work/prefix" > /dev/null
+# On failure, what the steps printed.
+trap 'echo "FAILED at line $LINENO; the steps printed:"; cat "$work/log" 2> /dev/null' ERR
+cmake --install "$build" --prefix "$work/prefix" > "$work/log" 2>&1
 test -f "$work/prefix/include/asnde/asnde.hpp"
 test -f "$work/prefix/lib/cmake/asnde_audit/asnde_auditConfig.cmake"
-cmake -S "$src/tests/consumer" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > /dev/null
-cmake --build "$work/build" -j 2 > /dev/null
+cmake -S "$src/tests/consumer" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
+    >> "$work/log" 2>&1
+cmake --build "$work/build" -j 2 >> "$work/log" 2>&1
 "$work/build/consumer" "$ckpt"
 r=$("$work/build/consumer_models" "$ckpt")
 # The installed program at the same point (the centre, from the checkpoint's domain).
@@ -27,7 +30,7 @@ for part, name in (('x', 'x'), ('u', 'u'), ('udot', 'udot')):
         cols.append(f'{name}{i + 1}'); vals.append(repr(lo / 2 + hi / 2))
 open(sys.argv[2], 'w').write(','.join(cols) + '\n' + ','.join(vals) + '\n')
 PY
-"$work/prefix/bin/asnde-audit" eval "$ckpt" --points "$work/pt.csv" --out "$work/eval.csv" 2> /dev/null
+"$work/prefix/bin/asnde-audit" eval "$ckpt" --points "$work/pt.csv" --out "$work/eval.csv" 2>> "$work/log"
 col=$(head -1 "$work/eval.csv" | tr ',' '\n' | grep -n '^r$' | cut -d: -f1)
 e=$(sed -n 2p "$work/eval.csv" | cut -d, -f"$col")
 echo "models-only consumer r = $r, asnde-audit eval r = $e"
