@@ -10,7 +10,6 @@
 namespace asnde {
 
 namespace {
-nlohmann::json bound_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json constants_json(const BoxBounds& b) {
   return {{"r_upper_bound", bound_or_null(b.r_upper)},

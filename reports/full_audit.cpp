@@ -16,7 +16,7 @@ namespace asnde {
 
 namespace {
 
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json num(double v) { return bound_or_null(v); }
 
 const RegionStats* find_region(const SampleAudit& s, const std::string& name) {
   for (const RegionStats& r : s.regions)

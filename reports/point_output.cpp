@@ -1,5 +1,7 @@
 #include "reports/point_output.hpp"
 
+#include <cmath>
+
 #include <cstdio>
 
 #include "reports/audit_json.hpp"
@@ -85,5 +87,7 @@ nlohmann::json points_json(const Model& model, const EvalOptions& options, const
   doc["points"] = std::move(pts);
   return doc;
 }
+
+nlohmann::json bound_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace asnde

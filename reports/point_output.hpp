@@ -29,5 +29,7 @@ nlohmann::json matrix_json(const Eigen::MatrixXd& m);
 nlohmann::json vector_json(const Eigen::VectorXd& v);
 /// %.17g
 std::string format_double(double v);
+/// A bound that may be infinite (no proof): the number, or null.
+nlohmann::json bound_or_null(double v);
 
 }  // namespace asnde

@@ -8,11 +8,6 @@
 
 namespace asnde {
 
-namespace {
-// A bound that may be infinite (no proof): null.
-nlohmann::json bound_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-}  // namespace
-
 nlohmann::json max_bound_json(const Model& model, const MaxBoundResult& p) {
   const MaxBoundConfig& c = p.config;
   return {{"r_max_lower_bound", p.r_max_lower_bound},
