@@ -33,6 +33,13 @@ pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 # GMP: exact integer sums of box volumes (recheck and resume prove that leaves
 # cover their region with no gap; verify/exact_volume.hpp).
 pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp)
+# MPI (OpenMPI): `mpirun -n K asnde-audit verify` spreads the branch and bound
+# over K ranks (verify/mpi_rounds.hpp). Optional: on when CMake finds it.
+find_package(MPI COMPONENTS CXX QUIET)
+option(ASNDE_WITH_MPI "build the MPI round runner (mpirun -n K asnde-audit verify)" ${MPI_CXX_FOUND})
+if(ASNDE_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "ASNDE_WITH_MPI is on but no MPI was found: apt-get install libopenmpi-dev openmpi-bin")
+endif()
 
 # ---------------------------------------------------------------------------
 # Compiler flags shared by every target of the project.
@@ -111,6 +118,8 @@ add_library(asnde_verify STATIC
   verify/affine_network.cpp
   verify/box_bounds.cpp
   verify/branch_and_bound.cpp
+  verify/box_step.cpp
+  verify/box_wire.cpp
   verify/contraction_objective.cpp
   verify/contraction_rate.cpp
   verify/exact_volume.cpp
@@ -180,6 +189,13 @@ add_executable(asnde-audit
   cli/cmd_report.cpp
 )
 target_link_libraries(asnde-audit PRIVATE asnde asnde_flags CLI11::CLI11)
+if(ASNDE_WITH_MPI)
+  # Not part of the installed package: only the command-line tool links MPI.
+  add_library(asnde_mpi STATIC verify/mpi_rounds.cpp)
+  target_link_libraries(asnde_mpi PUBLIC asnde_verify MPI::MPI_CXX PRIVATE asnde_flags)
+  target_compile_definitions(asnde_mpi PUBLIC ASNDE_WITH_MPI=1)
+  target_link_libraries(asnde-audit PRIVATE asnde_mpi)
+endif()
 
 # Benchmarks: programs that print figures (not tests).
 add_executable(bench_residual bench/bench_residual.cpp)

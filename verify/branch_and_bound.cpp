@@ -17,6 +17,7 @@
 #include "models/error.hpp"
 #include "models/json_source.hpp"
 #include "verify/affine_bounds.hpp"
+#include "verify/box_step.hpp"
 #include "verify/exact_volume.hpp"
 #include "verify/leaf_proof.hpp"
 #include "verify/region.hpp"
@@ -91,33 +92,6 @@ struct NodeOrder {
   }
 };
 
-struct Outcome {
-  BoxBounds b;
-  int decided_by = 0;
-  Eigen::VectorXd score;
-  int axis = -1;  // the split axis of an undecided box (-1: a leaf)
-  struct Kid {
-    Eigen::VectorXd lo, hi;
-    double volume_share;  // of the box's volume
-    BoxBounds bounds;     // proven over the kid (its parent's, or its udot piece's)
-    std::shared_ptr<const CutSlices> cut;  // its udot piece's cut, if any
-  };
-  std::vector<Kid> kids;  // the boxes that go to the queue in its place (its halves, or with look-ahead finer)
-  struct Piece {
-    Eigen::VectorXd lo, hi;
-    double volume_share;
-    Verdict verdict;
-    BoxBounds bounds;
-    bool from_forms = false;  // decided by the box's forms restricted to it
-  };
-  std::vector<Piece> leaf_pieces;  // udot pieces that are leaves: decided, or too narrow to split (the rest are among the kids)
-  std::size_t sub_boxes = 0;  // kids bounded from the box's forms
-  std::shared_ptr<const CutSlices> cut;  // an undecided box's own cut
-  bool centre_violates = false;
-  double centre_r_lower = 0;
-  Eigen::VectorXd centre;
-};
-
 bool decided(const BoxBounds& b) { return b.r_upper <= 0 || b.r_lower > 0; }
 
 // What a leaf records of its bounds. A box's bounds are tightened with its
@@ -130,22 +104,6 @@ bool decided(const BoxBounds& b) { return b.r_upper <= 0 || b.r_lower > 0; }
 BoxBounds recorded_bounds(BoxBounds b, Verdict v) {
   if (v != Verdict::kViolated) b.r_lower = -std::numeric_limits<double>::infinity();
   return b;
-}
-
-// The splitter: the splittable axis of largest score (or, without scores, of
-// largest width relative to the domain's).
-int split_axis(const Node& b, const Box& domain, const Eigen::VectorXd& score, double min_width) {
-  int best = -1;
-  double top = -1;
-  for (Eigen::Index k = 0; k < b.lo.size(); ++k) {
-    const double W = domain.hi[k] - domain.lo[k];
-    if (!(W > 0)) continue;
-    const double w = (b.hi[k] - b.lo[k]) / W;
-    if (!(w > min_width)) continue;
-    const double s = score.size() == b.lo.size() ? score[k] : w;
-    if (s > top) top = s, best = static_cast<int>(k);
-  }
-  return best;
 }
 
 // Serialization of the state between rounds. Doubles are written with 17
@@ -301,6 +259,18 @@ void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string
     throw InputError(path, "/settings", "a setting out of range (min_width > 0, batch >= 1, cut_slices 0..64)",
                      "give the file --state-file wrote");
 }
+
+}  // namespace
+
+void apply_result_settings(const nlohmann::json& settings, VerifyConfig& config, const std::string& where) {
+  VerifyConfig c = config;
+  c.explicit_settings.clear();
+  adopt_settings(settings, c, where);
+  c.explicit_settings = config.explicit_settings;
+  config = c;
+}
+
+namespace {
 
 void write_state(const State& s, const Model& model, const std::string& path) {
   nlohmann::json j;
@@ -461,57 +431,6 @@ BoxBounds empty_accumulator() {
   return b;
 }
 
-// The boxes that replace an undecided box b in the queue: its two halves along
-// `axis`, each split again (depth first, up to kDepth levels) while |r| at its
-// centre is below kFrac x 4 x the gap its bounds could at best have (the
-// parent's gap divided by 4 per level, quadratic convergence), so that bounding
-// it could not be expected to decide it. Point evaluations choose which boxes
-// are bounded; they never decide a verdict.
-void look_ahead_split(const Node& b, int axis, const BoxBounds& bounds, const Eigen::VectorXd& score,
-                      const Box& domain, const VerifyConfig& c, const ResidualEvaluator& evaluator,
-                      std::vector<Outcome::Kid>& kids) {
-  // Measured on the trained Duffing model, 2 threads. With the folded affine
-  // bounder (100000 boxes): without look-ahead 30.4% decided in 55 s; depth 1,
-  // |r| < gap / 8: 37.1% in 51 s; depth 2: 35.9% in 61 s. With fresh symbols
-  // carried (20000 boxes): depth 1, gap / 8: 34.0% in 17.7 s; gap / 4: 36.2% in
-  // 15.4 s; gap / 2: 33.2% in 16.7 s; depth 2, gap / 4: 37.0% in 17.1 s, and at
-  // 60000 boxes 65.2% in 51 s against depth 1's 63.9% in 52 s.
-  constexpr int kDepth = 2;
-  constexpr double kFrac = 0.25;  // |r(centre)| < kFrac x (the parent's gap)
-  const double gap = bounds.r_upper - bounds.r_lower;
-  struct Item {
-    Node node;
-    int axis, depth;
-    double share, gap;
-    Eigen::VectorXd score;
-  };
-  std::vector<Item> stack{{b, axis, 0, 1.0, gap, score}};
-  while (!stack.empty()) {
-    Item it = std::move(stack.back());
-    stack.pop_back();
-    const double mid = 0.5 * (it.node.lo[it.axis] + it.node.hi[it.axis]);
-    // Right half first on the stack, so the left half is emitted first.
-    for (int side = 1; side >= 0; --side) {
-      Node half = it.node;
-      (side == 0 ? half.hi : half.lo)[it.axis] = mid;
-      const double share = 0.5 * it.share;
-      const double g = it.gap / 4;
-      Eigen::VectorXd sc = it.score;
-      if (sc.size() == half.lo.size()) sc[it.axis] *= 0.5;
-      int a2 = -1;
-      if (c.look_ahead && it.depth < kDepth && std::isfinite(g)) {
-        const Eigen::VectorXd cc = 0.5 * (half.lo + half.hi);
-        const double r = evaluator.summarize(evaluator.detail(cc.data())).r;
-        if (std::isfinite(r) && std::fabs(r) < kFrac * 4 * g) a2 = split_axis(half, domain, sc, c.min_width);
-      }
-      if (a2 >= 0)
-        stack.push_back({std::move(half), a2, it.depth + 1, share, g, std::move(sc)});
-      else
-        kids.push_back({std::move(half.lo), std::move(half.hi), share, bounds, nullptr});
-    }
-  }
-}
-
 // How close a certified leaf is to setting one of the worst constants over the
 // certified set (1: it sets it).
 double constant_badness(const BoxBounds& l, const BoxBounds& worst) {
@@ -637,16 +556,9 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   res.threads = cfg.threads > 0 ? cfg.threads : omp_get_max_threads();
   res.stop_reason = "complete";
   double last_write = 0;
-  const ResidualEvaluator evaluator(model, opts);
-  // An undecided box's (or udot piece's) cuts, one per udot slice; null if none cuts anything.
-  const Eigen::VectorXd domain_width = s.res.region.domain.hi - s.res.region.domain.lo;
-  auto cuts_of = [&](const LongBoxForms& forms, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                     const BoxBounds& b) -> std::shared_ptr<const CutSlices> {
-    CutSlices cuts = forms.slice_cuts(lo, hi, c.cut_slices, domain_width, b.r_upper, b.r_lower);
-    if (cuts.empty()) return nullptr;
-    return std::make_shared<const CutSlices>(std::move(cuts));
-  };
-
+  const BoxStepper stepper(model, c, s.res.region.domain);
+  if (cfg.runner) cfg.runner->begin(model, c, s.res.region.domain);
+  res.ranks = cfg.runner ? cfg.runner->ranks() : 1;
   while (!s.queue.empty()) {
     if (res.boxes >= cfg.max_boxes) {
       res.stop_reason = "max_boxes";
@@ -664,117 +576,40 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       s.queue.pop();
       s.add_cut(batch.back().cut, batch.back().lo, batch.back().hi, batch.back().volume, -1);
     }
-    std::vector<Outcome> out(batch.size());
-    // A round of slow boxes (a 10-state model's take about a second each) must
-    // not overrun the time limit: once it has passed, the boxes not yet started
-    // go back to the queue unbounded (without a time limit every box of the
-    // round is bounded, so box budgets give the same rounds). Thread 0 also
-    // reports progress inside a long round.
-    std::atomic<std::size_t> done{0};
+    std::vector<BoxTask> tasks(batch.size());
+    for (std::size_t i = 0; i < batch.size(); ++i) tasks[i] = {batch[i].lo, batch[i].hi, batch[i].parent};
+    std::vector<BoxOutcome> out(batch.size());
     std::vector<char> skipped(batch.size(), 0);
+    // Inside a long round, progress every 2 s; the time limit skips the boxes not
+    // yet started (without a time limit every box of the round is bounded, so box
+    // budgets give the same rounds).
+    RoundHooks hooks;
+    if (cfg.time_limit > 0) hooks.out_of_time = [&] { return elapsed() > cfg.time_limit; };
     double last_report = elapsed();
-#pragma omp parallel for schedule(dynamic, 1) num_threads(res.threads)
-    for (long i = 0; i < static_cast<long>(batch.size()); ++i) {
-      if (cfg.time_limit > 0 && elapsed() > cfg.time_limit) {
-        skipped[static_cast<std::size_t>(i)] = 1;
-        continue;
-      }
-      if (cfg.progress && omp_get_thread_num() == 0 && elapsed() - last_report >= 2) {
+    const std::size_t before = res.boxes;
+    if (cfg.progress)
+      hooks.progress = [&](std::size_t done) {
+        if (elapsed() - last_report < 2) return;
         last_report = elapsed();
         VerifyProgress p;
-        p.boxes = res.boxes + done.load();
-        p.queued = s.queue.size() + batch.size() - done.load();
+        p.boxes = before + done;
+        p.queued = s.queue.size() + batch.size() - done;
         p.certified = s.certified + s.cut_certified;
         p.violated = s.violated + s.cut_violated;
         p.undecided = 1 - p.certified - p.violated;
         p.elapsed_s = last_report;
         cfg.progress(p);
-      }
-      const Node& b = batch[static_cast<std::size_t>(i)];
-      Outcome& o = out[static_cast<std::size_t>(i)];
-      std::vector<UdotPiece> pieces;
-      UdotPieceRequest request;
-      if (c.udot_pieces) request = {&pieces, c.min_width * (s.res.region.domain.hi - s.res.region.domain.lo)};
-      std::optional<LongBoxForms> forms;
-      o.b = tightest(bound_box(model, b.lo, b.hi, c.bounder, opts, &o.decided_by, &o.score, request,
-                               c.parent_forms ? &forms : nullptr),
-                     b.parent);
-      if (o.b.r_upper > 0 && o.b.r_lower <= 0) {
-        // A counterexample, proven at one point: the centre as a degenerate box.
-        o.centre = 0.5 * (b.lo + b.hi);
-        const ResidualEnclosure e = enclose_residual(model, o.centre, o.centre, opts);
-        o.centre_violates = e.r_lower > 0;
-        o.centre_r_lower = e.r_lower;
-      }
-      if (!decided(o.b) && !pieces.empty()) {
-        // Decided udot pieces are leaves; the undecided ones are split along (x, u)
-        // (their udot range was just refined as far as this box's forms allow).
-        const Eigen::Index k = model.n + model.m + pieces.front().axis;
-        const double range = b.hi[k] - b.lo[k];
-        for (const UdotPiece& p : pieces) {
-          Node piece = b;
-          piece.lo[k] = p.lo;
-          piece.hi[k] = p.hi;
-          const double share = (p.hi - p.lo) / range;
-          const BoxBounds pb = tightest(p.bounds, b.parent);
-          if (decided(pb)) {
-            // Its bounds come from this box's forms over the piece: recorded, so
-            // that recheck can prove them again from the same forms.
-            o.leaf_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated,
-                                     pb, forms.has_value()});
-            continue;
-          }
-          Eigen::VectorXd sc = o.score;
-          if (sc.size() == b.lo.size()) sc[k] = 0;
-          const int axis = split_axis(piece, s.res.region.domain, sc, c.min_width);
-          if (axis < 0) {
-            o.leaf_pieces.push_back({piece.lo, piece.hi, share, Verdict::kUndecided, pb});
-            continue;
-          }
-          std::vector<Outcome::Kid> kids;
-          look_ahead_split(piece, axis, pb, sc, s.res.region.domain, c, evaluator, kids);
-          // The piece's own cut (udot at its vertices): tighter than the box's.
-          std::shared_ptr<const CutSlices> piece_cut;
-          if (forms && c.cuts) piece_cut = cuts_of(*forms, piece.lo, piece.hi, pb);
-          for (Outcome::Kid& kid : kids) {
-            kid.volume_share *= share;
-            kid.cut = piece_cut;
-            o.kids.push_back(std::move(kid));
-          }
-        }
-      } else if (!decided(o.b)) {  // also NaN bounds: such a box is split, not kept as a leaf
-        o.axis = split_axis(b, s.res.region.domain, o.score, c.min_width);
-        if (o.axis >= 0) look_ahead_split(b, o.axis, o.b, o.score, s.res.region.domain, c, evaluator, o.kids);
-      }
-      if (forms && !decided(o.b)) {
-        // Parent forms: each kid bounded from this box's forms restricted to it.
-        // On the trained Duffing AS-NDE tube (2 threads, 60 s): 7.47% left
-        // undecided against 7.86% without; splitting an undecided kid again from
-        // the same forms (while their linear part exceeds the nonlinear part, up
-        // to 4 or 8 levels) left more undecided at 40000 boxes (9.49%, 9.41%
-        // against 8.69%), the budget going to more and smaller queued boxes.
-        std::vector<Outcome::Kid> kept;
-        for (Outcome::Kid& kid : o.kids) {
-          const BoxBounds kb = tightest(forms->sub_box_bounds(kid.lo, kid.hi, kid.bounds), kid.bounds);
-          ++o.sub_boxes;
-          if (decided(kb)) {
-            o.leaf_pieces.push_back({std::move(kid.lo), std::move(kid.hi), kid.volume_share,
-                                     kb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, kb, true});
-            continue;
-          }
-          kid.bounds = kb;
-          kept.push_back(std::move(kid));
-        }
-        o.kids = std::move(kept);
-      }
-      if (forms && c.cuts && !decided(o.b) && pieces.empty()) o.cut = cuts_of(*forms, b.lo, b.hi, o.b);
-      ++done;
+      };
+    if (cfg.runner) {
+      cfg.runner->run_round(stepper, tasks, out, skipped, res.threads, hooks);
+    } else {
+      step_all(stepper, tasks.data(), tasks.size(), out.data(), skipped.data(), res.threads, hooks);
     }
-    res.boxes += done.load();
-    for (const Outcome& o : out) res.sub_boxes += o.sub_boxes;
+    for (char k : skipped) res.boxes += k ? 0 : 1;
+    for (const BoxOutcome& o : out) res.sub_boxes += o.sub_boxes;
     for (std::size_t i = 0; i < batch.size(); ++i) {
       const Node& b = batch[i];
-      const Outcome& o = out[i];
+      const BoxOutcome& o = out[i];
       if (skipped[i]) {  // back to the queue as it was
         s.add_cut(b.cut, b.lo, b.hi, b.volume, 1);
         s.queue.push(b);
@@ -802,14 +637,14 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
       };
       const bool pieces = v == Verdict::kUndecided && !o.leaf_pieces.empty();
       if (pieces) {
-        for (const Outcome::Piece& p : o.leaf_pieces)
+        for (const BoxOutcome::Piece& p : o.leaf_pieces)
           add_leaf(p.lo, p.hi, p.verdict, p.bounds, p.volume_share * b.volume, p.from_forms);
         res.decided_by_affine += 1;
       } else if (v != Verdict::kUndecided || o.axis < 0) {
         add_leaf(b.lo, b.hi, v, o.b, b.volume);
         continue;
       }
-      for (const Outcome::Kid& k : o.kids) {
+      for (const BoxOutcome::Kid& k : o.kids) {
         const double vol = k.volume_share * b.volume;
         const std::shared_ptr<const CutSlices>& kc = k.cut ? k.cut : cut;
         const double rest = s.add_cut(kc, k.lo, k.hi, vol, 1);

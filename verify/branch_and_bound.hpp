@@ -43,6 +43,7 @@
 #include "models/residual.hpp"
 #include "verify/affine_bounds.hpp"
 #include "verify/box_bounds.hpp"
+#include "verify/box_step.hpp"
 
 namespace asnde {
 
@@ -156,6 +157,9 @@ struct VerifyConfig {
   double checkpoint_every = 0;
   /// Called after every round (progress display).
   std::function<void(const VerifyProgress&)> progress;
+  /// Who bounds each round's boxes (box_step.hpp); null: this process's threads.
+  /// Not a setting: the result is the same whoever bounds them.
+  RoundRunner* runner = nullptr;
 };
 
 enum class Verdict { kCertified, kViolated, kUndecided };
@@ -197,6 +201,7 @@ struct VerifyResult {
   std::vector<LeafBox> leaves;
   double wall_s = 0;
   int threads = 1;
+  int ranks = 1;  ///< MPI ranks that bounded the boxes (verify/mpi_rounds.hpp)
   bool resumed = false;
 };
 
@@ -204,6 +209,9 @@ struct VerifyResult {
 /// budgets, --threads and --state-file / --checkpoint-every are the resuming
 /// command line's). The certificate's settings are these and the run's budgets.
 nlohmann::json result_settings(const VerifyConfig& config);
+/// Takes settings written by result_settings into `config` (the others keep
+/// their values); an InputError naming `where` for a value out of range.
+void apply_result_settings(const nlohmann::json& settings, VerifyConfig& config, const std::string& where);
 
 /// Verifies the region.
 VerifyResult verify(const Model& model, const Region& region, const VerifyConfig& config);
