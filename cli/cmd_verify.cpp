@@ -16,6 +16,9 @@
 #include "verify/recheck.hpp"
 #include "verify/region.hpp"
 #include "verify/shards.hpp"
+#ifdef ASNDE_WITH_MPI
+#include "verify/mpi_rounds.hpp"
+#endif
 
 namespace asnde::cli {
 
@@ -75,8 +78,13 @@ void add_verify_command(CLI::App& app) {
       ->check(kNonNegative);
   sub->add_option("--min-width", c.min_width, "smallest relative box width that is still split (default 1e-6)")
       ->check(kNonNegative);
-  sub->add_option("--threads", c.threads, "OpenMP threads (default: all); results do not depend on it")
+  sub->add_option("--threads", c.threads,
+                  "OpenMP threads (per MPI rank under mpirun; default: all); results do not depend on it")
       ->check(kThreads);
+  sub->add_option("--batch", c.batch,
+                  "boxes bounded per round (default 256); the result depends on it, not on the thread or\n"
+                  "rank count: give at least 16 x ranks x threads under mpirun so that no rank waits")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 24));
   sub->add_option("--state-file", c.state_file, "write the frontier here (every --checkpoint-every s and at the end)");
   sub->add_option("--checkpoint-every", c.checkpoint_every, "seconds between state writes (default 0: only at the end)")
       ->check(kNonNegative);
@@ -120,6 +128,7 @@ void add_verify_command(CLI::App& app) {
           {"--no-udot-pieces", "udot_pieces"},    {"--no-parent-forms", "parent_forms"},
           {"--no-cuts", "cuts"},                  {"--cut-slices", "cut_slices"},
           {"--refine-constants", "refine_constants"}, {"--drop-dmdu-udot", "drop_dMdu_udot"},
+          {"--batch", "batch"},
           {"--fresh-symbols", "fresh_symbols"},   {"--fresh-budget", "fresh_symbol_budget"},
           {"--fold-fresh-symbols", "carry_fresh_symbols"}, {"--first-order", "second_order"}};
       for (const auto& [opt, name] : settings)
@@ -138,6 +147,15 @@ void add_verify_command(CLI::App& app) {
     b.second_order = !a->first_order;
     if (const std::string bad = b.invalid(); !bad.empty()) throw InputError("--fresh-budget", "", bad);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
+    const MpiPlace place = mpi_place();
+#ifdef ASNDE_WITH_MPI
+    // Under mpirun: ranks > 0 bound what rank 0 sends them; rank 0 runs the
+    // branch and bound and writes every file.
+    if (place.size > 1 && place.rank > 0) return mpi::serve(model, a->config.threads);
+    std::unique_ptr<mpi::Runner> runner;
+    if (place.size > 1) runner = std::make_unique<mpi::Runner>();
+    a->config.runner = runner.get();
+#endif
     // Progress on stderr: a live line on a terminal, a log line every 10 s elsewhere.
     const bool tty = ::isatty(STDERR_FILENO) == 1;
     a->config.progress = [tty, next = 10.0](const VerifyProgress& p) mutable {
@@ -178,7 +196,9 @@ void add_verify_command(CLI::App& app) {
     }
     if (tty) std::fprintf(stderr, "\r\033[K");
     write_file_atomic(a->out, cert_json(model, res, a->boxes).dump(1) + "\n");
-    std::cerr << cert_summary(model, res) << "  wrote " << a->out << "\n";
+    std::cerr << cert_summary(model, res);
+    if (place.size > 1) std::cerr << "  on " << place.size << " MPI ranks\n";
+    std::cerr << "  wrote " << a->out << "\n";
   });
 }
 

@@ -47,6 +47,13 @@ inline const CLI::Validator kThreads(
     },
     "0..1024");
 
+/// Where this process runs in an MPI job (rank 0 of 1 without mpirun; set by
+/// main before the commands run). Only verify spreads over ranks.
+struct MpiPlace {
+  int rank = 0, size = 1;
+};
+MpiPlace& mpi_place();
+
 void add_eval_command(CLI::App& app);
 void add_sample_command(CLI::App& app);
 void add_search_command(CLI::App& app);

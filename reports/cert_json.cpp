@@ -59,6 +59,7 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
   settings["max_boxes"] = c.max_boxes;
   settings["time_limit_s"] = c.time_limit;
   settings["threads"] = res.threads;
+  settings["ranks"] = res.ranks;
   settings["resumed"] = res.resumed;
   doc["settings"] = settings;
   doc["certified_fraction"] = res.certified_fraction;

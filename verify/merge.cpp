@@ -24,7 +24,7 @@ const char* const kFix = "merge the certificates of one `verify --shard I/N --bo
 
 // The settings that may differ between shards: budgets and how each ran.
 bool run_only_setting(const std::string& key) {
-  return key == "max_boxes" || key == "time_limit_s" || key == "threads" || key == "resumed";
+  return key == "max_boxes" || key == "time_limit_s" || key == "threads" || key == "ranks" || key == "resumed";
 }
 
 nlohmann::json result_shaping(const nlohmann::json& settings) {
