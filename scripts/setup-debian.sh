@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev libnlopt-dev libnlopt-cxx-dev
   libcli11-dev nlohmann-json3-dev libsleef-dev libgmp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libmpfr-dev
+  libopenmpi-dev openmpi-bin
   python3 python3-numpy python3-scipy python3-torch
 )
 if [[ ${1:-} == --with-latex ]]; then

@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(asnde_tests
   test_affine_bounds.cpp
+  test_box_wire.cpp
   test_long_affine.cpp
   test_batched.cpp
   test_checkpoint.cpp
@@ -99,6 +100,20 @@ add_test(NAME cmake_package_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json)
 set_tests_properties(cmake_package_consumer PROPERTIES TIMEOUT 900 LABELS cli)
+# Issue 20: mpirun -n K verify gives the single process's certificate, resumes
+# across rank counts and after a kill; misfits refused.
+if(ASNDE_WITH_MPI)
+  add_test(NAME mpi_verify_cli
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
+  set_tests_properties(mpi_verify_cli PROPERTIES TIMEOUT 900 LABELS cli)
+  if(ASNDE_SANITIZE)
+    # The demo and fewer boxes in the sanitizers' build; OpenMPI's own
+    # allocations at exit are not LeakSanitizer-clean (ours are checked by the
+    # unit tests, BoxWire among them).
+    set_tests_properties(mpi_verify_cli PROPERTIES ENVIRONMENT
+      "ASNDE_MPI_TEST_BOXES=512;ASNDE_MPI_TEST_KILL_BOXES=6000;ASNDE_MPI_TEST_CKPT=${PROJECT_SOURCE_DIR}/examples/duffing-demo.json;ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
+endif()
 # Issue 20: shards verified apart, merged and rechecked; misfits refused.
 add_test(NAME shards_merge_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)

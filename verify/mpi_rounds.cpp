@@ -295,7 +295,7 @@ void serve(const Model& model, int threads) {
           throw InputError("mpirun", "", "rank 0 runs " + sig + ", this rank " + build_signature());
         if (sha != model.sha256)
           throw InputError(model.file, "", "rank 0 verifies a checkpoint with SHA-256 " + sha + ", this rank " +
-                                               model.sha256);
+                                               model.file + " with SHA-256 " + model.sha256);
         stepper.reset();
         config = std::make_unique<VerifyConfig>();
         apply_result_settings(nlohmann::json::parse(settings), *config, "rank 0's settings");
