@@ -200,6 +200,8 @@ endif()
 # Benchmarks: programs that print figures (not tests).
 add_executable(bench_residual bench/bench_residual.cpp)
 target_link_libraries(bench_residual PRIVATE asnde asnde_flags)
+add_executable(bench_distributed bench/bench_distributed.cpp)
+target_link_libraries(bench_distributed PRIVATE asnde asnde_flags)
 add_executable(bench_verify bench/bench_verify.cpp)
 target_link_libraries(bench_verify PRIVATE asnde asnde_flags)
 add_executable(bench_search bench/bench_search.cpp)
