@@ -1,5 +1,7 @@
 #include "models/checkpoint.hpp"
 
+#include "asnde/version.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -218,9 +220,31 @@ Model parse_checkpoint(const nlohmann::json& doc, const std::string& file) {
   const JsonNode root(doc, "", file);
   root.expect_object();
   const JsonNode format = root.at("format");
-  if (!format.value().is_string() || format.value().get<std::string>() != "asnde-checkpoint/1")
-    format.fail("expected \"asnde-checkpoint/1\", found " + describe_json(format.value()),
+  const bool v1 = format.value().is_string() && format.value().get<std::string>() == "asnde-checkpoint/1";
+  const bool v11 = format.value().is_string() && format.value().get<std::string>() == "asnde-checkpoint/1.1";
+  if (!v1 && !v11)
+    format.fail("expected \"asnde-checkpoint/1\" (or /1.1), found " + describe_json(format.value()),
                 "this toolkit reads the asnde-checkpoint/1 contract; export with examples/python/asnde_export.py");
+  // Extensions change which model a file describes (a controller closes the
+  // loop; an ONNX graph replaces the layers). A reader that skipped one would
+  // audit another model than the file's, so they are never ignored: a /1 file
+  // must not hold them, and this build reads none of them yet
+  // (docs/checkpoint-format.md).
+  auto refuse_extension = [&](const JsonNode& node, const char* what) {
+    if (v1)
+      node.fail(std::string(what) + " is an asnde-checkpoint/1.1 extension, which an asnde-checkpoint/1 file "
+                "must not hold: a reader that ignored it would audit a different model",
+                "mark the file \"format\": \"asnde-checkpoint/1.1\" (and use a reader that supports it), or "
+                "remove the key");
+    node.fail(std::string(what) + " is not supported by this build of asnde-audit (" ASNDE_VERSION ")",
+              "this build audits open loops given as layers only: export the networks as layers, or use a build "
+              "that reads the extension");
+  };
+  if (auto c = root.find("controller")) refuse_extension(*c, "a controller network (a closed loop)");
+  for (const char* net : {"vector_field", "metric"})
+    if (auto node = root.find(net))
+      if (node->value().is_object())
+        if (auto onnx = node->find("onnx")) refuse_extension(*onnx, "a network given as an ONNX graph");
   root.warn_unknown_keys({"format", "name", "state_dim", "input_dim", "vector_field", "metric", "certificate",
                           "domain", "metric_bounds"});
 

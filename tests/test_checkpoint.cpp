@@ -133,6 +133,24 @@ TEST(Checkpoint, EveryMalformedCheckpointNamesItsPathAndProblem) {
   }
 }
 
+// A file marked asnde-checkpoint/1.1 that uses no extension is the /1 model.
+TEST(Checkpoint, VersionOnePointOneWithoutExtensionsIsTheSameModel) {
+  std::ifstream in(kData + "/valid_small.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const Model a = parse_checkpoint(parse_json_text(text, "v1"), "v1");
+  const std::string from = "\"asnde-checkpoint/1\"";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "\"asnde-checkpoint/1.1\"");
+  const Model b = parse_checkpoint(parse_json_text(text, "v11"), "v11");
+  EXPECT_EQ(a.n, b.n);
+  EXPECT_EQ(a.m, b.m);
+  EXPECT_EQ(a.f.net.layers.size(), b.f.net.layers.size());
+  EXPECT_EQ(a.f.net.layers[0].weight, b.f.net.layers[0].weight);
+  EXPECT_EQ(a.lambda, b.lambda);
+}
+
 TEST(Checkpoint, MissingFileIsAnInputError) {
   EXPECT_THROW(load_checkpoint(kData + "/does-not-exist.json"), InputError);
 }

@@ -121,6 +121,20 @@ case("metric_bounds_order", "/metric_bounds", "expected m_lo <= m_hi",
      variant(setp(["metric_bounds"], {"m_lo": 2.0, "m_hi": 1.0})))
 case("metric_no_layers", "/metric/layers", "expected at least one layer",
      variant(setp(["metric", "layers"], [])))
+# Extensions (issue 23): never ignored. A /1 file holding one is refused, and this
+# build reads none of them yet, so a /1.1 file holding one is refused too.
+CONTROLLER = {"inputs": "x", "input_mean": [0, 0], "input_std": [1, 1],
+              "layers": [{"weight": [[0.1, 0.2]], "bias": [0], "activation": "identity"}]}
+case("v1_with_controller", "/controller", "an asnde-checkpoint/1 file must not hold",
+     variant(setp(["controller"], CONTROLLER)))
+case("v1_with_onnx", "/vector_field/onnx", "an asnde-checkpoint/1 file must not hold",
+     variant(setp(["vector_field", "onnx"], "f.onnx")))
+case("v1_with_metric_onnx", "/metric/onnx", "an asnde-checkpoint/1 file must not hold",
+     variant(setp(["metric", "onnx"], "m.onnx")))
+def v11_controller(d):
+    d["format"] = "asnde-checkpoint/1.1"
+    d["controller"] = CONTROLLER
+case("v11_with_controller", "/controller", "not supported by this build", variant(v11_controller))
 
 # Raw-text cases: what a JSON writer gets wrong.
 good = json.dumps(VALID, indent=1)
