@@ -203,7 +203,8 @@ void add_audit_command(CLI::App& app) {
       files["search"] = "worst.json";
     }
     if (audit.verify) {
-      write_file_atomic((dir / "cert.json").string(), cert_json(model, *audit.verify, a->boxes).dump(1) + "\n");
+      write_file_atomic((dir / "cert.json").string(),
+                        [&](std::ostream& out) { write_cert(out, model, *audit.verify, a->boxes); });
       files["verify"] = "cert.json";
     }
     const nlohmann::json doc = full_audit_json(model, audit, files);

@@ -195,7 +195,7 @@ void add_verify_command(CLI::App& app) {
       res = verify(model, region, a->config);
     }
     if (tty) std::fprintf(stderr, "\r\033[K");
-    write_file_atomic(a->out, cert_json(model, res, a->boxes).dump(1) + "\n");
+    write_file_atomic(a->out, [&](std::ostream& out) { write_cert(out, model, res, a->boxes); });
     std::cerr << cert_summary(model, res);
     if (place.size > 1) std::cerr << "  on " << place.size << " MPI ranks\n";
     std::cerr << "  wrote " << a->out << "\n";

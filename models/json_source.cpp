@@ -1,5 +1,7 @@
 #include "models/json_source.hpp"
 
+#include <functional>
+
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -194,6 +196,45 @@ nlohmann::json parse_json_file(const std::string& file) {
   ss << in.rdbuf();
   if (in.bad()) throw InputError(file, "", "read error", "check the file system");
   return parse_json_text(ss.str(), file);
+}
+
+nlohmann::json parse_json_file_streaming(const std::string& file, const std::string& array_key,
+                                         const std::function<void(nlohmann::json&, std::size_t)>& each,
+                                         std::size_t* count) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    throw InputError(file, "", "cannot open the file for reading", "check the path and the permissions");
+  std::string top_key;
+  std::size_t n = 0;
+  bool in_array = false;
+  // nlohmann's parser callback: depth 0 is the document, 1 its members, 2 the
+  // elements of a member array. Each element of array_key is handed over when it
+  // ends and then dropped from the tree.
+  const nlohmann::json::parser_callback_t cb = [&](int depth, nlohmann::json::parse_event_t event,
+                                                   nlohmann::json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    if (depth == 1 && event == E::key) {
+      top_key = parsed.get<std::string>();
+      in_array = false;
+    } else if (depth == 1 && event == E::array_start) {
+      in_array = top_key == array_key;
+    } else if (depth == 2 && in_array && (event == E::object_end || event == E::array_end || event == E::value)) {
+      each(parsed, n++);
+      return false;
+    }
+    return true;
+  };
+  try {
+    nlohmann::json doc = nlohmann::json::parse(in, cb);
+    if (in.bad()) throw InputError(file, "", "read error", "check the file system");
+    if (count) *count = n;
+    return doc;
+  } catch (const nlohmann::json::exception&) {
+    // The error's place and kind, as parse_json_file reports them (from the
+    // whole text: only on this error path).
+    parse_json_file(file);
+    throw InputError(file, "", "not valid JSON", "check the file was written completely by a JSON writer");
+  }
 }
 
 std::string json_pointer_escape(const std::string& key) {

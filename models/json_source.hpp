@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <initializer_list>
 #include <optional>
 #include <string>
@@ -22,7 +23,17 @@ namespace asnde {
 /// reported with the byte offset, line, column and the JSON path being read.
 nlohmann::json parse_json_file(const std::string& file);
 
-/// The same, for text already in memory (tests, stdin). `file` names it in errors.
+/// A file whose top-level member `array_key` is a long array (a certificate's
+/// boxes, a state's leaves): read as it streams in, each element of that array
+/// handed to `each` (with its index) when it ends and then dropped, so the tree
+/// never holds them; the member stays, as an empty array. `count` receives the
+/// number of elements. Errors as parse_json_file's (exceptions from `each`
+/// propagate).
+nlohmann::json parse_json_file_streaming(const std::string& file, const std::string& array_key,
+                                         const std::function<void(nlohmann::json&, std::size_t)>& each,
+                                         std::size_t* count = nullptr);
+
+/// parse_json_file for text already in memory (tests, stdin). `file` names it in errors.
 nlohmann::json parse_json_text(const std::string& text, const std::string& file);
 
 class JsonNode {

@@ -13,6 +13,10 @@ namespace asnde {
 namespace fs = std::filesystem;
 
 void write_file_atomic(const std::string& path, const std::string& text) {
+  write_file_atomic(path, [&](std::ostream& out) { out << text; });
+}
+
+void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write) {
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);  // follows symlinks
   if (!ec && fs::exists(st) && fs::is_directory(st))
@@ -20,7 +24,7 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   if (!ec && fs::exists(st) && !fs::is_regular_file(st)) {
     // A device or a pipe: written to as it is.
     std::ofstream out(path, std::ios::binary);
-    out << text;
+    write(out);
     out.flush();
     if (!out) throw InputError(path, "", "writing the output failed");
     return;
@@ -37,7 +41,13 @@ void write_file_atomic(const std::string& path, const std::string& text) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out)
       throw InputError(path, "", "cannot create the output file", "check that the directory exists and is writable");
-    out << text;
+    try {
+      write(out);
+    } catch (...) {
+      out.close();
+      std::remove(tmp.c_str());
+      throw;
+    }
     out.flush();
     if (!out) {
       out.close();

@@ -7,13 +7,18 @@
 // /dev/stdout, a FIFO) is written to directly, never renamed over (as root a
 // rename would replace /dev/null with a regular file); a symlink stays a
 // symlink (the file it points to is replaced); a directory is refused.
+#include <functional>
 #include <initializer_list>
+#include <ostream>
 #include <string>
 
 namespace asnde {
 
 /// Writes `text` to `path` atomically. Throws InputError naming the path on failure.
 void write_file_atomic(const std::string& path, const std::string& text);
+/// The same, the text written by `write` as it goes (files too large to hold in
+/// memory); an exception from `write` removes the temporary file.
+void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 /// Refuses (InputError, before anything is written) an output path that names
 /// the same file as one of the inputs (empty ones are skipped).

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "models/error.hpp"
 #include "reports/audit_json.hpp"
 #include "reports/point_output.hpp"
 #include "verify/affine_bounds.hpp"
@@ -19,6 +20,25 @@ nlohmann::json constants_json(const BoxBounds& b) {
           {"b_w_upper", bound_or_null(b.b_w_upper)}};
 }
 }  // namespace
+
+nlohmann::json leaf_json(const LeafBox& l) {
+  nlohmann::json box = {{"lo", vector_json(l.lo)},
+                        {"hi", vector_json(l.hi)},
+                        {"verdict", verdict_name(l.verdict)},
+                        {"r_lower", bound_or_null(l.bounds.r_lower)},
+                        {"r_upper", bound_or_null(l.bounds.r_upper)}};
+  if (l.forms_lo.size() > 0) box["forms_box"] = {{"lo", vector_json(l.forms_lo)}, {"hi", vector_json(l.forms_hi)}};
+  if (l.cut && (l.cut_certified > 0 || l.cut_violated > 0)) {
+    nlohmann::json slices = nlohmann::json::array();
+    for (const FormsCut& k : *l.cut)
+      slices.push_back({{"forms_box", {{"lo", vector_json(k.forms_lo)}, {"hi", vector_json(k.forms_hi)}}},
+                        {"normal", k.h},
+                        {"certified_below", bound_or_null(k.certified_below)},
+                        {"violated_above", bound_or_null(k.violated_above)}});
+    box["cut"] = {{"slices", slices}, {"certified_share", l.cut_certified}, {"violated_share", l.cut_violated}};
+  }
+  return box;
+}
 
 nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_boxes) {
   const VerifyConfig& c = res.config;
@@ -89,28 +109,45 @@ nlohmann::json cert_json(const Model& model, const VerifyResult& res, bool with_
   doc["wall_time_s"] = res.wall_s;
   if (with_boxes) {
     nlohmann::json boxes = nlohmann::json::array();
-    for (const LeafBox& l : res.leaves) {
-      boxes.push_back({{"lo", vector_json(l.lo)},
-                       {"hi", vector_json(l.hi)},
-                       {"verdict", verdict_name(l.verdict)},
-                       {"r_lower", bound_or_null(l.bounds.r_lower)},
-                       {"r_upper", bound_or_null(l.bounds.r_upper)}});
-      if (l.forms_lo.size() > 0) boxes.back()["forms_box"] = {{"lo", vector_json(l.forms_lo)}, {"hi", vector_json(l.forms_hi)}};
-      if (l.cut && (l.cut_certified > 0 || l.cut_violated > 0)) {
-        nlohmann::json slices = nlohmann::json::array();
-        for (const FormsCut& k : *l.cut)
-          slices.push_back({{"forms_box", {{"lo", vector_json(k.forms_lo)}, {"hi", vector_json(k.forms_hi)}}},
-                            {"normal", k.h},
-                            {"certified_below", bound_or_null(k.certified_below)},
-                            {"violated_above", bound_or_null(k.violated_above)}});
-        boxes.back()["cut"] = {{"slices", slices},
-                               {"certified_share", l.cut_certified},
-                               {"violated_share", l.cut_violated}};
-      }
-    }
+    for (const LeafBox& l : res.leaves) boxes.push_back(leaf_json(l));
     doc["boxes"] = boxes;
   }
   return doc;
+}
+
+void write_cert(std::ostream& out, const Model& model, const VerifyResult& res, bool with_boxes) {
+  nlohmann::json doc = cert_json(model, res, false);
+  if (!with_boxes) {
+    out << doc.dump(1) << "\n";
+    return;
+  }
+  // The document with a marker where the boxes go, then the boxes one at a time,
+  // indented as dump(1) indents them inside the document: the same bytes as
+  // cert_json(model, res, true).dump(1), without the whole tree in memory.
+  static const std::string kMarker = "\"@@asnde-cert-boxes@@\"";
+  doc["boxes"] = "@@asnde-cert-boxes@@";
+  const std::string text = doc.dump(1);
+  const std::size_t at = text.find(kMarker);
+  if (at == std::string::npos) throw InternalError("write_cert: the boxes' marker is missing");
+  out << text.substr(0, at);
+  if (res.leaves.empty()) {
+    out << "[]";
+  } else {
+    out << "[\n";
+    std::string line;
+    for (std::size_t i = 0; i < res.leaves.size(); ++i) {
+      const std::string box = leaf_json(res.leaves[i]).dump(1);
+      // Each line two levels deeper (its strings hold no newline).
+      out << "  ";
+      for (char ch : box) {
+        out << ch;
+        if (ch == '\n') out << "  ";
+      }
+      out << (i + 1 < res.leaves.size() ? ",\n" : "\n");
+    }
+    out << " ]";
+  }
+  out << text.substr(at + kMarker.size()) << "\n";
 }
 
 std::string cert_summary(const Model& model, const VerifyResult& res) {

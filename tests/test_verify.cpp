@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include "reports/cert_json.hpp"
 #include "tests/bound_checks.hpp"
@@ -516,6 +517,43 @@ TEST(Verify, CutPartsCountAndRecheck) {
     }
     std::remove(path.c_str());
   }
+}
+
+}  // namespace
+}  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// The streamed certificate (write_cert, what verify and audit write) is the JSON
+// tree's dump byte for byte: leaves with cuts, forms boxes, every verdict.
+TEST(Verify, StreamedCertificateIsTheTreesDump) {
+  const Model model = load_checkpoint(ASNDE_EXAMPLES_DIR "/trained/duffing-asnde-adaptive.json");
+  VerifyConfig c;
+  c.max_boxes = 1024;
+  c.time_limit = 0;
+  c.threads = 2;
+  const VerifyResult r = verify(model, box_region(model), c);
+  std::size_t cuts = 0, forms = 0, undecided = 0, decided = 0;
+  for (const LeafBox& l : r.leaves) {
+    cuts += l.cut && (l.cut_certified > 0 || l.cut_violated > 0);
+    forms += l.forms_lo.size() > 0;
+    (l.verdict == Verdict::kUndecided ? undecided : decided) += 1;
+  }
+  EXPECT_GT(cuts, 0u);
+  EXPECT_GT(forms, 0u);
+  EXPECT_GT(undecided, 0u);
+  EXPECT_GT(decided, 0u);
+  for (bool boxes : {true, false}) {
+    std::ostringstream streamed;
+    write_cert(streamed, model, r, boxes);
+    EXPECT_EQ(streamed.str(), cert_json(model, r, boxes).dump(1) + "\n") << "with boxes: " << boxes;
+  }
+  VerifyResult none = r;
+  none.leaves.clear();
+  std::ostringstream streamed;
+  write_cert(streamed, model, none, true);
+  EXPECT_EQ(streamed.str(), cert_json(model, none, true).dump(1) + "\n");
 }
 
 }  // namespace

@@ -165,9 +165,16 @@ std::shared_ptr<const CutSlices> cut_from(const nlohmann::json& j) {
 }
 
 // The loop's state.
+// The queue, with its nodes readable in storage order (for the state file).
+struct Queue : std::priority_queue<Node, std::vector<Node>, NodeOrder> {
+  explicit Queue(NodeOrder o) : std::priority_queue<Node, std::vector<Node>, NodeOrder>(o) {}
+  const std::vector<Node>& nodes() const { return c; }
+  const NodeOrder& order() const { return comp; }
+};
+
 struct State {
   explicit State(QueueOrder order) : queue(NodeOrder{order}) {}
-  std::priority_queue<Node, std::vector<Node>, NodeOrder> queue;
+  Queue queue;
   std::uint64_t next_id = 0;
   VerifyResult res;
   double certified = 0, violated = 0;  // running volume sums, for progress
@@ -293,26 +300,45 @@ void write_state(const State& s, const Model& model, const std::string& path) {
   j["counterexample"] = s.res.have_counterexample
                             ? nlohmann::json{{"z", vec(s.res.counterexample)}, {"r", num(s.res.counterexample_r_lower)}}
                             : nlohmann::json(nullptr);
-  nlohmann::json leaves = nlohmann::json::array();
-  for (const LeafBox& l : s.res.leaves)
-    leaves.push_back({vec(l.lo), vec(l.hi), static_cast<int>(l.verdict), bounds_json(l.bounds), num(l.volume),
-                      l.forms_lo.size() > 0 ? nlohmann::json::array({vec(l.forms_lo), vec(l.forms_hi)}) : nlohmann::json(),
-                      cut_json(l.cut)});
-  j["leaves"] = leaves;
-  auto q = s.queue;  // a copy, drained in order
-  nlohmann::json nodes = nlohmann::json::array();
-  for (; !q.empty(); q.pop()) {
-    const Node& n = q.top();
-    nodes.push_back({vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent), num(n.urgency),
-                     cut_json(n.cut)});
-  }
-  j["queue"] = nodes;
+  // The leaves and the queue are written one at a time into the document's dump
+  // at their markers (a state of millions of boxes as one JSON tree would take
+  // several KB of memory per box); the queue in its pop order, from a sorted
+  // index rather than a drained copy.
+  j["leaves"] = "@@leaves@@";
+  j["queue"] = "@@queue@@";
+  const std::string text = j.dump();
+  const std::size_t at_leaves = text.find("\"@@leaves@@\""), at_queue = text.find("\"@@queue@@\"");
+  if (at_leaves == std::string::npos || at_queue == std::string::npos || at_queue < at_leaves)
+    throw InternalError("write_state: the markers are missing");
+  const std::vector<Node>& nodes = s.queue.nodes();
+  std::vector<std::size_t> order(nodes.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const NodeOrder less = s.queue.order();
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return less(nodes[b], nodes[a]); });
   // A temporary name of this process's own beside the file (two runs never
   // share one), removed when the write fails.
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp);
-    out << j.dump() << "\n";
+    out << text.substr(0, at_leaves) << '[';
+    for (std::size_t i = 0; i < s.res.leaves.size(); ++i) {
+      const LeafBox& l = s.res.leaves[i];
+      if (i > 0) out << ',';
+      out << nlohmann::json{vec(l.lo), vec(l.hi), static_cast<int>(l.verdict), bounds_json(l.bounds), num(l.volume),
+                            l.forms_lo.size() > 0 ? nlohmann::json::array({vec(l.forms_lo), vec(l.forms_hi)})
+                                                  : nlohmann::json(),
+                            cut_json(l.cut)}
+                 .dump();
+    }
+    out << ']' << text.substr(at_leaves + 12, at_queue - at_leaves - 12) << '[';
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const Node& n = nodes[order[k]];
+      if (k > 0) out << ',';
+      out << nlohmann::json{vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent),
+                            num(n.urgency), cut_json(n.cut)}
+                 .dump();
+    }
+    out << ']' << text.substr(at_queue + 11) << "\n";
     out.flush();
     if (!out) {
       std::remove(tmp.c_str());
@@ -668,13 +694,14 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   }
   if (!c.state_file.empty()) write_state(s, model, c.state_file);  // where it stopped: resumable
   // Whatever is left in the queue is undecided; its bounds are its parent's.
-  std::vector<LeafBox> leaves = res.leaves;
-  for (auto q = s.queue; !q.empty(); q.pop()) {
-    const Node& b = q.top();
-    leaves.push_back({b.lo, b.hi, Verdict::kUndecided, recorded_bounds(b.parent, Verdict::kUndecided), b.volume, {},
-                      {}, b.cut, 0, 0});
+  // (Taken from the queue itself: the run is over, and a copy of the queue or
+  // of the leaves would double the memory of a run with millions of them.)
+  res.leaves.reserve(res.leaves.size() + s.queue.size());
+  for (; !s.queue.empty(); s.queue.pop()) {
+    const Node& b = s.queue.top();
+    res.leaves.push_back({b.lo, b.hi, Verdict::kUndecided, recorded_bounds(b.parent, Verdict::kUndecided), b.volume,
+                          {}, {}, b.cut, 0, 0});
   }
-  res.leaves = std::move(leaves);
   if (c.refine_boxes > 0)
     res.boxes += refine_certified(model, res.leaves, c, s.res.region.domain, res.threads,
                                   [&] { return cfg.time_limit > 0 && elapsed() > cfg.time_limit; });
@@ -704,7 +731,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   res.r_upper_bound = res.region_bounds.r_upper;
   if (!res.have_counterexample) add_counterexample(model, res, opts);
   res.wall_s = elapsed();
-  return res;
+  return std::move(res);  // s.res: the state is done with
 }
 
 }  // namespace
@@ -922,7 +949,7 @@ void validate_state(const Model& model, State& s, const std::string& path) {
   for (const Node& q : queued) top = std::max(top, q.id + 1);
   if (s.next_id < top) throw InputError(path, "/next_id", "below a queued box's id", fix);
   // The queue's order keys follow from the (now proven) bounds.
-  std::priority_queue<Node, std::vector<Node>, NodeOrder> fresh(NodeOrder{s.res.config.order});
+  Queue fresh(NodeOrder{s.res.config.order});
   for (Node& q : queued) {
     q.priority = q.parent.r_upper;
     q.urgency = q.residual / closeness(q.parent);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -192,7 +193,24 @@ Region rebuild_full_region(const Model& model, const JsonNode& reg, const std::s
 
 RecheckResult recheck_certificate(const Model& model, const std::string& file, const RecheckOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  const nlohmann::json doc = parse_json_file(file);
+  // The boxes are read as the file streams in (a certificate of millions of
+  // leaves as one JSON tree would take several KB of memory per leaf). The
+  // first box that does not read is reported only after the document has shown
+  // itself to be a certificate for this checkpoint.
+  std::vector<Leaf> leaves;
+  std::optional<InputError> bad_leaf;
+  std::size_t N = 0;
+  const nlohmann::json doc = parse_json_file_streaming(
+      file, "boxes",
+      [&](nlohmann::json& b, std::size_t i) {
+        if (bad_leaf) return;
+        try {
+          leaves.push_back(read_leaf(JsonNode(b, "/boxes/" + std::to_string(i), file), model));
+        } catch (const InputError& e) {
+          bad_leaf = e;
+        }
+      },
+      &N);
   const JsonNode root(doc, "", file);
   root.expect_object();
   RecheckResult r;
@@ -281,10 +299,8 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file, c
                   num(region_fraction));
 
   // The leaves.
-  const JsonNode boxes = root.at("boxes");
-  const std::size_t N = boxes.expect_array(-1, "the leaf boxes");
-  std::vector<Leaf> leaves(N);
-  for (std::size_t i = 0; i < N; ++i) leaves[i] = read_leaf(boxes.at(i), model);
+  root.at("boxes").expect_array(-1, "the leaf boxes");
+  if (bad_leaf) throw *bad_leaf;
   r.boxes = N;
   if (const auto v = root.find("leaves"))
     if (v->integer() != static_cast<long>(N))
