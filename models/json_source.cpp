@@ -1,5 +1,6 @@
 #include "models/json_source.hpp"
 
+#include <algorithm>
 #include <functional>
 
 #include <cmath>
@@ -198,9 +199,9 @@ nlohmann::json parse_json_file(const std::string& file) {
   return parse_json_text(ss.str(), file);
 }
 
-nlohmann::json parse_json_file_streaming(const std::string& file, const std::string& array_key,
-                                         const std::function<void(nlohmann::json&, std::size_t)>& each,
-                                         std::size_t* count) {
+nlohmann::json parse_json_file_streaming(
+    const std::string& file, const std::vector<std::string>& array_keys,
+    const std::function<void(const std::string&, nlohmann::json&, std::size_t)>& each) {
   std::ifstream in(file, std::ios::binary);
   if (!in)
     throw InputError(file, "", "cannot open the file for reading", "check the path and the permissions");
@@ -208,8 +209,8 @@ nlohmann::json parse_json_file_streaming(const std::string& file, const std::str
   std::size_t n = 0;
   bool in_array = false;
   // nlohmann's parser callback: depth 0 is the document, 1 its members, 2 the
-  // elements of a member array. Each element of array_key is handed over when it
-  // ends and then dropped from the tree.
+  // elements of a member array. Each element of the arrays named is handed over
+  // when it ends and then dropped from the tree.
   const nlohmann::json::parser_callback_t cb = [&](int depth, nlohmann::json::parse_event_t event,
                                                    nlohmann::json& parsed) {
     using E = nlohmann::json::parse_event_t;
@@ -217,9 +218,10 @@ nlohmann::json parse_json_file_streaming(const std::string& file, const std::str
       top_key = parsed.get<std::string>();
       in_array = false;
     } else if (depth == 1 && event == E::array_start) {
-      in_array = top_key == array_key;
+      in_array = std::find(array_keys.begin(), array_keys.end(), top_key) != array_keys.end();
+      n = 0;
     } else if (depth == 2 && in_array && (event == E::object_end || event == E::array_end || event == E::value)) {
-      each(parsed, n++);
+      each(top_key, parsed, n++);
       return false;
     }
     return true;
@@ -227,7 +229,6 @@ nlohmann::json parse_json_file_streaming(const std::string& file, const std::str
   try {
     nlohmann::json doc = nlohmann::json::parse(in, cb);
     if (in.bad()) throw InputError(file, "", "read error", "check the file system");
-    if (count) *count = n;
     return doc;
   } catch (const nlohmann::json::exception&) {
     // The error's place and kind, as parse_json_file reports them (from the

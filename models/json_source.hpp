@@ -23,15 +23,15 @@ namespace asnde {
 /// reported with the byte offset, line, column and the JSON path being read.
 nlohmann::json parse_json_file(const std::string& file);
 
-/// A file whose top-level member `array_key` is a long array (a certificate's
-/// boxes, a state's leaves): read as it streams in, each element of that array
-/// handed to `each` (with its index) when it ends and then dropped, so the tree
-/// never holds them; the member stays, as an empty array. `count` receives the
-/// number of elements. Errors as parse_json_file's (exceptions from `each`
-/// propagate).
-nlohmann::json parse_json_file_streaming(const std::string& file, const std::string& array_key,
-                                         const std::function<void(nlohmann::json&, std::size_t)>& each,
-                                         std::size_t* count = nullptr);
+/// A file whose top-level members `array_keys` are long arrays (a certificate's
+/// boxes, a state's leaves and queue): read as it streams in, each element of
+/// those arrays handed to `each` (with the member's key and its index) when it
+/// ends and then dropped, so the tree never holds them; the members stay, as
+/// empty arrays. Errors as parse_json_file's; exceptions from `each` propagate
+/// (it should not throw nlohmann's: they read as a syntax error).
+nlohmann::json parse_json_file_streaming(
+    const std::string& file, const std::vector<std::string>& array_keys,
+    const std::function<void(const std::string&, nlohmann::json&, std::size_t)>& each);
 
 /// parse_json_file for text already in memory (tests, stdin). `file` names it in errors.
 nlohmann::json parse_json_text(const std::string& text, const std::string& file);

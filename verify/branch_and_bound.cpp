@@ -164,7 +164,6 @@ std::shared_ptr<const CutSlices> cut_from(const nlohmann::json& j) {
   return std::make_shared<const CutSlices>(std::move(cuts));
 }
 
-// The loop's state.
 // The queue, with its nodes readable in storage order (for the state file).
 struct Queue : std::priority_queue<Node, std::vector<Node>, NodeOrder> {
   explicit Queue(NodeOrder o) : std::priority_queue<Node, std::vector<Node>, NodeOrder>(o) {}
@@ -172,6 +171,7 @@ struct Queue : std::priority_queue<Node, std::vector<Node>, NodeOrder> {
   const NodeOrder& order() const { return comp; }
 };
 
+// The loop's state.
 struct State {
   explicit State(QueueOrder order) : queue(NodeOrder{order}) {}
   Queue queue;
@@ -356,7 +356,30 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
   // Not const: operator[] on a const json with a missing key is undefined
   // behaviour (a use after free under ASan, found by tests/fuzz/fuzz_state); on
   // a mutable one it inserts null, which the typed reads below refuse.
-  nlohmann::json j = parse_json_file(path);
+  // The leaves and the queue are read as the file streams in (a state of
+  // millions of boxes as one JSON tree would take several KB per box); the first
+  // element that does not read is reported after the format and SHA-256 checks.
+  std::vector<LeafBox> leaves;
+  std::vector<Node> nodes;
+  std::string bad;
+  nlohmann::json j = parse_json_file_streaming(
+      path, {"leaves", "queue"}, [&](const std::string& key, nlohmann::json& e, std::size_t i) {
+        if (!bad.empty()) return;
+        try {
+          if (key == "leaves") {
+            LeafBox l{vec(e.at(0)), vec(e.at(1)), static_cast<Verdict>(e.at(2).get<int>()), bounds_from(e.at(3)),
+                      num(e.at(4)), {}, {}, nullptr, 0, 0};
+            if (e.size() > 5 && !e.at(5).is_null()) l.forms_lo = vec(e.at(5).at(0)), l.forms_hi = vec(e.at(5).at(1));
+            if (e.size() > 6) l.cut = cut_from(e.at(6));
+            leaves.push_back(std::move(l));
+          } else {
+            nodes.push_back(Node{vec(e.at(0)), vec(e.at(1)), num(e.at(2)), e.at(3).get<std::uint64_t>(), num(e.at(4)),
+                                 bounds_from(e.at(5)), num(e.at(6)), e.size() > 7 ? cut_from(e.at(7)) : nullptr});
+          }
+        } catch (const nlohmann::json::exception& ex) {
+          bad = "/" + key + "/" + std::to_string(i) + ": " + ex.what();
+        }
+      });
   if (!j.is_object()) throw InputError(path, "", "not a verifier state file", "give the file --state-file wrote");
   auto str = [&](const nlohmann::json& o, const char* key) {
     return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : std::string();
@@ -407,20 +430,21 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
       s.res.counterexample = vec(j.at("counterexample").at("z"));
       s.res.counterexample_r_lower = num(j.at("counterexample").at("r"));
     }
-    for (const auto& l : j.at("leaves")) {
-      s.res.leaves.push_back({vec(l.at(0)), vec(l.at(1)), static_cast<Verdict>(l.at(2).get<int>()), bounds_from(l.at(3)), num(l.at(4)), {}, {}, nullptr, 0, 0});
-      if (l.size() > 5 && !l.at(5).is_null()) s.res.leaves.back().forms_lo = vec(l.at(5).at(0)), s.res.leaves.back().forms_hi = vec(l.at(5).at(1));
-      if (l.size() > 6) s.res.leaves.back().cut = cut_from(l.at(6));
-      const LeafBox& leaf = s.res.leaves.back();
+    if (!j.at("leaves").is_array() || !j.at("queue").is_array())
+      throw InputError(path, "", "damaged verifier state file: leaves and queue must be arrays",
+                       "start the run again without --resume");
+    if (!bad.empty())
+      throw InputError(path, "", "damaged verifier state file: " + bad, "start the run again without --resume");
+    s.res.leaves = std::move(leaves);
+    for (const LeafBox& leaf : s.res.leaves) {
       if (leaf.verdict == Verdict::kCertified) s.certified += leaf.volume;
       if (leaf.verdict == Verdict::kViolated) s.violated += leaf.volume;
     }
-    for (const auto& n : j.at("queue")) {
-      Node q{vec(n.at(0)), vec(n.at(1)), num(n.at(2)), n.at(3).get<std::uint64_t>(), num(n.at(4)), bounds_from(n.at(5)), num(n.at(6)),
-             n.size() > 7 ? cut_from(n.at(7)) : nullptr};
+    for (Node& q : nodes) {
       q.residual = s.add_cut(q.cut, q.lo, q.hi, q.volume, 1);
       s.queue.push(std::move(q));
     }
+    nodes = {};
     for (const LeafBox& l : s.res.leaves)
       if (l.verdict == Verdict::kUndecided) s.add_cut(l.cut, l.lo, l.hi, l.volume, 1);
   } catch (const nlohmann::json::exception& e) {

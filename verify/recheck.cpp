@@ -201,16 +201,16 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file, c
   std::optional<InputError> bad_leaf;
   std::size_t N = 0;
   const nlohmann::json doc = parse_json_file_streaming(
-      file, "boxes",
-      [&](nlohmann::json& b, std::size_t i) {
+      file, {"boxes"},
+      [&](const std::string&, nlohmann::json& b, std::size_t i) {
+        N = i + 1;
         if (bad_leaf) return;
         try {
           leaves.push_back(read_leaf(JsonNode(b, "/boxes/" + std::to_string(i), file), model));
         } catch (const InputError& e) {
           bad_leaf = e;
         }
-      },
-      &N);
+      });
   const JsonNode root(doc, "", file);
   root.expect_object();
   RecheckResult r;
