@@ -19,7 +19,7 @@ namespace asnde::cli {
 
 namespace {
 struct AuditArgs {
-  std::string checkpoint, out, data, region = "box", slice, slice_at;
+  std::string checkpoint, out, data, region = "box", slice, slice_at, progress = "auto";
   bool quick = false, thorough = false, no_search = false, no_verify = false, no_invariance = false,
        no_rate = false, no_slice = false, drop = false, print_json = false, boxes = false,
        no_time_limits = false, prove_max = false, no_prove_max = false;
@@ -75,6 +75,7 @@ void add_audit_command(CLI::App& app) {
       "contraction-rate bracket and a 2-D slice, with the ISS certificate card. Writes DIR/audit.json\n"
       "(asnde-full-audit/1) and the parts' own files. About a minute by default; --quick, --thorough.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
+  add_progress_option(sub, a->progress);
   sub->add_option("--out", a->out, "the directory to write audit.json, sample.json, worst.json, cert.json to")
       ->required();
   auto* quick = sub->add_flag("--quick", a->quick, "a few seconds: 8192 samples, 5-s verifier, short search");
@@ -176,23 +177,17 @@ void add_audit_command(CLI::App& app) {
       throw InputError(a->out, "", "cannot create the output directory: " + ec.message(),
                        "choose a writable --out directory");
 
-    const bool tty = ::isatty(STDERR_FILENO) == 1;
-    if (tty) {
-      c.verify.progress = [](const VerifyProgress& p) {
-        std::fprintf(stderr, "\rverify: %zu boxes: certified %.3f%%, violated %.3f%%, undecided %.3f%% (%.0f s)   ",
-                     p.boxes, 100 * p.certified, 100 * p.violated, 100 * p.undecided, p.elapsed_s);
-        std::fflush(stderr);
-      };
-      c.rate.verify.progress = [](const VerifyProgress& p) {
-        std::fprintf(stderr, "\rrate bracket: %zu boxes: certified %.3f%% (%.0f s)   ", p.boxes, 100 * p.certified,
-                     p.elapsed_s);
-        std::fflush(stderr);
-      };
-    }
-    const FullAudit audit = run_full_audit(model, c, [tty](const std::string& stage) {
-      if (tty) std::fprintf(stderr, "\r\033[K%s ...", stage.c_str());
-    });
-    if (tty) std::fprintf(stderr, "\r\033[K");
+    // Each part's summary as it ends; progress in between (--progress).
+    Progress progress(progress_mode(a->progress));
+    c.verify.progress = verify_progress(progress, "verify");
+    c.rate.verify.progress = verify_progress(progress, "rate bracket");
+    const FullAudit audit = run_full_audit(
+        model, c, [&](const std::string& stage) { progress.phase(stage); },
+        [&](const std::string& part, const FullAudit& so_far) {
+          progress.finish();
+          std::cerr << full_audit_part_summary(model, so_far, part);
+        });
+    progress.finish();
 
     // The parts first, audit.json last: a directory without audit.json is not a finished audit.
     const fs::path dir(a->out);
@@ -209,7 +204,7 @@ void add_audit_command(CLI::App& app) {
     }
     const nlohmann::json doc = full_audit_json(model, audit, files);
     write_file_atomic((dir / "audit.json").string(), doc.dump(1) + "\n");
-    std::cerr << full_audit_summary(model, audit) << "  wrote " << (dir / "audit.json").string() << " ("
+    std::cerr << full_audit_part_summary(model, audit, "iss") << "  wrote " << (dir / "audit.json").string() << " ("
               << audit.wall_s << " s)\n";
     if (a->print_json) std::cout << doc.dump(2) << "\n";
   });

@@ -12,7 +12,7 @@ namespace asnde::cli {
 
 namespace {
 struct SampleArgs {
-  std::string checkpoint, out;
+  std::string checkpoint, out, progress = "auto";
   SampleAuditConfig config;
   long grid = 0;
   std::size_t sobol = 0, uniform = 0;
@@ -28,6 +28,7 @@ void add_sample_command(CLI::App& app) {
       "The sampled certificate audit: statistics of r = lambda_max(S) over the domain box (interior),\n"
       "its exterior shell and the hull of observed data. Sampled evidence, not a proof.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
+  add_progress_option(sub, a->progress);
   sub->add_option("--out", a->out, "the audit JSON (asnde-audit/1) to write")->required();
   auto* grid = sub->add_option("--grid", a->grid, "interior: full tensor grid with K points per axis of (x, u, udot)")
       ->check(kNonNegative);
@@ -67,7 +68,7 @@ void add_sample_command(CLI::App& app) {
       throw InputError("--sobol/--uniform", "", "expected at least one point, found 0");
     refuse_output_over_inputs(a->out, {a->checkpoint, cfg.hull_csv});
     const Model model = load_checkpoint(a->checkpoint);
-    Progress progress;
+    Progress progress(progress_mode(a->progress));
     const SampleAudit audit =
         run_sample_audit(model, cfg, [&](const std::string& region, std::size_t done, std::size_t total) {
           progress.update(region, done, total);

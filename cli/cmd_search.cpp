@@ -19,7 +19,7 @@ namespace asnde::cli {
 
 namespace {
 struct SearchArgs {
-  std::string checkpoint, out, method = "portfolio", bounder = "affine";
+  std::string checkpoint, out, method = "portfolio", bounder = "affine", progress = "auto";
   std::vector<std::string> starts;
   SearchConfig config;
   bool prove = false;
@@ -52,6 +52,7 @@ void add_search_command(CLI::App& app) {
       "Worst-case search: the largest r = lambda_max(S) over the domain box, by Ipopt multi-start on\n"
       "max v^T S(z) v, ||v|| = 1 (or NLopt's global methods). A lower bound on max r, not a proof.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
+  add_progress_option(sub, a->progress);
   sub->add_option("--out", a->out, "the result JSON (asnde-worst/1) to write")->required();
   sub->add_option("--method", a->method,
                   "portfolio (default): all of the following in one budget, the best kept and each listed;\n"
@@ -116,16 +117,16 @@ void add_search_command(CLI::App& app) {
       pc.bounder = *parse_bounder(a->bounder);
       pc.options = EvalOptions{cfg.drop_dMdu_udot, {}};
       pc.time_limit = total > 0 ? std::max(1e-3, total - res.wall_s) : 0;
-      const bool tty = ::isatty(STDERR_FILENO) == 1;
-      pc.progress = [tty, next = 10.0](const MaxBoundProgress& p) mutable {
-        if (!tty && p.elapsed_s < next) return;
-        next = p.elapsed_s + 10;
-        std::fprintf(stderr, "%sprove: %zu boxes, %zu open: max r in [%.10g, %.10g] (%.0f s)%s", tty ? "\r" : "",
-                     p.boxes, p.open, p.lower, p.upper, p.elapsed_s, tty ? "   " : "\n");
-        std::fflush(stderr);
+      Progress progress(progress_mode(a->progress));
+      progress.phase("prove max r");
+      pc.progress = [&progress](const MaxBoundProgress& p) {
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "prove: %zu boxes, %zu open: max r in [%.10g, %.10g]", p.boxes, p.open,
+                      p.lower, p.upper);
+        progress.update(buf, p.elapsed_s);
       };
       proof = prove_max_r(model, res.box, res.argmax, pc);
-      if (tty) std::fprintf(stderr, "\r\033[K");
+      progress.finish();
       adopt_best_point(model, res, proof->argmax, "proof");
     }
     write_file_atomic(a->out, worst_case_json(model, res, proof ? &*proof : nullptr).dump(2) + "\n");

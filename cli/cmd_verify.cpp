@@ -26,7 +26,7 @@ namespace {
 struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume, shard;
   int cells = 16, dilate = 1, fresh_budget = 2048;
-  std::string fresh = "all";
+  std::string fresh = "all", progress = "auto";
   bool boxes = false, fold = false, first_order = false;
   VerifyConfig config;
 };
@@ -46,6 +46,7 @@ void add_verify_command(CLI::App& app) {
       "domain box or the data's tube, with outward-rounded affine and interval bounds; the rest is undecided.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   sub->add_option("--out", a->out, "the certificate JSON (asnde-cert/1) to write")->required();
+  add_progress_option(sub, a->progress);
   sub->add_option("--region", a->region, "box (the domain box, default) or tube (cells the data visits)")
       ->check(CLI::IsMember({"box", "tube"}));
   sub->add_option("--data", a->data, "--region tube: CSV of observed points (columns x1..xn, u1..um)");
@@ -156,16 +157,9 @@ void add_verify_command(CLI::App& app) {
     if (place.size > 1) runner = std::make_unique<mpi::Runner>();
     a->config.runner = runner.get();
 #endif
-    // Progress on stderr: a live line on a terminal, a log line every 10 s elsewhere.
-    const bool tty = ::isatty(STDERR_FILENO) == 1;
-    a->config.progress = [tty, next = 10.0](const VerifyProgress& p) mutable {
-      if (!tty && p.elapsed_s < next) return;
-      next = p.elapsed_s + 10;
-      std::fprintf(stderr, "%s%zu boxes, %zu queued: certified %.3f%%, violated %.3f%%, undecided %.3f%% (%.0f s)%s",
-                   tty ? "\r" : "", p.boxes, p.queued, 100 * p.certified, 100 * p.violated, 100 * p.undecided,
-                   p.elapsed_s, tty ? "   " : "\n");
-      std::fflush(stderr);
-    };
+    // Progress on stderr (--progress): a live line on a terminal, a log line every 10 s elsewhere.
+    Progress progress(progress_mode(a->progress));
+    a->config.progress = verify_progress(progress, "verify");
     VerifyResult res;
     if (!a->resume.empty()) {
       res = resume_verify(model, a->resume, a->config);
@@ -194,7 +188,7 @@ void add_verify_command(CLI::App& app) {
       }
       res = verify(model, region, a->config);
     }
-    if (tty) std::fprintf(stderr, "\r\033[K");
+    progress.finish();
     write_file_atomic(a->out, [&](std::ostream& out) { write_cert(out, model, res, a->boxes); });
     std::cerr << cert_summary(model, res);
     if (place.size > 1) std::cerr << "  on " << place.size << " MPI ranks\n";

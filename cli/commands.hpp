@@ -1,4 +1,5 @@
 #pragma once
+#include <chrono>
 // Subcommands of the asnde-audit program. cli/ only parses arguments and calls
 // the library; each add_* registers its flags and its action on `app`.
 #include <CLI/CLI.hpp>
@@ -6,6 +7,8 @@
 #include <cmath>
 #include <functional>
 #include <string>
+
+#include "verify/branch_and_bound.hpp"
 
 namespace asnde::cli {
 
@@ -64,17 +67,38 @@ void add_audit_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 void add_gate_command(CLI::App& app);
 
-/// A progress line on stderr, only when stderr is a terminal.
+/// How long work shows itself on stderr (`--progress`): bar, a live line
+/// rewritten in place (a terminal); log, a line about every 10 s and one as each
+/// phase starts (CI logs, files); none. `auto`: bar on a terminal, log elsewhere.
+enum class ProgressMode { kBar, kLog, kNone };
+/// Parses --progress (auto, bar, log, none).
+ProgressMode progress_mode(const std::string& flag);
+/// Adds --progress to a command.
+void add_progress_option(CLI::App* sub, std::string& flag);
+
+/// Progress lines on stderr in one of the modes.
 class Progress {
  public:
-  Progress();
+  explicit Progress(ProgressMode mode = progress_mode("auto"));
   ~Progress();
+  ProgressMode mode() const { return mode_; }
+  /// A phase starts (log: one line; bar: shown until the next update).
+  void phase(const std::string& name);
+  /// `text` as the current state: on the bar at once, in the log at most every 10 s.
+  void update(const std::string& text, double elapsed_s);
+  /// Points done of a region (sample).
   void update(const std::string& label, std::size_t done, std::size_t total);
+  /// Clears the bar (before results are printed).
   void finish();
 
  private:
-  bool tty_;
+  ProgressMode mode_;
   bool dirty_ = false;
+  double next_log_ = 10;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
+
+/// The verifier's progress, as `label: N boxes, ...` lines.
+std::function<void(const VerifyProgress&)> verify_progress(Progress& progress, const std::string& label);
 
 }  // namespace asnde::cli

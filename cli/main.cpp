@@ -16,25 +16,73 @@
 
 namespace asnde::cli {
 
-Progress::Progress() : tty_(::isatty(STDERR_FILENO) == 1) {}
-Progress::~Progress() { finish(); }
-
-void Progress::update(const std::string& label, std::size_t done, std::size_t total) {
-  if (!tty_) return;
-  std::fprintf(stderr, "\r%s: %zu / %zu points (%.0f%%)   ", label.c_str(), done, total,
-               total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0);
-  std::fflush(stderr);
-  dirty_ = true;
-}
-
 MpiPlace& mpi_place() {
   static MpiPlace place;
   return place;
 }
 
+ProgressMode progress_mode(const std::string& flag) {
+  if (flag == "bar") return ProgressMode::kBar;
+  if (flag == "log") return ProgressMode::kLog;
+  if (flag == "none") return ProgressMode::kNone;
+  return ::isatty(STDERR_FILENO) == 1 ? ProgressMode::kBar : ProgressMode::kLog;
+}
+
+void add_progress_option(CLI::App* sub, std::string& flag) {
+  sub->add_option("--progress", flag,
+                  "progress on stderr: auto (default: bar on a terminal, log elsewhere), bar (a live line),\n"
+                  "log (a line every 10 s and one per phase), none")
+      ->check(CLI::IsMember({"auto", "bar", "log", "none"}));
+}
+
+Progress::Progress(ProgressMode mode) : mode_(mode) {}
+Progress::~Progress() { finish(); }
+
+void Progress::phase(const std::string& name) {
+  const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  if (mode_ == ProgressMode::kLog) {
+    std::fprintf(stderr, "%s ... (%.0f s)\n", name.c_str(), t);
+    next_log_ = t + 10;
+  } else if (mode_ == ProgressMode::kBar) {
+    std::fprintf(stderr, "\r\033[K%s ...", name.c_str());
+    dirty_ = true;
+  }
+  std::fflush(stderr);
+}
+
+void Progress::update(const std::string& text, double elapsed_s) {
+  if (mode_ == ProgressMode::kNone) return;
+  if (mode_ == ProgressMode::kLog) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (t < next_log_) return;
+    next_log_ = t + 10;
+    std::fprintf(stderr, "%s (%.0f s)\n", text.c_str(), elapsed_s);
+  } else {
+    std::fprintf(stderr, "\r\033[K%s (%.0f s)", text.c_str(), elapsed_s);
+    dirty_ = true;
+  }
+  std::fflush(stderr);
+}
+
+void Progress::update(const std::string& label, std::size_t done, std::size_t total) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%s: %zu / %zu points (%.0f%%)", label.c_str(), done, total,
+                total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0);
+  update(buf, std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+}
+
 void Progress::finish() {
-  if (tty_ && dirty_) std::fprintf(stderr, "\r\033[K");
+  if (mode_ == ProgressMode::kBar && dirty_) std::fprintf(stderr, "\r\033[K");
   dirty_ = false;
+}
+
+std::function<void(const VerifyProgress&)> verify_progress(Progress& progress, const std::string& label) {
+  return [&progress, label](const VerifyProgress& p) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%s: %zu boxes, %zu queued: certified %.3f%%, violated %.3f%%, undecided %.3f%%",
+                  label.c_str(), p.boxes, p.queued, 100 * p.certified, 100 * p.violated, 100 * p.undecided);
+    progress.update(buf, p.elapsed_s);
+  };
 }
 
 }  // namespace asnde::cli

@@ -83,7 +83,8 @@ FullAuditConfig FullAuditConfig::preset_config(const std::string& name, const Mo
 }
 
 FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
-                         const std::function<void(const std::string&)>& stage) {
+                         const std::function<void(const std::string&)>& stage,
+                         const std::function<void(const std::string&, const FullAudit&)>& part_done) {
   const auto t0 = std::chrono::steady_clock::now();
   auto tell = [&](const char* s) {
     if (stage) stage(s);
@@ -100,8 +101,13 @@ FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
     region = tube_region_from_csv(model, config.tube_csv, config.tube_cells, config.tube_dilate);
   }
 
+  // `part_done` after each part, with what the audit holds so far.
+  auto done = [&](const char* part) {
+    if (part_done) part_done(part, a);
+  };
   tell("sample");
   a.sample = run_sample_audit(model, config.sample);
+  done("sample");
   const RegionStats* interior = find_region(a.sample, "interior");
 
   if (config.run_search) {
@@ -118,6 +124,7 @@ FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
       a.max_bound = prove_max_r(model, a.search->box, a.search->argmax, pc);
       adopt_best_point(model, *a.search, a.max_bound->argmax, "proof");
     }
+    done("search");
   }
 
   VerifyConfig vc = config.verify;
@@ -125,11 +132,13 @@ FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
   if (config.run_verify) {
     tell("verify");
     a.verify = verify(model, region, vc);
+    done("verify");
   }
 
   if (config.run_invariance) {
     tell("invariance");
     a.invariance = check_forward_invariance(model, config.invariance);
+    done("invariance");
   }
 
   if (config.run_rate && interior) {
@@ -140,6 +149,7 @@ FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
     const bool whole = a.verify && a.verify->certified_fraction >= 1.0;
     const double known = model.lambda;
     a.rate = bracket_contraction_rate(model, region, interior->rate_min, rc, whole ? &known : nullptr);
+    done("rate");
   }
 
   if (config.run_slice) {
@@ -359,26 +369,35 @@ nlohmann::json full_audit_json(const Model& model, const FullAudit& a, const nlo
   return doc;
 }
 
-std::string full_audit_summary(const Model& model, const FullAudit& a) {
+std::string full_audit_part_summary(const Model& model, const FullAudit& a, const std::string& part) {
   std::ostringstream o;
   o.precision(4);
-  o << sample_audit_summary(model, a.sample);
-  if (a.search) o << worst_case_summary(model, *a.search, a.max_bound ? &*a.max_bound : nullptr);
-  if (a.verify) o << cert_summary(model, *a.verify);
-  if (a.invariance) o << "  forward invariance of the box: " << a.invariance->verdict << "\n";
-  if (a.rate) {
+  if (part == "sample") o << sample_audit_summary(model, a.sample);
+  if (part == "search" && a.search) o << worst_case_summary(model, *a.search, a.max_bound ? &*a.max_bound : nullptr);
+  if (part == "verify" && a.verify) o << cert_summary(model, *a.verify);
+  if (part == "invariance" && a.invariance) o << "  forward invariance of the box: " << a.invariance->verdict << "\n";
+  if (part == "rate" && a.rate) {
     o << "  contraction rate: sampled min " << format_double(a.rate->sampled_rate_min);
     if (a.rate->have_proven_lower) o << ", proven >= " << format_double(a.rate->proven_lower);
     if (a.rate->have_proven_upper) o << ", proven < " << format_double(a.rate->proven_upper);
     o << "\n";
   }
-  if (a.iss_proven.valid)
-    o << "  proven on the certified set: kappa <= " << format_double(a.iss_proven.kappa) << ", gamma_u <= "
-      << format_double(a.iss_proven.gamma_u) << ", gamma_w <= " << format_double(a.iss_proven.gamma_w) << "\n";
-  if (a.iss_sampled.valid)
-    o << "  sampled estimates: kappa ~ " << format_double(a.iss_sampled.kappa) << ", gamma_u ~ "
-      << format_double(a.iss_sampled.gamma_u) << ", gamma_w ~ " << format_double(a.iss_sampled.gamma_w) << "\n";
+  if (part == "iss") {
+    if (a.iss_proven.valid)
+      o << "  proven on the certified set: kappa <= " << format_double(a.iss_proven.kappa) << ", gamma_u <= "
+        << format_double(a.iss_proven.gamma_u) << ", gamma_w <= " << format_double(a.iss_proven.gamma_w) << "\n";
+    if (a.iss_sampled.valid)
+      o << "  sampled estimates: kappa ~ " << format_double(a.iss_sampled.kappa) << ", gamma_u ~ "
+        << format_double(a.iss_sampled.gamma_u) << ", gamma_w ~ " << format_double(a.iss_sampled.gamma_w) << "\n";
+  }
   return o.str();
+}
+
+std::string full_audit_summary(const Model& model, const FullAudit& a) {
+  std::string s;
+  for (const char* part : {"sample", "search", "verify", "invariance", "rate", "iss"})
+    s += full_audit_part_summary(model, a, part);
+  return s;
 }
 
 }  // namespace asnde

@@ -62,14 +62,20 @@ struct FullAudit {
   double wall_s = 0;
 };
 
-/// `stage(name)` is called as each part starts (progress display); may be empty.
+/// `stage(name)` is called as each part starts (progress display), and
+/// `part_done(name, audit)` as each ends (sample, search, verify, invariance,
+/// rate) with the audit so far; either may be empty.
 FullAudit run_full_audit(const Model& model, const FullAuditConfig& config,
-                         const std::function<void(const std::string&)>& stage = {});
+                         const std::function<void(const std::string&)>& stage = {},
+                         const std::function<void(const std::string&, const FullAudit&)>& part_done = {});
 
 /// The asnde-full-audit/1 document; `files` maps part names to the files written beside it.
 nlohmann::json full_audit_json(const Model& model, const FullAudit& audit, const nlohmann::json& files);
 
 /// A few lines for a terminal.
 std::string full_audit_summary(const Model& model, const FullAudit& audit);
+/// The lines of one part (sample, search, verify, invariance, rate, iss: the ISS
+/// constants); full_audit_summary is them all in that order.
+std::string full_audit_part_summary(const Model& model, const FullAudit& audit, const std::string& part);
 
 }  // namespace asnde
