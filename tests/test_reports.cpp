@@ -2,6 +2,7 @@
 // analytic linear cases; the report's contour, number formatting and gate.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "reports/audit_document.hpp"
@@ -176,6 +177,50 @@ TEST(Gate, ThresholdsPassFailAndMissingFiguresAreBadInput) {
   const std::string xml = gate_junit({{&d, checks}});
   EXPECT_NE(xml.find("tests=\"3\" failures=\"1\""), std::string::npos);
   EXPECT_NE(xml.find("<failure"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// The heatmap's colours diverge at r = 0 with a limit for each sign: a small
+// violation beside a large negative r is clearly red (issue 22: with one
+// symmetric scale r = 0.01 beside r = -5 was almost white), the most negative r
+// full blue, the largest positive full red, r = 0 white; ticks have 4 digits.
+TEST(Figures, HeatmapColoursDivergeAtZeroWithALimitPerSign) {
+  SliceData s;
+  s.name_a = "x1";
+  s.name_b = "x2";
+  s.resolution = 2;
+  s.a_lo = 0;
+  s.a_hi = 0.123456789;
+  s.r = {-5.0, 0.01, 0.0, 0.02};
+  const std::string svg = svg_heatmap(s, "t");
+  auto fill_of_cell = [&](int k) {
+    // The cells are the first rects, row j = 0 first.
+    std::size_t at = 0;
+    for (int i = 0; i <= k; ++i) at = svg.find("<rect x=", at + 1);
+    const std::size_t f = svg.find("fill=\"#", at);
+    return svg.substr(f + 6, 7);
+  };
+  auto rgb = [](const std::string& hex) {
+    return std::array<int, 3>{std::stoi(hex.substr(1, 2), nullptr, 16), std::stoi(hex.substr(3, 2), nullptr, 16),
+                              std::stoi(hex.substr(5, 2), nullptr, 16)};
+  };
+  EXPECT_EQ(fill_of_cell(0), "#2166ac");  // r = -5: full blue
+  EXPECT_EQ(fill_of_cell(2), "#f7f7f7");  // r = 0: white
+  EXPECT_EQ(fill_of_cell(3), "#b2182b");  // r = 0.02, the largest: full red
+  const auto small = rgb(fill_of_cell(1));  // r = 0.01: half-way from the tint to full red
+  EXPECT_LT(small[1], 150);
+  EXPECT_LT(small[2], 150);
+  EXPECT_GT(small[0], small[1] + 40);
+  EXPECT_NE(svg.find(">0.1235<"), std::string::npos);  // the a axis' last tick, 4 digits
+  EXPECT_NE(svg.find(">0.02<"), std::string::npos);    // the bar's positive limit
+  EXPECT_NE(svg.find(">-5<"), std::string::npos);      // and its negative one
+  const std::string tex = pgf_heatmap(s, "t");
+  EXPECT_NE(tex.find("yticklabels={-5,0,$0^+$,0.02}"), std::string::npos);
 }
 
 }  // namespace
