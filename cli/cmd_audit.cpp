@@ -19,7 +19,7 @@ namespace asnde::cli {
 
 namespace {
 struct AuditArgs {
-  std::string checkpoint, out, data, region = "box", slice, slice_at, progress = "auto";
+  std::string checkpoint, out, data, region = "box", slice, slice_at, progress = "auto", domain;
   bool quick = false, thorough = false, no_search = false, no_verify = false, no_invariance = false,
        no_rate = false, no_slice = false, drop = false, print_json = false, boxes = false,
        no_time_limits = false, prove_max = false, no_prove_max = false;
@@ -76,6 +76,7 @@ void add_audit_command(CLI::App& app) {
       "(asnde-full-audit/1) and the parts' own files. About a minute by default; --quick, --thorough.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   add_progress_option(sub, a->progress);
+  add_domain_option(sub, a->domain);
   sub->add_option("--out", a->out, "the directory to write audit.json, sample.json, worst.json, cert.json to")
       ->required();
   auto* quick = sub->add_flag("--quick", a->quick, "a few seconds: 8192 samples, 5-s verifier, short search");
@@ -135,7 +136,7 @@ void add_audit_command(CLI::App& app) {
   sub->add_flag("--drop-dmdu-udot", a->drop, "ablation (iv): leave sum_j dM/du_j udot_j out of Mdot everywhere");
   sub->add_flag("--print-json", a->print_json, "also print audit.json on stdout");
   sub->callback([a] {
-    const Model model = load_checkpoint(a->checkpoint);
+    const Model model = load_model(a->checkpoint, a->domain);
     FullAuditConfig c =
         FullAuditConfig::preset_config(a->quick ? "quick" : a->thorough ? "thorough" : "default", model);
     if (a->region == "tube" && a->data.empty())

@@ -12,7 +12,7 @@ namespace asnde::cli {
 
 namespace {
 struct SampleArgs {
-  std::string checkpoint, out, progress = "auto";
+  std::string checkpoint, out, progress = "auto", domain;
   SampleAuditConfig config;
   long grid = 0;
   std::size_t sobol = 0, uniform = 0;
@@ -29,6 +29,7 @@ void add_sample_command(CLI::App& app) {
       "its exterior shell and the hull of observed data. Sampled evidence, not a proof.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   add_progress_option(sub, a->progress);
+  add_domain_option(sub, a->domain);
   sub->add_option("--out", a->out, "the audit JSON (asnde-audit/1) to write")->required();
   auto* grid = sub->add_option("--grid", a->grid, "interior: full tensor grid with K points per axis of (x, u, udot)")
       ->check(kNonNegative);
@@ -66,8 +67,8 @@ void add_sample_command(CLI::App& app) {
     }
     if ((cfg.method != SampleAuditConfig::Method::kGrid) && cfg.count == 0)
       throw InputError("--sobol/--uniform", "", "expected at least one point, found 0");
-    refuse_output_over_inputs(a->out, {a->checkpoint, cfg.hull_csv});
-    const Model model = load_checkpoint(a->checkpoint);
+    refuse_output_over_inputs(a->out, {a->checkpoint, a->domain, cfg.hull_csv});
+    const Model model = load_model(a->checkpoint, a->domain);
     Progress progress(progress_mode(a->progress));
     const SampleAudit audit =
         run_sample_audit(model, cfg, [&](const std::string& region, std::size_t done, std::size_t total) {

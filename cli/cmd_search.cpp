@@ -19,7 +19,7 @@ namespace asnde::cli {
 
 namespace {
 struct SearchArgs {
-  std::string checkpoint, out, method = "portfolio", bounder = "affine", progress = "auto";
+  std::string checkpoint, out, method = "portfolio", bounder = "affine", progress = "auto", domain;
   std::vector<std::string> starts;
   SearchConfig config;
   bool prove = false;
@@ -53,6 +53,7 @@ void add_search_command(CLI::App& app) {
       "max v^T S(z) v, ||v|| = 1 (or NLopt's global methods). A lower bound on max r, not a proof.");
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   add_progress_option(sub, a->progress);
+  add_domain_option(sub, a->domain);
   sub->add_option("--out", a->out, "the result JSON (asnde-worst/1) to write")->required();
   sub->add_option("--method", a->method,
                   "portfolio (default): all of the following in one budget, the best kept and each listed;\n"
@@ -98,14 +99,14 @@ void add_search_command(CLI::App& app) {
   sub->add_option("--bounder", a->bounder, "with --prove: affine (default), interval, or best")
       ->check(CLI::IsMember({"affine", "interval", "best"}));
   sub->callback([a, time_opt] {
-    refuse_output_over_inputs(a->out, {a->checkpoint});
+    refuse_output_over_inputs(a->out, {a->checkpoint, a->domain});
     SearchConfig cfg = a->config;
     cfg.method = a->method == "direct"  ? SearchConfig::Method::kDirect
                  : a->method == "mlsl"  ? SearchConfig::Method::kMlsl
                  : a->method == "ipopt" ? SearchConfig::Method::kIpopt
                                         : SearchConfig::Method::kPortfolio;
     for (const std::string& s : a->starts) cfg.given_starts.push_back(parse_point(s));
-    const Model model = load_checkpoint(a->checkpoint);
+    const Model model = load_model(a->checkpoint, a->domain);
     // With --prove the time limit is the whole run's: a quarter for the search.
     const double total = a->prove ? (time_opt->count() ? cfg.time_limit : 60.0) : cfg.time_limit;
     if (a->prove && total > 0) cfg.time_limit = total / 4;

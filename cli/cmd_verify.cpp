@@ -26,7 +26,7 @@ namespace {
 struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume, shard;
   int cells = 16, dilate = 1, fresh_budget = 2048;
-  std::string fresh = "all", progress = "auto";
+  std::string fresh = "all", progress = "auto", domain;
   bool boxes = false, fold = false, first_order = false;
   VerifyConfig config;
 };
@@ -47,6 +47,7 @@ void add_verify_command(CLI::App& app) {
   sub->add_option("checkpoint", a->checkpoint, "asnde-checkpoint/1 JSON file")->required();
   sub->add_option("--out", a->out, "the certificate JSON (asnde-cert/1) to write")->required();
   add_progress_option(sub, a->progress);
+  add_domain_option(sub, a->domain);
   sub->add_option("--region", a->region, "box (the domain box, default) or tube (cells the data visits)")
       ->check(CLI::IsMember({"box", "tube"}));
   sub->add_option("--data", a->data, "--region tube: CSV of observed points (columns x1..xn, u1..um)");
@@ -135,9 +136,9 @@ void add_verify_command(CLI::App& app) {
       for (const auto& [opt, name] : settings)
         if (sub->count(opt) > 0) a->config.explicit_settings.push_back(name);
     }
-    refuse_output_over_inputs(a->out, {a->checkpoint, a->data, a->resume, a->config.state_file});
-    refuse_output_over_inputs(a->config.state_file, {a->checkpoint, a->data});
-    const Model model = load_checkpoint(a->checkpoint);
+    refuse_output_over_inputs(a->out, {a->checkpoint, a->domain, a->data, a->resume, a->config.state_file});
+    refuse_output_over_inputs(a->config.state_file, {a->checkpoint, a->domain, a->data});
+    const Model model = load_model(a->checkpoint, a->domain);
     a->config.bounder = *parse_bounder(a->bounder);
     a->config.order = *parse_queue_order(a->order);
     BounderOptions& b = a->config.affine;

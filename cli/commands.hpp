@@ -10,6 +10,8 @@
 
 #include "verify/branch_and_bound.hpp"
 
+#include "models/checkpoint.hpp"
+
 namespace asnde::cli {
 
 /// Validator of a count or a duration: a number >= 0, with an error that says so
@@ -66,6 +68,11 @@ void add_merge_command(CLI::App& app);
 void add_audit_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 void add_gate_command(CLI::App& app);
+
+/// Adds --domain to a command: audit the checkpoint on another box.
+void add_domain_option(CLI::App* sub, std::string& spec);
+/// Loads the checkpoint, on the --domain box when one is given.
+Model load_model(const std::string& checkpoint, const std::string& domain_spec);
 
 /// How long work shows itself on stderr (`--progress`): bar, a live line
 /// rewritten in place (a terminal); log, a line about every 10 s and one as each

@@ -9,6 +9,7 @@
 #include "cli/commands.hpp"
 #include "models/allocator.hpp"
 #include "models/error.hpp"
+#include "reports/point_output.hpp"
 #include "verify/rounding.hpp"
 #ifdef ASNDE_WITH_MPI
 #include "verify/mpi_rounds.hpp"
@@ -19,6 +20,27 @@ namespace asnde::cli {
 MpiPlace& mpi_place() {
   static MpiPlace place;
   return place;
+}
+
+void add_domain_option(CLI::App* sub, std::string& spec) {
+  sub->add_option("--domain", spec,
+                  "audit on this box instead of the checkpoint's domain: a domain object as in a checkpoint,\n"
+                  "inline ('{\"x\": [[-1, 1], [-2, 2]]}'; parts left out stay the checkpoint's) or a JSON file");
+}
+
+Model load_model(const std::string& checkpoint, const std::string& domain_spec) {
+  Model model = load_checkpoint(checkpoint);
+  if (domain_spec.empty()) return model;
+  override_domain(model, domain_spec);
+  auto box = [](const Box& b) {
+    std::string s;
+    for (Eigen::Index k = 0; k < b.size(); ++k) s += (k ? ", [" : "[") + format_double(b.lo[k]) + ", " + format_double(b.hi[k]) + "]";
+    return s;
+  };
+  std::cerr << "domain: the box given with --domain, not the checkpoint's: x " << box(model.domain.x);
+  if (model.m > 0) std::cerr << ", u " << box(model.domain.u) << ", udot " << box(model.domain.udot);
+  std::cerr << "\n";
+  return model;
 }
 
 ProgressMode progress_mode(const std::string& flag) {

@@ -304,6 +304,35 @@ Model parse_checkpoint(const nlohmann::json& doc, const std::string& file) {
   return model;
 }
 
+void override_domain(Model& model, const nlohmann::json& doc, const std::string& file, const std::string& path) {
+  const JsonNode domain(doc, path, file);
+  domain.expect_object();
+  domain.warn_unknown_keys({"x", "u", "udot"});
+  bool any = false;
+  if (auto x = domain.find("x")) model.domain.x = parse_box(*x, model.n, "state"), any = true;
+  if (model.m > 0) {
+    if (auto u = domain.find("u")) model.domain.u = parse_box(*u, model.m, "input"), any = true;
+    if (auto v = domain.find("udot")) model.domain.udot = parse_box(*v, model.m, "input"), any = true;
+  }
+  if (!any)
+    domain.fail("expected at least one of x, u, udot",
+                "give the box to audit on, e.g. {\"x\": [[-1, 1], [-2, 2]]} (the parts left out stay the checkpoint's)");
+  model.domain_overridden = true;
+}
+
+void override_domain(Model& model, const std::string& spec, const std::string& flag) {
+  const std::size_t first = spec.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && spec[first] == '{') {
+    override_domain(model, parse_json_text(spec, flag), flag, "");
+    return;
+  }
+  const nlohmann::json doc = parse_json_file(spec);
+  if (doc.is_object() && doc.contains("domain") && doc.contains("format"))
+    override_domain(model, doc.at("domain"), spec, "/domain");  // a checkpoint: its domain
+  else
+    override_domain(model, doc, spec, "");
+}
+
 Model load_checkpoint(const std::string& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file, "", "cannot open the checkpoint for reading", "check the path and the permissions");

@@ -55,6 +55,9 @@ struct Model {
   double lambda = 0.0;  ///< the certified contraction rate
   Eigen::MatrixXd E;    ///< n x r disturbance injection
   Domain domain;
+  /// True when `domain` is not the file's but one given with --domain
+  /// (override_domain): outputs say so, and recheck takes the certificate's.
+  bool domain_overridden = false;
   std::optional<double> m_lo, m_hi;  ///< `metric_bounds`: training targets only
 
   /// Dimension of a point z = (x, u, udot).
@@ -63,6 +66,16 @@ struct Model {
 
 /// Loads and validates a checkpoint file.
 Model load_checkpoint(const std::string& file);
+
+/// Audits the model on another box: `spec` is a domain object as in a checkpoint
+/// ({"x": [[lo, hi], ...], "u": ..., "udot": ...}; the parts given replace the
+/// checkpoint's, the others stay), as JSON text or the path of a JSON file that
+/// holds one (or a checkpoint, whose domain is taken). Errors name `flag` (or the
+/// file) and the JSON path; exit 2.
+void override_domain(Model& model, const std::string& spec, const std::string& flag = "--domain");
+/// The same from a parsed domain object (recheck: the certificate's); `file`
+/// names it in errors.
+void override_domain(Model& model, const nlohmann::json& domain, const std::string& file, const std::string& path);
 
 /// Validates a parsed document; `file` names it in errors.
 Model parse_checkpoint(const nlohmann::json& doc, const std::string& file);

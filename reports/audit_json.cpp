@@ -59,6 +59,8 @@ nlohmann::json document_header(const Model& model, const char* format, const cha
   if (evidence) doc["evidence"] = evidence;
   if (note) doc["note"] = note;
   doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
+  // Where the domain comes from: the checkpoint's, or a box given with --domain.
+  doc["domain_source"] = model.domain_overridden ? "--domain" : "checkpoint";
   doc["model"] = {{"state_dim", model.n},
                   {"input_dim", model.m},
                   {"metric_kind", metric_kind_name(model.metric.kind)},

@@ -114,6 +114,10 @@ if(ASNDE_WITH_MPI)
       "ASNDE_MPI_TEST_BOXES=512;ASNDE_MPI_TEST_KILL_BOXES=6000;ASNDE_MPI_TEST_CKPT=${PROJECT_SOURCE_DIR}/examples/duffing-demo.json;ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
   endif()
 endif()
+# Issue 22: --domain, a checkpoint audited on another box.
+add_test(NAME domain_override_cli
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/domain_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)
+set_tests_properties(domain_override_cli PROPERTIES TIMEOUT 600 LABELS cli)
 # Issue 20: shards verified apart, merged and rechecked; misfits refused.
 add_test(NAME shards_merge_cli
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shards_cli.sh $<TARGET_FILE:asnde-audit> ${PROJECT_SOURCE_DIR}/examples)

@@ -878,8 +878,13 @@ void validate_state(const Model& model, State& s, const std::string& path) {
                                "/region/cells");
     expect.data_sha256 = data_sha;
   }
-  bool same = expect.cells.size() == reg.cells.size() && (expect.domain.lo.array() == reg.domain.lo.array()).all() &&
-              (expect.domain.hi.array() == reg.domain.hi.array()).all();
+  if (reg.domain.size() != dim || !(expect.domain.lo.array() == reg.domain.lo.array()).all() ||
+      !(expect.domain.hi.array() == reg.domain.hi.array()).all())
+    throw InputError(path, "/region/domain",
+                     std::string("the run's domain is not ") +
+                         (model.domain_overridden ? "the box given with --domain here" : "the checkpoint's"),
+                     "resume with the --domain the run was started with (or without one if it had none)");
+  bool same = expect.cells.size() == reg.cells.size();
   for (std::size_t i = 0; same && i < reg.cells.size(); ++i)
     same = reg.cells[i].size() == dim && (reg.cells[i].lo.array() == expect.cells[i].lo.array()).all() &&
            (reg.cells[i].hi.array() == expect.cells[i].hi.array()).all();

@@ -191,7 +191,8 @@ Region rebuild_full_region(const Model& model, const JsonNode& reg, const std::s
 
 }  // namespace
 
-RecheckResult recheck_certificate(const Model& model, const std::string& file, const RecheckOptions& opt) {
+RecheckResult recheck_certificate(const Model& checkpoint_model, const std::string& file, const RecheckOptions& opt) {
+  const Model& model_as_loaded = checkpoint_model;
   const auto t0 = std::chrono::steady_clock::now();
   // The boxes are read as the file streams in (a certificate of millions of
   // leaves as one JSON tree would take several KB of memory per leaf). The
@@ -206,15 +207,37 @@ RecheckResult recheck_certificate(const Model& model, const std::string& file, c
         N = i + 1;
         if (bad_leaf) return;
         try {
-          leaves.push_back(read_leaf(JsonNode(b, "/boxes/" + std::to_string(i), file), model));
+          leaves.push_back(read_leaf(JsonNode(b, "/boxes/" + std::to_string(i), file), model_as_loaded));
         } catch (const InputError& e) {
           bad_leaf = e;
         }
       });
   const JsonNode root(doc, "", file);
+  // A run on a box given with --domain (domain_source) is checked on the box the
+  // certificate states; the certificate says so, and so does the summary.
+  Model overridden;
+  const Model* chosen = &checkpoint_model;
+  bool domain_from_certificate = false;
+  if (const auto src = root.find("domain_source"); src && src->string() == "--domain") {
+    // The region's domain, one [lo, hi] per coordinate of (x, u, udot), as a
+    // domain object.
+    const JsonNode d = root.at("region").at("domain");
+    const int n = checkpoint_model.n, m = checkpoint_model.m;
+    d.expect_array(n + 2 * m, "[lo, hi] per coordinate of (x, u, udot)");
+    nlohmann::json dom = {{"x", nlohmann::json::array()}, {"u", nlohmann::json::array()},
+                          {"udot", nlohmann::json::array()}};
+    for (int k = 0; k < n + 2 * m; ++k)
+      dom[k < n ? "x" : k < n + m ? "u" : "udot"].push_back(d.value().at(static_cast<std::size_t>(k)));
+    overridden = checkpoint_model;
+    override_domain(overridden, dom, file, "/region/domain");
+    chosen = &overridden;
+    domain_from_certificate = true;
+  }
+  const Model& model = *chosen;
   root.expect_object();
   RecheckResult r;
   r.file = file;
+  r.domain_from_certificate = domain_from_certificate;
   auto claim_fails = [&](const std::string& s) {
     ++r.claims_failed;
     note(r, s);
@@ -559,6 +582,7 @@ nlohmann::json recheck_json(const RecheckResult& r) {
           {"certificate", r.file},
           {"confirmed", r.confirmed},
           {"boxes", r.boxes},
+          {"domain_from_certificate", r.domain_from_certificate},
           {"certified", {{"claimed", r.certified_claimed}, {"confirmed", r.certified_confirmed}}},
           {"violated", {{"claimed", r.violated_claimed}, {"confirmed", r.violated_confirmed}}},
           {"undecided", r.undecided},
@@ -588,6 +612,7 @@ std::string recheck_summary(const RecheckResult& r) {
   if (r.overlapping_pairs) o << ", " << r.overlapping_pairs << " overlapping pairs";
   if (!r.covers_region) o << ", the boxes do not cover the region exactly";
   if (r.claims_failed) o << ", " << r.claims_failed << " claims not proven again";
+  if (r.domain_from_certificate) o << "; on the box the certificate states (given with --domain), not the checkpoint's domain";
   o << "\n";
   for (const std::string& p : r.problems) o << "  " << p << "\n";
   return o.str();

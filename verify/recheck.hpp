@@ -41,6 +41,9 @@ struct RecheckOptions {
 struct RecheckResult {
   std::string file;
   bool confirmed = false;
+  /// The run was on a box given with --domain: checked on the box the
+  /// certificate states, not the checkpoint's domain.
+  bool domain_from_certificate = false;
   std::size_t boxes = 0, certified_claimed = 0, certified_confirmed = 0, violated_claimed = 0,
               violated_confirmed = 0, undecided = 0, outside_domain = 0, overlapping_pairs = 0;
   std::size_t cuts_claimed = 0, cuts_confirmed = 0;  ///< undecided boxes with a cut
