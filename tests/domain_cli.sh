@@ -39,6 +39,14 @@ import json
 d = json.load(open('$work/s.json'))
 assert d['domain_source'] == '--domain' and d['domain']['x'] == [[0, 1], [0, 1]], d['domain']
 \""
+for i in 0 1; do
+  "$exe" verify "$ckpt" --domain "$dom" --shard $i/2 --boxes --max-boxes 256 --time-limit 0 --out "$work/sh$i.json" 2> /dev/null
+done
+"$exe" merge "$work/sh0.json" "$work/sh1.json" --out "$work/m.json" 2> /dev/null
+check "shards on the --domain box merge into a certificate of that box" "[ $? -eq 0 ] && grep -q '\"domain_source\": \"--domain\"' '$work/m.json'"
+"$exe" verify "$ckpt" --shard 1/2 --boxes --max-boxes 256 --time-limit 0 --out "$work/sh1.json" 2> /dev/null
+"$exe" merge "$work/sh0.json" "$work/sh1.json" --out "$work/m2.json" 2> /dev/null
+check "a shard on the checkpoint's domain does not merge with one on the --domain box" "[ $? -eq 2 ] && [ ! -e '$work/m2.json' ]"
 for bad in '{"x": [[1, -1], [0, 1]]}' '{"x": [[0, 1]]}' '{}' '{"x": ' "$work/missing.json"; do
   "$exe" verify "$ckpt" --domain "$bad" --out "$work/bad.json" 2> "$work/bad.err"
   check "--domain '$bad': exit 2 naming --domain or the file, nothing written" \

@@ -57,7 +57,9 @@ struct Shard {
 
 }  // namespace
 
-MergeResult merge_shards(const Model& model, const std::vector<std::string>& files, const MergeOptions& options) {
+MergeResult merge_shards(const Model& checkpoint_model, const std::vector<std::string>& files,
+                         const MergeOptions& options) {
+  const Model& model = checkpoint_model;
   const auto t0 = std::chrono::steady_clock::now();
   if (files.empty()) throw InputError("merge", "", "no shard certificates given", kFix);
   std::vector<Shard> shards;
@@ -133,9 +135,14 @@ MergeResult merge_shards(const Model& model, const std::vector<std::string>& fil
       throw InputError(shards[i].file, "/region/shard/index", "shard " + std::to_string(shards[i].index) + " given twice",
                        "give each shard's certificate once");
 
-  // The whole region, rebuilt from the checkpoint (and a tube's data); the shards'
-  // cells must be its units, each in exactly one shard.
-  Region full = box_region(model);
+  // The whole region, rebuilt from the checkpoint (on the shards' --domain box,
+  // if their run had one; they must agree) and a tube's data; the shards' cells
+  // must be its units, each in exactly one shard.
+  for (const Shard& s : shards)
+    if (s.doc.value("domain_source", std::string("checkpoint")) != first.doc.value("domain_source", std::string("checkpoint")))
+      JsonNode(s.doc, "", s.file).fail("a domain_source other than " + first.file + "'s", kFix);
+  const Model on_box = model_for_certificate(checkpoint_model, first.doc, first.file);
+  Region full = box_region(on_box);
   const std::string kind = reg0.value("kind", std::string());
   if (kind == "tube") {
     const JsonNode r(reg0, "/region", first.file);
@@ -143,7 +150,7 @@ MergeResult merge_shards(const Model& model, const std::vector<std::string>& fil
     if (!std::ifstream(data, std::ios::binary))
       throw InputError(data, "", "cannot read the tube's data (" + first.file + " /region/data)",
                        "pass the data file the shards were verified on with --data");
-    full = tube_region_from_csv(model, data, static_cast<int>(r.at("cells_per_axis").integer()),
+    full = tube_region_from_csv(on_box, data, static_cast<int>(r.at("cells_per_axis").integer()),
                                 static_cast<int>(r.at("dilate").integer()));
     if (r.at("data_sha256").string() != full.data_sha256)
       throw InputError(data, "", "this data file is not the one the shards' tube was built from (" + first.file +
@@ -178,7 +185,7 @@ MergeResult merge_shards(const Model& model, const std::vector<std::string>& fil
   double total = 0;
   for (const Shard& s : shards) total += s.volume;
   nlohmann::json out;
-  for (const char* key : {"format", "tool", "evidence", "note", "checkpoint", "model"})
+  for (const char* key : {"format", "tool", "evidence", "note", "checkpoint", "domain_source", "model"})
     if (first.doc.contains(key)) out[key] = first.doc.at(key);
   nlohmann::json region = reg0;
   region.erase("shard");

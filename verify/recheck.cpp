@@ -191,6 +191,25 @@ Region rebuild_full_region(const Model& model, const JsonNode& reg, const std::s
 
 }  // namespace
 
+Model model_for_certificate(const Model& checkpoint_model, const nlohmann::json& doc, const std::string& file) {
+  Model model = checkpoint_model;
+  model.domain_overridden = false;
+  const JsonNode root(doc, "", file);
+  const auto src = root.find("domain_source");
+  if (!src || src->string() != "--domain") return model;
+  // The region's domain, one [lo, hi] per coordinate of (x, u, udot), as a
+  // domain object.
+  const JsonNode d = root.at("region").at("domain");
+  const int n = model.n, m = model.m;
+  d.expect_array(n + 2 * m, "[lo, hi] per coordinate of (x, u, udot)");
+  nlohmann::json dom = {{"x", nlohmann::json::array()}, {"u", nlohmann::json::array()},
+                        {"udot", nlohmann::json::array()}};
+  for (int k = 0; k < n + 2 * m; ++k)
+    dom[k < n ? "x" : k < n + m ? "u" : "udot"].push_back(d.value().at(static_cast<std::size_t>(k)));
+  override_domain(model, dom, file, "/region/domain");
+  return model;
+}
+
 RecheckResult recheck_certificate(const Model& checkpoint_model, const std::string& file, const RecheckOptions& opt) {
   const Model& model_as_loaded = checkpoint_model;
   const auto t0 = std::chrono::steady_clock::now();
@@ -215,24 +234,9 @@ RecheckResult recheck_certificate(const Model& checkpoint_model, const std::stri
   const JsonNode root(doc, "", file);
   // A run on a box given with --domain (domain_source) is checked on the box the
   // certificate states; the certificate says so, and so does the summary.
-  Model overridden;
-  const Model* chosen = &checkpoint_model;
-  bool domain_from_certificate = false;
-  if (const auto src = root.find("domain_source"); src && src->string() == "--domain") {
-    // The region's domain, one [lo, hi] per coordinate of (x, u, udot), as a
-    // domain object.
-    const JsonNode d = root.at("region").at("domain");
-    const int n = checkpoint_model.n, m = checkpoint_model.m;
-    d.expect_array(n + 2 * m, "[lo, hi] per coordinate of (x, u, udot)");
-    nlohmann::json dom = {{"x", nlohmann::json::array()}, {"u", nlohmann::json::array()},
-                          {"udot", nlohmann::json::array()}};
-    for (int k = 0; k < n + 2 * m; ++k)
-      dom[k < n ? "x" : k < n + m ? "u" : "udot"].push_back(d.value().at(static_cast<std::size_t>(k)));
-    overridden = checkpoint_model;
-    override_domain(overridden, dom, file, "/region/domain");
-    chosen = &overridden;
-    domain_from_certificate = true;
-  }
+  const Model overridden = model_for_certificate(checkpoint_model, doc, file);
+  const bool domain_from_certificate = overridden.domain_overridden;
+  const Model* chosen = domain_from_certificate ? &overridden : &checkpoint_model;
   const Model& model = *chosen;
   root.expect_object();
   RecheckResult r;

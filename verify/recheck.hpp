@@ -38,6 +38,11 @@ struct RecheckOptions {
   int split_depth = 6;
 };
 
+/// The model a certificate speaks of: the checkpoint's, on the box the
+/// certificate's region states when its run had one given with --domain
+/// (domain_source); domain_overridden says which.
+Model model_for_certificate(const Model& checkpoint, const nlohmann::json& doc, const std::string& file);
+
 struct RecheckResult {
   std::string file;
   bool confirmed = false;
