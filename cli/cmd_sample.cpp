@@ -2,6 +2,9 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#ifdef ASNDE_WITH_MPI
+#include "verify/mpi_rounds.hpp"
+#endif
 #include "models/checkpoint.hpp"
 #include "models/error.hpp"
 #include "reports/atomic_file.hpp"
@@ -69,6 +72,16 @@ void add_sample_command(CLI::App& app) {
       throw InputError("--sobol/--uniform", "", "expected at least one point, found 0");
     refuse_output_over_inputs(a->out, {a->checkpoint, a->domain, cfg.hull_csv});
     const Model model = load_model(a->checkpoint, a->domain);
+#ifdef ASNDE_WITH_MPI
+    // Under mpirun each rank evaluates its blocks of every chunk; rank 0 combines
+    // them and writes the result.
+    std::unique_ptr<mpi::Spread> spread;
+    if (mpi_place().size > 1) spread = std::make_unique<mpi::Spread>(), cfg.spread = spread.get();
+#endif
+    if (mpi_place().rank > 0) {
+      run_sample_audit(model, cfg);
+      return;
+    }
     Progress progress(progress_mode(a->progress));
     const SampleAudit audit =
         run_sample_audit(model, cfg, [&](const std::string& region, std::size_t done, std::size_t total) {

@@ -185,10 +185,10 @@ int main(int argc, char** argv) {
 #ifdef ASNDE_WITH_MPI
   asnde::mpi::Session session(&argc, &argv);
   asnde::cli::mpi_place() = {session.rank(), session.size()};
-  if (session.size() > 1 && command_of(argc, argv) != "verify") {
+  if (session.size() > 1 && command_of(argc, argv) != "verify" && command_of(argc, argv) != "sample") {
     // Every rank sees the same command line and stops the same way.
     if (session.rank() == 0)
-      std::cerr << "error: mpirun: only `asnde-audit verify` spreads over MPI ranks (" << session.size()
+      std::cerr << "error: mpirun: only `asnde-audit verify` and `sample` spread over MPI ranks (" << session.size()
                 << " ranks here)\n  fix: run `asnde-audit " << command_of(argc, argv)
                 << "` without mpirun, or with -n 1\n";
     return asnde::kExitBadInput;

@@ -32,6 +32,7 @@ SampleAudit run_sample_audit(const Model& model, const SampleAuditConfig& config
   auto run = [&](const std::string& region, const PointSet& points) {
     SampleOptions opt;
     opt.threads = config.threads;
+    opt.spread = config.spread;
     if (progress) opt.progress = [&](std::size_t done, std::size_t total) { progress(region, done, total); };
     audit.regions.push_back(sample_region(eval, points, region, config.seed, opt));
   };

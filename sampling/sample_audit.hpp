@@ -35,6 +35,9 @@ struct SampleAuditConfig {
   int threads = 0;
   /// Drop the dM/du udot term from Mdot (the paper's ablation iv). Default: false.
   bool drop_dMdu_udot = false;
+  /// The blocks spread over MPI ranks (sampler.hpp); null: this process alone.
+  /// Not a setting: the figures are the same.
+  BlockSpread* spread = nullptr;
 
   static const char* method_name(Method m);
 };

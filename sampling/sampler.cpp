@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -64,8 +65,10 @@ RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points,
   for (std::size_t first = 0; first < total; first += chunk) {
     const std::size_t count = std::min(chunk, total - first);
     const auto blocks = static_cast<long>((count + block - 1) / block);
+    BlockSpread* const spread = options.spread;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
     for (long b = 0; b < blocks; ++b) {
+      if (spread && !spread->owns(static_cast<std::size_t>(b))) continue;
       const std::size_t lo = static_cast<std::size_t>(b) * block;
       const std::size_t k = std::min(block, count - lo);
       points.fill(first + lo, k, &z[lo * d]);
@@ -93,16 +96,74 @@ RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points,
         p.b_w_max = std::max(p.b_w_max, q.b_w);
       }
     }
+    // Spread over processes: every block's results to the root, which has the
+    // points of its own blocks only (the others' are generated again where needed).
+    std::vector<char> here(static_cast<std::size_t>(blocks), 1);
+    if (spread) {
+      std::string mine;
+      auto put = [&mine](const void* v, std::size_t n) { mine.append(static_cast<const char*>(v), n); };
+      for (long b = 0; b < blocks; ++b) {
+        if (!spread->owns(static_cast<std::size_t>(b))) continue;
+        const Partial& p = partial[static_cast<std::size_t>(b)];
+        const std::size_t lo = static_cast<std::size_t>(b) * block, k = std::min(block, count - lo);
+        const double sum = p.r_sum.value();
+        const std::uint64_t head[6] = {static_cast<std::uint64_t>(b), p.r_arg, p.rate_arg, p.violations, p.nonfinite,
+                                       p.empty ? 1u : 0u};
+        const double vals[8] = {p.r_max, p.rate_min, sum, p.eig_min, p.eig_max, p.cond_max, p.b_u_max, p.b_w_max};
+        put(head, sizeof head);
+        put(vals, sizeof vals);
+        put(&r[lo], k * sizeof(double));
+        put(&cond[lo], k * sizeof(double));
+      }
+      const std::vector<std::string> all_bytes = spread->gather(mine);
+      if (!spread->is_root()) {
+        if (options.progress) options.progress(first + count, total);
+        continue;
+      }
+      std::fill(here.begin(), here.end(), 0);
+      for (const std::string& bytes : all_bytes) {
+        std::size_t at = 0;
+        auto get = [&](void* v, std::size_t n) {
+          if (at + n > bytes.size()) throw InternalError("sample: a process's block results ended early");
+          std::memcpy(v, bytes.data() + at, n);
+          at += n;
+        };
+        while (at < bytes.size()) {
+          std::uint64_t head[6];
+          double vals[8];
+          get(head, sizeof head);
+          get(vals, sizeof vals);
+          if (head[0] >= static_cast<std::uint64_t>(blocks)) throw InternalError("sample: a block of no chunk");
+          const std::size_t b = head[0], lo = b * block, k = std::min(block, count - lo);
+          Partial& p = partial[b];
+          p = Partial{};
+          p.r_arg = head[1], p.rate_arg = head[2], p.violations = head[3], p.nonfinite = head[4], p.empty = head[5] != 0;
+          p.r_max = vals[0], p.rate_min = vals[1], p.eig_min = vals[3], p.eig_max = vals[4], p.cond_max = vals[5];
+          p.b_u_max = vals[6], p.b_w_max = vals[7];
+          p.r_sum.add(vals[2]);
+          get(&r[lo], k * sizeof(double));
+          get(&cond[lo], k * sizeof(double));
+          here[b] = spread->owns(b) ? 1 : 0;
+        }
+      }
+    }
+    // The point of index i of this chunk, generated again if another process evaluated it.
+    auto point = [&](long b, std::size_t i) -> const double* {
+      if (!here[static_cast<std::size_t>(b)]) points.fill(first + i, 1, &z[i * d]);
+      return &z[i * d];
+    };
     // Combine the blocks in point order: identical for any thread count.
     for (long b = 0; b < blocks; ++b) {
       const Partial& p = partial[static_cast<std::size_t>(b)];
       if (all.empty || p.r_max > all.r_max) {
         all.r_max = p.r_max;
-        std::copy(&z[p.r_arg * d], &z[p.r_arg * d] + d, argmax_z.begin());
+        const double* zp = point(b, p.r_arg);
+        std::copy(zp, zp + d, argmax_z.begin());
       }
       if (all.empty || p.rate_min < all.rate_min) {
         all.rate_min = p.rate_min;
-        std::copy(&z[p.rate_arg * d], &z[p.rate_arg * d] + d, argmin_z.begin());
+        const double* zp = point(b, p.rate_arg);
+        std::copy(zp, zp + d, argmin_z.begin());
       }
       all.empty = false;
       all.violations += p.violations;
@@ -120,6 +181,8 @@ RegionStats sample_region(const ResidualEvaluator& eval, const PointSet& points,
     }
     if (options.progress) options.progress(first + count, total);
   }
+  // Another process's share: its figures are the root's to compute.
+  if (options.spread && !options.spread->is_root()) return st;
   st.r_max = all.r_max;
   st.rate_min = all.rate_min;
   st.r_argmax = Eigen::Map<Eigen::VectorXd>(argmax_z.data(), static_cast<Eigen::Index>(d));

@@ -25,6 +25,20 @@
 
 namespace asnde {
 
+/// Spreads each chunk's blocks over processes (sample under MPI,
+/// verify/mpi_rounds.hpp): a process evaluates the blocks it owns, gather()
+/// brings every process's packed results to the root, which combines them in
+/// point order as one process would (the same figures for any process count);
+/// the other processes' statistics are not meaningful.
+class BlockSpread {
+ public:
+  virtual ~BlockSpread() = default;
+  virtual bool owns(std::size_t block) const = 0;
+  virtual bool is_root() const = 0;
+  /// This process's bytes in; on the root every process's, in rank order (its own included).
+  virtual std::vector<std::string> gather(const std::string& bytes) = 0;
+};
+
 struct SampleOptions {
   /// OpenMP threads; 0 = the OpenMP default (OMP_NUM_THREADS or the core count).
   int threads = 0;
@@ -34,6 +48,8 @@ struct SampleOptions {
   std::size_t chunk = 65536;
   /// Called after each chunk with (points done, total); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// The blocks spread over processes; null: all of them here.
+  BlockSpread* spread = nullptr;
 };
 
 struct RegionStats {

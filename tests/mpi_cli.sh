@@ -4,7 +4,8 @@
 # rank; it rechecks; a state file written at 2 ranks resumes at 1 and at 3 to the
 # uninterrupted run's certificate; a job killed mid-run resumes from its last
 # state to the same certificate; ranks given different checkpoints refuse with
-# exit 2, as does a command other than verify.
+# exit 2, as does a command other than verify and sample; sample under mpirun
+# gives the single process's statistics.
 # usage: mpi_cli.sh ASNDE_AUDIT EXAMPLES_DIR
 set -u
 exe=$1
@@ -35,6 +36,25 @@ def strip(d):
     return d
 a, b = (strip(json.load(open(f))) for f in sys.argv[1:3])
 diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+if diff:
+    print('differ in', diff)
+    sys.exit(1)
+EOF
+}
+
+# Two sample documents say the same (wall times and threads aside).
+same_sample() {
+  /usr/bin/python3 - "$1" "$2" <<'EOF'
+import json, sys
+def strip(d):
+    d.pop('wall_time_s', None)
+    for r in d['regions'].values():
+        r.pop('wall_time_s', None)
+        r.pop('threads', None)
+    d['settings'].pop('threads', None)
+    return d
+a, b = (strip(json.load(open(f))) for f in sys.argv[1:3])
+diff = [k for k in a if a[k] != b.get(k)]
 if diff:
     print('differ in', diff)
     sys.exit(1)
@@ -93,9 +113,14 @@ check "the killed job resumed: the uninterrupted certificate" "same '$work/d1.js
 status=$?
 check "ranks on different checkpoints: exit 2, naming the SHA-256, nothing written" \
   "[ $status -eq 2 ] && grep -q 'SHA-256' '$work/x.err' && [ ! -e '$work/x.json' ]"
-"${mpi[@]}" -n 2 "$exe" sample "$demo" --sobol 64 --out "$work/y.json" 2> "$work/y.err"
+# sample spreads its blocks over the ranks: the same statistics.
+"$exe" sample "$ckpt" --sobol 70000 --shell 0.05 --threads 1 --out "$work/p1.json" 2> /dev/null
+"${mpi[@]}" -n 3 "$exe" sample "$ckpt" --sobol 70000 --shell 0.05 --threads 1 --out "$work/p3.json" 2> /dev/null
+check "sample under mpirun -n 3: exit 0" "[ $? -eq 0 ]"
+check "sample under mpirun -n 3: the single process's statistics" "same_sample '$work/p1.json' '$work/p3.json'"
+"${mpi[@]}" -n 2 "$exe" audit "$demo" --quick --out "$work/y" 2> "$work/y.err"
 status=$?
-check "sample under mpirun -n 2: exit 2, nothing written" \
-  "[ $status -eq 2 ] && grep -q 'only .asnde-audit verify. spreads' '$work/y.err' && [ ! -e '$work/y.json' ]"
+check "audit under mpirun -n 2: exit 2, nothing written" \
+  "[ $status -eq 2 ] && grep -q 'only .asnde-audit verify. and .sample. spread' '$work/y.err' && [ ! -e '$work/y/audit.json' ]"
 
 exit $fail

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <deque>
+#include <limits>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -276,6 +277,36 @@ void Runner::run_round(const BoxStepper& local, const std::vector<BoxTask>& task
   }
   compute.join();
   if (local_error) std::rethrow_exception(local_error);
+}
+
+Spread::Spread() {
+  int init = 0;
+  PMPI_Initialized(&init);
+  if (init) {
+    PMPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    PMPI_Comm_size(MPI_COMM_WORLD, &size_);
+  }
+}
+
+std::vector<std::string> Spread::gather(const std::string& bytes) {
+  if (size_ == 1) return {bytes};
+  const int mine = static_cast<int>(bytes.size());
+  std::vector<int> sizes(static_cast<std::size_t>(size_), 0), offsets(static_cast<std::size_t>(size_), 0);
+  PMPI_Gather(&mine, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::string all;
+  if (rank_ == 0) {
+    long total = 0;
+    for (int r = 0; r < size_; ++r) offsets[static_cast<std::size_t>(r)] = static_cast<int>(total), total += sizes[static_cast<std::size_t>(r)];
+    if (total > std::numeric_limits<int>::max()) throw InternalError("sample: a chunk's results exceed 2 GB; lower the chunk size");
+    all.resize(static_cast<std::size_t>(total));
+  }
+  PMPI_Gatherv(bytes.data(), mine, MPI_BYTE, all.data(), sizes.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+  std::vector<std::string> out;
+  if (rank_ == 0)
+    for (int r = 0; r < size_; ++r)
+      out.push_back(all.substr(static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]),
+                               static_cast<std::size_t>(sizes[static_cast<std::size_t>(r)])));
+  return out;
 }
 
 void serve(const Model& model, int threads) {

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "models/checkpoint.hpp"
+#include "sampling/sampler.hpp"
 #include "verify/box_step.hpp"
 
 namespace asnde::mpi {
@@ -66,6 +67,19 @@ class Runner : public RoundRunner {
   std::vector<int> chunk_;  // boxes per chunk, per rank
   double sent_ = 0, received_ = 0;
   std::size_t remote_ = 0;
+};
+
+/// `mpirun -n K asnde-audit sample`: block b of every chunk is rank b mod K's;
+/// rank 0 gathers and combines them (sampling/sampler.hpp).
+class Spread : public BlockSpread {
+ public:
+  Spread();
+  bool owns(std::size_t block) const override { return static_cast<int>(block % static_cast<std::size_t>(size_)) == rank_; }
+  bool is_root() const override { return rank_ == 0; }
+  std::vector<std::string> gather(const std::string& bytes) override;
+
+ private:
+  int rank_ = 0, size_ = 1;
 };
 
 /// Ranks > 0: bound the boxes rank 0 sends, on `threads` threads (0: the OpenMP
