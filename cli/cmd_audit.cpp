@@ -7,6 +7,9 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#ifdef ASNDE_WITH_MPI
+#include "verify/mpi_rounds.hpp"
+#endif
 #include "models/checkpoint.hpp"
 #include "models/error.hpp"
 #include "reports/atomic_file.hpp"
@@ -171,6 +174,23 @@ void add_audit_command(CLI::App& app) {
       parse_slice(model, *a, c.slice);
       check_slice_config(model, c.slice, "--slice");
     }
+#ifdef ASNDE_WITH_MPI
+    // Under mpirun the sample's blocks and the verifier's boxes (the verify part
+    // and the rate bracket's runs) spread over the ranks; the search and the
+    // other parts run on rank 0, which writes every file.
+    std::unique_ptr<mpi::Spread> spread;
+    std::unique_ptr<mpi::Runner> runner;
+    if (mpi_place().size > 1) {
+      spread = std::make_unique<mpi::Spread>();
+      c.sample.spread = spread.get();
+      if (mpi_place().rank > 0) {
+        run_sample_audit(model, c.sample);
+        return mpi::serve(model, a->threads);
+      }
+      runner = std::make_unique<mpi::Runner>();
+      c.verify.runner = c.rate.verify.runner = runner.get();
+    }
+#endif
     namespace fs = std::filesystem;
     std::error_code ec;
     fs::create_directories(a->out, ec);

@@ -185,10 +185,11 @@ int main(int argc, char** argv) {
 #ifdef ASNDE_WITH_MPI
   asnde::mpi::Session session(&argc, &argv);
   asnde::cli::mpi_place() = {session.rank(), session.size()};
-  if (session.size() > 1 && command_of(argc, argv) != "verify" && command_of(argc, argv) != "sample") {
+  const std::string command = command_of(argc, argv);
+  if (session.size() > 1 && command != "verify" && command != "sample" && command != "audit") {
     // Every rank sees the same command line and stops the same way.
     if (session.rank() == 0)
-      std::cerr << "error: mpirun: only `asnde-audit verify` and `sample` spread over MPI ranks (" << session.size()
+      std::cerr << "error: mpirun: only `asnde-audit verify`, `sample` and `audit` spread over MPI ranks (" << session.size()
                 << " ranks here)\n  fix: run `asnde-audit " << command_of(argc, argv)
                 << "` without mpirun, or with -n 1\n";
     return asnde::kExitBadInput;

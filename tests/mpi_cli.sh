@@ -4,8 +4,8 @@
 # rank; it rechecks; a state file written at 2 ranks resumes at 1 and at 3 to the
 # uninterrupted run's certificate; a job killed mid-run resumes from its last
 # state to the same certificate; ranks given different checkpoints refuse with
-# exit 2, as does a command other than verify and sample; sample under mpirun
-# gives the single process's statistics.
+# exit 2, as does search; sample (and audit's sample) under mpirun gives the
+# single process's statistics.
 # usage: mpi_cli.sh ASNDE_AUDIT EXAMPLES_DIR
 set -u
 exe=$1
@@ -118,9 +118,14 @@ check "ranks on different checkpoints: exit 2, naming the SHA-256, nothing writt
 "${mpi[@]}" -n 3 "$exe" sample "$ckpt" --sobol 70000 --shell 0.05 --threads 1 --out "$work/p3.json" 2> /dev/null
 check "sample under mpirun -n 3: exit 0" "[ $? -eq 0 ]"
 check "sample under mpirun -n 3: the single process's statistics" "same_sample '$work/p1.json' '$work/p3.json'"
-"${mpi[@]}" -n 2 "$exe" audit "$demo" --quick --out "$work/y" 2> "$work/y.err"
+# audit: its sample and its verifier runs spread, the rest on rank 0.
+"$exe" audit "$demo" --quick --threads 1 --no-slice --out "$work/a1" > /dev/null 2>&1
+"${mpi[@]}" -n 2 "$exe" audit "$demo" --quick --threads 1 --no-slice --out "$work/a2" > /dev/null 2> "$work/a2.err"
+check "audit under mpirun -n 2: exit 0, its sample the single process's, its verifier on 2 ranks" \
+  "[ $? -eq 0 ] && same_sample '$work/a1/sample.json' '$work/a2/sample.json' && grep -q '\"ranks\": 2' '$work/a2/cert.json'"
+"${mpi[@]}" -n 2 "$exe" search "$demo" --out "$work/y.json" 2> "$work/y.err"
 status=$?
-check "audit under mpirun -n 2: exit 2, nothing written" \
-  "[ $status -eq 2 ] && grep -q 'only .asnde-audit verify. and .sample. spread' '$work/y.err' && [ ! -e '$work/y/audit.json' ]"
+check "search under mpirun -n 2: exit 2, nothing written" \
+  "[ $status -eq 2 ] && grep -q 'spread over MPI ranks' '$work/y.err' && [ ! -e '$work/y.json' ]"
 
 exit $fail
