@@ -24,6 +24,7 @@ void Writer::str(const std::string& s) {
 
 void Reader::raw(void* out, std::size_t n) {
   if (static_cast<std::size_t>(end_ - p_) < n) throw InternalError("a message between ranks ended early");
+  if (n == 0) return;
   std::memcpy(out, p_, n);
   p_ += n;
 }
