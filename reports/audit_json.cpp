@@ -61,6 +61,8 @@ nlohmann::json document_header(const Model& model, const char* format, const cha
   doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
   // Where the domain comes from: the checkpoint's, or a box given with --domain.
   doc["domain_source"] = model.domain_overridden ? "--domain" : "checkpoint";
+  // What every r, rate and lambda in the document is measured in.
+  doc["r_unit"] = "one over the model's time unit (1/s when t is in seconds), as lambda";
   doc["model"] = {{"state_dim", model.n},
                   {"input_dim", model.m},
                   {"metric_kind", metric_kind_name(model.metric.kind)},

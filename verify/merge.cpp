@@ -185,7 +185,7 @@ MergeResult merge_shards(const Model& checkpoint_model, const std::vector<std::s
   double total = 0;
   for (const Shard& s : shards) total += s.volume;
   nlohmann::json out;
-  for (const char* key : {"format", "tool", "evidence", "note", "checkpoint", "domain_source", "model"})
+  for (const char* key : {"format", "tool", "evidence", "note", "checkpoint", "domain_source", "r_unit", "model"})
     if (first.doc.contains(key)) out[key] = first.doc.at(key);
   nlohmann::json region = reg0;
   region.erase("shard");
