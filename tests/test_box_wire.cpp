@@ -130,9 +130,17 @@ class WireRunner : public RoundRunner {
 };
 
 TEST(BoxWire, ARunThroughTheWireIsTheSingleProcessRun) {
+  // The demo in the sanitizers' build (the trained model's 768 boxes took 234 s
+  // there; at 256 it had decided nothing).
+#ifdef ASNDE_SANITIZED
+  const Model model = load_checkpoint(ASNDE_EXAMPLES_DIR "/duffing-demo.json");
+  VerifyConfig cfg;
+  cfg.max_boxes = 256;
+#else
   const Model model = load_checkpoint(ASNDE_EXAMPLES_DIR "/trained/duffing-asnde-adaptive.json");
   VerifyConfig cfg;
   cfg.max_boxes = 768;
+#endif
   cfg.time_limit = 0;
   cfg.threads = 1;
   const VerifyResult a = verify(model, box_region(model), cfg);

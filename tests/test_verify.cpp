@@ -528,9 +528,17 @@ namespace {
 // The streamed certificate (write_cert, what verify and audit write) is the JSON
 // tree's dump byte for byte: leaves with cuts, forms boxes, every verdict.
 TEST(Verify, StreamedCertificateIsTheTreesDump) {
+  // The demo in the sanitizers' build (the trained model's 1024 boxes took 118 s
+  // there; at 256 it had decided nothing).
+#ifdef ASNDE_SANITIZED
+  const Model model = load_checkpoint(ASNDE_EXAMPLES_DIR "/duffing-demo.json");
+  VerifyConfig c;
+  c.max_boxes = 256;
+#else
   const Model model = load_checkpoint(ASNDE_EXAMPLES_DIR "/trained/duffing-asnde-adaptive.json");
   VerifyConfig c;
   c.max_boxes = 1024;
+#endif
   c.time_limit = 0;
   c.threads = 2;
   const VerifyResult r = verify(model, box_region(model), c);
