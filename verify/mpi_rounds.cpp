@@ -146,7 +146,7 @@ void Session::abort(int status) {
   std::exit(status);
 }
 
-Runner::Runner(int) {
+Runner::Runner() {
   int init = 0;
   PMPI_Initialized(&init);
   if (init) PMPI_Comm_size(MPI_COMM_WORLD, &size_);
@@ -162,7 +162,6 @@ void Runner::begin(const Model& model, const VerifyConfig& config, const Box& do
   w.vec(domain.hi);
   for (int r = 1; r < size_; ++r)
     PMPI_Send(w.bytes().data(), static_cast<int>(w.bytes().size()), MPI_BYTE, r, kConfig, MPI_COMM_WORLD);
-  sent_ += static_cast<double>(w.bytes().size()) * (size_ - 1);
   for (int r = 1; r < size_; ++r) {
     MPI_Status st;
     const std::string buf = receive(r, st);
@@ -210,8 +209,6 @@ void Runner::run_round(const BoxStepper& local, const std::vector<BoxTask>& task
     w.u64(first);
     w.u64(count);
     for (std::size_t i = first; i < first + count; ++i) wire::put(w, tasks[i]);
-    sent_ += static_cast<double>(w.bytes().size());
-    remote_ += count;
     outbox().send(w.take(), r, kWork);
     ++in_flight;
   };
@@ -220,7 +217,6 @@ void Runner::run_round(const BoxStepper& local, const std::vector<BoxTask>& task
     const std::string buf = receive(probed.MPI_SOURCE, st);
     if (st.MPI_TAG == kError) rethrow_worker_error(st.MPI_SOURCE, buf);
     if (st.MPI_TAG != kResult) throw InternalError("MPI rank " + std::to_string(st.MPI_SOURCE) + " answered out of turn");
-    received_ += static_cast<double>(buf.size());
     wire::Reader r(buf);
     const std::size_t first = r.u64(), count = r.u64();
     if (first + count > N) throw InternalError("MPI rank " + std::to_string(st.MPI_SOURCE) + " sent boxes of no round");

@@ -52,21 +52,15 @@ class Session {
 /// Rank 0's round runner: spreads each round over every rank of the session.
 class Runner : public RoundRunner {
  public:
-  explicit Runner(int threads_hint = 0);
+  Runner();
   void begin(const Model& model, const VerifyConfig& config, const Box& domain) override;
   int ranks() const override { return size_; }
   void run_round(const BoxStepper& local, const std::vector<BoxTask>& tasks, std::vector<BoxOutcome>& out,
                  std::vector<char>& skipped, int threads, const RoundHooks& hooks) override;
-  /// Bytes sent and received by rank 0 so far, and the boxes they carried.
-  double bytes_sent() const { return sent_; }
-  double bytes_received() const { return received_; }
-  std::size_t remote_boxes() const { return remote_; }
 
  private:
   int size_ = 1;
   std::vector<int> chunk_;  // boxes per chunk, per rank
-  double sent_ = 0, received_ = 0;
-  std::size_t remote_ = 0;
 };
 
 /// `mpirun -n K asnde-audit sample`: block b of every chunk is rank b mod K's;

@@ -211,7 +211,6 @@ Model model_for_certificate(const Model& checkpoint_model, const nlohmann::json&
 }
 
 RecheckResult recheck_certificate(const Model& checkpoint_model, const std::string& file, const RecheckOptions& opt) {
-  const Model& model_as_loaded = checkpoint_model;
   const auto t0 = std::chrono::steady_clock::now();
   // The boxes are read as the file streams in (a certificate of millions of
   // leaves as one JSON tree would take several KB of memory per leaf). The
@@ -226,7 +225,7 @@ RecheckResult recheck_certificate(const Model& checkpoint_model, const std::stri
         N = i + 1;
         if (bad_leaf) return;
         try {
-          leaves.push_back(read_leaf(JsonNode(b, "/boxes/" + std::to_string(i), file), model_as_loaded));
+          leaves.push_back(read_leaf(JsonNode(b, "/boxes/" + std::to_string(i), file), checkpoint_model));
         } catch (const InputError& e) {
           bad_leaf = e;
         }
