@@ -40,6 +40,20 @@ option(ASNDE_WITH_CAIRO "write the report's figures as PNG and PDF too (cairo)" 
 if(ASNDE_WITH_CAIRO AND NOT CAIRO_FOUND)
   message(FATAL_ERROR "ASNDE_WITH_CAIRO is on but cairo was not found: apt-get install libcairo2-dev")
 endif()
+# ONNX (Debian's libonnx-dev, on protobuf): networks given as ONNX graphs
+# (asnde-checkpoint/1.1 "onnx"; models/onnx_graph.hpp). Optional: on when CMake
+# finds it; without it such checkpoints are refused with exit 2.
+find_package(ONNX QUIET)
+find_package(Protobuf QUIET)
+if(ONNX_FOUND AND Protobuf_FOUND)
+  set(asnde_onnx_default ON)
+else()
+  set(asnde_onnx_default OFF)
+endif()
+option(ASNDE_WITH_ONNX "read networks given as ONNX graphs (libonnx-dev, libprotobuf-dev)" ${asnde_onnx_default})
+if(ASNDE_WITH_ONNX AND NOT asnde_onnx_default)
+  message(FATAL_ERROR "ASNDE_WITH_ONNX is on but ONNX or protobuf was not found: apt-get install libonnx-dev libprotobuf-dev")
+endif()
 # MPI (OpenMPI): `mpirun -n K asnde-audit verify` spreads the branch and bound
 # over K ranks (verify/mpi_rounds.hpp). Optional: on when CMake finds it.
 find_package(MPI COMPONENTS CXX QUIET)
@@ -103,6 +117,7 @@ add_library(asnde_models STATIC
   models/batched_residual.cpp
   models/metric.cpp
   models/network.cpp
+  $<IF:$<BOOL:${ASNDE_WITH_ONNX}>,models/onnx_graph.cpp,models/onnx_graph_none.cpp>
   models/residual.cpp
   models/sha256.cpp
   models/vector_math.cpp
@@ -180,6 +195,10 @@ endforeach()
 target_link_libraries(asnde_models
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   PRIVATE PkgConfig::SLEEF)
+if(ASNDE_WITH_ONNX)
+  target_link_libraries(asnde_models PRIVATE onnx_proto protobuf::libprotobuf)
+  set(ASNDE_ONNX_DEPENDENCY "find_dependency(ONNX)\nfind_dependency(Protobuf)")
+endif()
 target_link_libraries(asnde_sampling PUBLIC asnde_models)
 target_link_libraries(asnde_verify PUBLIC asnde_sampling PRIVATE PkgConfig::IPOPT PkgConfig::NLOPT PkgConfig::GMP)
 target_link_libraries(asnde_reports PUBLIC asnde_verify)

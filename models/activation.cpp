@@ -26,6 +26,11 @@ const char* activation_name(Activation a) {
     case Activation::kElu: return "elu";
     case Activation::kSilu: return "silu";
     case Activation::kGelu: return "gelu";
+    case Activation::kExp: return "exp";
+    case Activation::kLog: return "log";
+    case Activation::kSin: return "sin";
+    case Activation::kCos: return "cos";
+    case Activation::kPow: return "pow";
   }
   return "?";
 }

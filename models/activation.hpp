@@ -25,7 +25,16 @@
 
 namespace asnde {
 
-enum class Activation { kIdentity, kTanh, kSigmoid, kSoftplus, kRelu, kLeakyRelu, kElu, kSilu, kGelu };
+// The last five are the elementwise functions of ONNX graphs (models/graph.hpp):
+// never a layer's activation in a JSON network, so parse_activation does not
+// know their names.
+//   exp  e^z,    d = e^z
+//   log  log z,  d = 1 / z          (z > 0)
+//   sin  sin z,  d = cos z
+//   cos  cos z,  d = -sin z
+//   pow  z^p,    d = p z^(p - 1)    (the constant exponent p; z >= 0 unless p is an integer)
+enum class Activation { kIdentity, kTanh, kSigmoid, kSoftplus, kRelu, kLeakyRelu, kElu, kSilu, kGelu,
+                        kExp, kLog, kSin, kCos, kPow };
 
 std::optional<Activation> parse_activation(const std::string& name);
 const char* activation_name(Activation a);
@@ -65,8 +74,12 @@ T normal_cdf(const T& z) {
 /// (activation_parameter_name), ignored by those without one.
 template <class T>
 void activate(Activation a, double p, const T& z, T& value, T& derivative) {
+  using std::cos;
   using std::exp;
   using std::expm1;
+  using std::log;
+  using std::pow;
+  using std::sin;
   using std::tanh;
   switch (a) {
     case Activation::kIdentity:
@@ -120,6 +133,26 @@ void activate(Activation a, double p, const T& z, T& value, T& derivative) {
       derivative = Phi + z * exp(T(-0.5) * z * z) * T(0.39894228040143267794);  // 1 / sqrt(2 pi)
       return;
     }
+    case Activation::kExp:
+      value = exp(z);
+      derivative = value;
+      return;
+    case Activation::kLog:
+      value = log(z);
+      derivative = T(1) / z;
+      return;
+    case Activation::kSin:
+      value = sin(z);
+      derivative = cos(z);
+      return;
+    case Activation::kCos:
+      value = cos(z);
+      derivative = -sin(z);
+      return;
+    case Activation::kPow:
+      value = pow(z, p);
+      derivative = p == 1 ? T(1) : T(p) * pow(z, p - 1);
+      return;
   }
 }
 

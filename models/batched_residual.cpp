@@ -134,8 +134,8 @@ double BatchedResidual::matmul_flops_per_point() const {
 
 void BatchedResidual::evaluate(const double* z, std::size_t count, PointSummary* out) const {
   const auto d = static_cast<std::size_t>(model_.point_dim());
-  if (model_.closed_loop() || model_.metric.is_dual()) {
-    // A closed loop or a dual metric: the point evaluator, point by point (no
+  if (model_.closed_loop() || model_.metric.is_dual() || model_.uses_graph()) {
+    // A closed loop, a dual metric or an ONNX graph: the point evaluator, point by point (no
     // batched kernel for them yet), so the figures are the point figures exactly.
     const ResidualEvaluator eval(model_, options_);
     for (std::size_t i = 0; i < count; ++i) {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "models/json_source.hpp"
+#include "models/onnx_graph.hpp"
 #include "models/sha256.hpp"
 
 namespace asnde {
@@ -29,11 +30,46 @@ std::string plural(long k, const char* one, const char* many) {
 }
 
 // Reads the fields a Network shares between the vector field and the metric.
+// A network given as an ONNX graph ("onnx": a path relative to the checkpoint's
+// directory): the graph is the whole map, so none of the layer fields may be
+// given beside it.
+void parse_onnx_network(const JsonNode& node, const JsonNode& onnx, Eigen::Index k, Eigen::Index out_width,
+                        Network& net) {
+  for (const char* key : {"layers", "input_mean", "input_std", "output_scale", "output_offset"})
+    if (auto f = node.find(key))
+      f->fail(std::string("\"") + key + "\" cannot be given beside \"onnx\": the graph is the whole network",
+              "fold the standardization into the graph before exporting it, or give the network as layers");
+  const std::string rel = onnx.string();
+  if (rel.empty()) onnx.fail("expected the path of an .onnx file, found an empty string");
+  std::filesystem::path p(rel);
+  if (p.is_relative()) p = std::filesystem::path(node.file()).parent_path() / p;
+  std::error_code ec;
+  const auto st = std::filesystem::status(p, ec);
+  if (ec || !std::filesystem::exists(st))
+    onnx.fail("cannot find the ONNX file " + printable(p.string()),
+              "the path is relative to the checkpoint's own directory");
+  if (!std::filesystem::is_regular_file(st))
+    onnx.fail(printable(p.string()) + " is not a regular file", "name the .onnx file itself");
+  try {
+    net.graph = load_onnx_graph(p.string(), k, out_width, "the network at " + node.path());
+  } catch (const InputError& e) {
+    // Named from the checkpoint (its file and JSON path) and inside the graph.
+    onnx.fail("in the ONNX file " + printable(p.string()) + (e.where().empty() ? "" : ", " + e.where()) + ": " +
+                  e.problem(),
+              e.fix());
+  }
+  net.input_mean = Eigen::VectorXd::Zero(k);
+  net.input_std = Eigen::VectorXd::Ones(k);
+  net.output_scale = Eigen::VectorXd::Ones(out_width);
+  net.output_offset = Eigen::VectorXd::Zero(out_width);
+}
+
 Network parse_network(const JsonNode& node, int n, int m, Eigen::Index out_width, const std::string& out_what,
                       bool allow_empty) {
   Network net;
-  const JsonNode layers = node.at("layers");
-  const std::size_t count = layers.expect_array(-1, "the network's layers");
+  const std::optional<JsonNode> onnx = node.find("onnx");
+  const JsonNode layers = onnx ? node : node.at("layers");
+  const std::size_t count = onnx ? 1 : layers.expect_array(-1, "the network's layers");
   if (count == 0 && !allow_empty)
     layers.fail("expected at least one layer, found an empty array",
                 "a metric network needs layers; use \"kind\": \"identity\" or \"constant\" for a fixed metric");
@@ -54,6 +90,10 @@ Network parse_network(const JsonNode& node, int n, int m, Eigen::Index out_width
   const std::string k_what = net.inputs == NetworkInputs::kX
                                  ? "inputs \"x\": n = " + std::to_string(n)
                                  : "inputs \"xu\": n + m = " + std::to_string(n + m);
+  if (onnx) {
+    parse_onnx_network(node, *onnx, k, out_width, net);
+    return net;
+  }
 
   net.input_mean = Eigen::VectorXd::Zero(k);
   net.input_std = Eigen::VectorXd::Ones(k);
@@ -134,7 +174,12 @@ Network parse_network(const JsonNode& node, int n, int m, Eigen::Index out_width
 
 VectorField parse_vector_field(const JsonNode& node, int n, int m) {
   node.expect_object();
-  node.warn_unknown_keys({"inputs", "input_mean", "input_std", "layers", "output_scale", "output_offset", "prior"});
+  node.warn_unknown_keys({"inputs", "input_mean", "input_std", "layers", "output_scale", "output_offset", "prior",
+                          "onnx"});
+  if (node.has("onnx"))
+    if (auto prior = node.find("prior"))
+      prior->fail("\"prior\" cannot be given beside \"onnx\": the graph is the whole vector field",
+                  "put the linear prior into the graph (f = A x + B u + c + the network's output)");
   VectorField f;
   f.A0 = Eigen::MatrixXd::Zero(n, n);
   f.B0 = Eigen::MatrixXd::Zero(n, m);
@@ -191,7 +236,7 @@ Metric parse_metric(const JsonNode& node, int n, int m) {
     metric.constant = M;
   } else if (k == "network" || k == "network_full" || k == "dual_network" || k == "dual_network_full") {
     node.warn_unknown_keys({"kind", "eps", "inputs", "input_mean", "input_std", "layers", "output_scale",
-                            "output_offset"});
+                            "output_offset", "onnx"});
     metric.kind = k == "network"        ? MetricKind::kNetwork
                   : k == "network_full" ? MetricKind::kNetworkFull
                   : k == "dual_network" ? MetricKind::kDualNetwork
@@ -253,24 +298,20 @@ Model parse_checkpoint(const nlohmann::json& doc, const std::string& file) {
   // Extensions change which model a file describes (a controller closes the
   // loop; an ONNX graph replaces the layers). A reader that skipped one would
   // audit another model than the file's, so they are never ignored: a /1 file
-  // must not hold them; this build reads the controller and refuses ONNX
-  // (docs/checkpoint-format.md).
+  // must not hold them (docs/checkpoint-format.md).
   auto refuse_extension = [&](const JsonNode& node, const char* what) {
-    if (v1)
-      node.fail(std::string(what) + " is an asnde-checkpoint/1.1 extension, which an asnde-checkpoint/1 file "
-                "must not hold: a reader that ignored it would audit a different model",
-                "mark the file \"format\": \"asnde-checkpoint/1.1\" (and use a reader that supports it), or "
-                "remove the key");
-    node.fail(std::string(what) + " is not supported by this build of asnde-audit (" ASNDE_VERSION ")",
-              "this build audits open loops given as layers only: export the networks as layers, or use a build "
-              "that reads the extension");
+    node.fail(std::string(what) + " is an asnde-checkpoint/1.1 extension, which an asnde-checkpoint/1 file "
+              "must not hold: a reader that ignored it would audit a different model",
+              "mark the file \"format\": \"asnde-checkpoint/1.1\" (and use a reader that supports it), or "
+              "remove the key");
   };
-  if (auto c = root.find("controller"))
-    if (v1) refuse_extension(*c, "a controller network (a closed loop)");
-  for (const char* net : {"vector_field", "metric"})
-    if (auto node = root.find(net))
-      if (node->value().is_object())
-        if (auto onnx = node->find("onnx")) refuse_extension(*onnx, "a network given as an ONNX graph");
+  if (v1) {
+    if (auto c = root.find("controller")) refuse_extension(*c, "a controller network (a closed loop)");
+    for (const char* net : {"vector_field", "metric", "controller"})
+      if (auto node = root.find(net))
+        if (node->value().is_object())
+          if (auto onnx = node->find("onnx")) refuse_extension(*onnx, "a network given as an ONNX graph");
+  }
   root.warn_unknown_keys({"format", "name", "state_dim", "input_dim", "vector_field", "metric", "certificate",
                           "domain", "metric_bounds", "controller"});
 
@@ -292,7 +333,7 @@ Model parse_checkpoint(const nlohmann::json& doc, const std::string& file) {
   if (auto c = root.find("controller")) {
     // u = k(x) + v: the controller reads the state only and gives the m inputs.
     c->expect_object();
-    c->warn_unknown_keys({"inputs", "input_mean", "input_std", "layers", "output_scale", "output_offset"});
+    c->warn_unknown_keys({"inputs", "input_mean", "input_std", "layers", "output_scale", "output_offset", "onnx"});
     if (m == 0)
       c->fail("a controller needs inputs to drive, but input_dim is 0",
               "remove the controller, or give the model its inputs (input_dim = m >= 1)");
@@ -405,8 +446,20 @@ Model load_checkpoint(const std::string& file) {
   ss << in.rdbuf();
   const std::string text = ss.str();
   Model model = parse_checkpoint(parse_json_text(text, file), file);
-  model.sha256 = sha256_hex(text);
+  model.sha256 = model_sha256(model, text);
   return model;
+}
+
+std::string model_sha256(const Model& model, const std::string& text) {
+  std::string graphs;
+  auto add = [&](const Network& net, const char* key) {
+    if (net.graph) graphs += std::string("onnx /") + key + " " + net.graph->sha256 + "\n";
+  };
+  add(model.f.net, "vector_field");
+  add(model.metric.net, "metric");
+  add(model.controller, "controller");
+  if (graphs.empty()) return sha256_hex(text);
+  return sha256_hex(text + "\n" + graphs);
 }
 
 }  // namespace asnde

@@ -52,7 +52,7 @@ struct Domain {
 struct Model {
   std::string file;    ///< where it was loaded from
   std::string name;    ///< `name`, or the file stem
-  std::string sha256;  ///< of the file's bytes
+  std::string sha256;  ///< model_sha256: of the file's bytes (and of its ONNX graphs')
   int n = 0;           ///< state dimension
   int m = 0;           ///< input dimension
   VectorField f;
@@ -72,7 +72,15 @@ struct Model {
   /// exogenous input added to the controller's k(x).
   int point_dim() const { return n + 2 * m; }
   bool closed_loop() const { return !controller.empty(); }
+  /// True when any network is an ONNX graph.
+  bool uses_graph() const { return f.net.is_graph() || metric.net.is_graph() || controller.is_graph(); }
 };
+
+/// The model's identity in certificates and state files: the SHA-256 of the
+/// checkpoint's bytes `text`; when networks are ONNX graphs, of the bytes, a
+/// newline, and a line "onnx /KEY SHA256" per graph (vector_field, metric,
+/// controller, in that order), so that a certificate names the graphs too.
+std::string model_sha256(const Model& model, const std::string& text);
 
 /// Loads and validates a checkpoint file.
 Model load_checkpoint(const std::string& file);

@@ -50,6 +50,11 @@ inline Dual tanh(const Dual& x) {
   return Dual(t, (1 - t * t) * x.d);
 }
 inline Dual abs(const Dual& x) { return x.a < 0 ? -x : x; }
+inline Dual log(const Dual& x) { return Dual(std::log(x.a), x.d / x.a); }
+inline Dual sin(const Dual& x) { return Dual(std::sin(x.a), std::cos(x.a) * x.d); }
+inline Dual cos(const Dual& x) { return Dual(std::cos(x.a), -std::sin(x.a) * x.d); }
+/// x^p for a constant exponent p: (x^p)' = p x^(p - 1).
+inline Dual pow(const Dual& x, double p) { return Dual(std::pow(x.a, p), p * std::pow(x.a, p - 1) * x.d); }
 inline Dual sqrt(const Dual& x) {
   const double s = std::sqrt(x.a);
   return Dual(s, x.d / (2 * s));

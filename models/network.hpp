@@ -12,9 +12,11 @@
 // dV = I the result is the full Jacobian dy/dv (out x in).
 #include <Eigen/Dense>
 
+#include <memory>
 #include <vector>
 
 #include "models/activation.hpp"
+#include "models/graph.hpp"
 
 namespace asnde {
 
@@ -40,10 +42,18 @@ struct Network {
   Eigen::VectorXd input_mean, input_std;       ///< width of the inputs
   std::vector<Layer> layers;                   ///< empty: the network is absent (contributes zero)
   Eigen::VectorXd output_scale, output_offset; ///< width of the output
+  /// The network as an ONNX graph (asnde-checkpoint/1.1 "onnx") instead of
+  /// layers: then the graph is the whole map (no layers; the standardization is
+  /// the identity, kept only for the widths).
+  std::shared_ptr<const Graph> graph;
 
-  bool empty() const { return layers.empty(); }
+  bool empty() const { return layers.empty() && !graph; }
+  bool is_graph() const { return graph != nullptr; }
   Eigen::Index input_width() const { return input_mean.size(); }
-  Eigen::Index output_width() const { return layers.empty() ? 0 : layers.back().weight.rows(); }
+  Eigen::Index output_width() const {
+    if (graph) return graph->output_width;
+    return layers.empty() ? 0 : layers.back().weight.rows();
+  }
   bool reads_u() const { return inputs == NetworkInputs::kXU; }
 
   /// y(v) and dY = dy/dv * dV for the tangent columns dV (in x p).

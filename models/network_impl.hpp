@@ -1,12 +1,17 @@
 #pragma once
 // The template bodies of Network (network.hpp), for the scalar types instantiated
 // in network.cpp (double, Dual) and by the verifier (verify/affine.hpp).
+#include "models/graph_impl.hpp"
 #include "models/network.hpp"
 
 namespace asnde {
 
 template <class T>
 void Network::forward(const Vec<T>& v, const Mat<T>& dv, Vec<T>& y, Mat<T>& dy) const {
+  if (graph) {
+    graph->forward<T>(v, dv, y, dy);
+    return;
+  }
   const Eigen::Index k = input_width();
   Vec<T> z(k);
   Mat<T> dz(k, dv.cols());

@@ -11,7 +11,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev libnlopt-dev libnlopt-cxx-dev
   libcli11-dev nlohmann-json3-dev libsleef-dev libgmp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libmpfr-dev
-  libopenmpi-dev openmpi-bin libcairo2-dev
+  libopenmpi-dev openmpi-bin libcairo2-dev libonnx-dev libprotobuf-dev
   python3 python3-numpy python3-scipy python3-torch
   python3-dev pybind11-dev python3-pybind11 python3-pytest python3-venv python3-pip python3-setuptools python3-wheel
 )

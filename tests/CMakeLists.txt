@@ -9,6 +9,7 @@ add_executable(asnde_tests
   test_checkpoint.cpp
   test_exact_volume.cpp
   test_exact_rounding.cpp
+  test_graph.cpp
   test_mpfr_kernels.cpp
   test_eigen_bounds.cpp
   test_interval.cpp
@@ -60,6 +61,11 @@ find_program(DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME torch_crosscheck
          COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/torch_crosscheck.py $<TARGET_FILE:asnde-audit>)
 set_tests_properties(torch_crosscheck PROPERTIES TIMEOUT 600)
+if(ASNDE_WITH_ONNX)
+  add_test(NAME onnx_crosscheck
+           COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/onnx_crosscheck.py $<TARGET_FILE:asnde-audit>)
+  set_tests_properties(onnx_crosscheck PROPERTIES TIMEOUT 300 LABELS python)
+endif()
 add_test(NAME example_search_demo
          COMMAND $<TARGET_FILE:asnde-audit> search ${PROJECT_SOURCE_DIR}/examples/duffing-demo.json
                  --seed-points 2048 --out ${CMAKE_CURRENT_BINARY_DIR}/demo-worst.json)

@@ -32,6 +32,10 @@ Big blog1p(const Big& a) { Big r; mpfr_log1p(r.get(), a.get(), MPFR_RNDN); retur
 Big berfc(const Big& a) { Big r; mpfr_erfc(r.get(), a.get(), MPFR_RNDN); return r; }
 Big bsqrt(const Big& a) { Big r; mpfr_sqrt(r.get(), a.get(), MPFR_RNDN); return r; }
 Big bpi() { Big r; mpfr_const_pi(r.get(), MPFR_RNDN); return r; }
+Big blog(const Big& a) { Big r; mpfr_log(r.get(), a.get(), MPFR_RNDN); return r; }
+Big bsin(const Big& a) { Big r; mpfr_sin(r.get(), a.get(), MPFR_RNDN); return r; }
+Big bcos(const Big& a) { Big r; mpfr_cos(r.get(), a.get(), MPFR_RNDN); return r; }
+Big bpow(const Big& a, const Big& b) { Big r; mpfr_pow(r.get(), a.get(), b.get(), MPFR_RNDN); return r; }
 
 Big sig(const Big& t) { return Big(1.0) / (Big(1.0) + bexp(Big(0.0) - t)); }
 Big cdf(const Big& t) { return Big(0.5) * berfc((Big(0.0) - t) / bsqrt(Big(2.0))); }
@@ -41,6 +45,7 @@ Big pdf(const Big& t) { return bexp(Big(-0.5) * t * t) / bsqrt(Big(2.0) * bpi())
 struct Exact {
   Big g, d_left, d_right, d2;
   bool d2_defined = true;
+  bool g_defined = true, d_defined = true;  // false outside the domain (log, pow)
 };
 
 Exact exact(Activation a, double p, double t) {
@@ -88,6 +93,52 @@ Exact exact(Activation a, double p, double t) {
       e.d_left = e.d_right = cdf(T) + T * pdf(T);
       e.d2 = pdf(T) * (Big(2.0) - T * T);
       break;
+    case Activation::kExp:
+      e.g = e.d_left = e.d_right = e.d2 = bexp(T);
+      break;
+    case Activation::kLog:
+      e.g_defined = e.d_defined = e.d2_defined = t > 0;
+      if (t > 0) {
+        e.g = blog(T);
+        e.d_left = e.d_right = one / T;
+        e.d2 = zero - one / (T * T);
+      }
+      break;
+    case Activation::kSin:
+      e.g = bsin(T);
+      e.d_left = e.d_right = bcos(T);
+      e.d2 = zero - bsin(T);
+      break;
+    case Activation::kCos:
+      e.g = bcos(T);
+      e.d_left = e.d_right = zero - bsin(T);
+      e.d2 = zero - bcos(T);
+      break;
+    case Activation::kPow: {
+      // d^k/dt^k t^p = p (p - 1) ... (p - k + 1) t^(p - k); undefined where t^(p - k) is
+      // (t < 0 with p not an integer; t = 0 with p - k < 0 and a factor that does not vanish).
+      const bool integer = p == std::trunc(p);
+      auto derivative = [&](int k, Big& out) {
+        Big c(1.0);
+        bool vanishes = false;
+        for (int j = 0; j < k; ++j) {
+          c = c * Big(p - j);
+          vanishes = vanishes || p - j == 0;
+        }
+        if (vanishes) {
+          out = zero;
+          return true;
+        }
+        if ((t < 0 && !integer) || (t == 0 && p - k < 0)) return false;
+        out = c * bpow(T, Big(p - k));
+        return true;
+      };
+      e.g_defined = derivative(0, e.g);
+      e.d_defined = derivative(1, e.d_left);
+      e.d_right = e.d_left;
+      e.d2_defined = derivative(2, e.d2);
+      break;
+    }
     default:
       ADD_FAILURE() << "not a 1.1 activation";
   }
@@ -103,7 +154,14 @@ const Case kCases[] = {{Activation::kRelu, 1, "relu"},         {Activation::kLea
                        {Activation::kLeakyRelu, 0.3, "leaky 0.3"}, {Activation::kElu, 1, "elu 1"},
                        {Activation::kElu, 0.5, "elu 0.5"},         {Activation::kElu, 2, "elu 2"},
                        {Activation::kSilu, 1, "silu"},             {Activation::kGelu, 1, "gelu"},
-                       {Activation::kSoftplus, 2, "softplus beta 2"}, {Activation::kSoftplus, 0.5, "softplus beta 0.5"}};
+                       {Activation::kSoftplus, 2, "softplus beta 2"}, {Activation::kSoftplus, 0.5, "softplus beta 0.5"},
+                       // The elementwise functions of ONNX graphs.
+                       {Activation::kExp, 1, "exp"},               {Activation::kLog, 1, "log"},
+                       {Activation::kSin, 1, "sin"},               {Activation::kCos, 1, "cos"},
+                       {Activation::kPow, 2, "pow 2"},             {Activation::kPow, 3, "pow 3"},
+                       {Activation::kPow, -1, "pow -1"},           {Activation::kPow, -2, "pow -2"},
+                       {Activation::kPow, 0.5, "pow 0.5"},         {Activation::kPow, 1.5, "pow 1.5"},
+                       {Activation::kPow, -0.5, "pow -0.5"}};
 
 TEST(ActivationBounds, EnclosuresAndLinearizationsHoldTheExactValues) {
   std::mt19937_64 rng(11);
@@ -112,7 +170,10 @@ TEST(ActivationBounds, EnclosuresAndLinearizationsHoldTheExactValues) {
   // Intervals around the kink and the critical points, and random ones.
   std::vector<Interval> boxes = {{-1, 1},         {0, 0},           {0, 1e-3},       {-1e-3, 0},     {-1.3, -1.25},
                                  {-2.5, -2.3},    {2.3, 2.5},       {-0.8, -0.7},    {-1.5, -1.4},   {1.4, 1.5},
-                                 {-40, -30},      {30, 40},         {-1.2785, -1.2784}, {-700, 700}};
+                                 {-40, -30},      {30, 40},         {-1.2785, -1.2784}, {-700, 700},
+                                 // crests of sin and cos, and large arguments
+                                 {1.5, 1.6},      {1.5707963267948966, 1.5707963267948966}, {3.1, 3.2},
+                                 {-4.8, -4.6},    {4.0, 11.0},      {1e6, 1e6 + 3},  {-3e7 - 0.5, -3e7}, {0.1, 0.2}};
   for (int k = 0; k < 300; ++k) {
     const double c = centre(rng), w = widths[k % 8];
     boxes.push_back({c - w / 2 * unit(rng), c + w / 2 * unit(rng)});
@@ -128,14 +189,21 @@ TEST(ActivationBounds, EnclosuresAndLinearizationsHoldTheExactValues) {
       for (double special : {0.0, -1.27846454276, -2.3993572805, 2.3993572805, -0.7517915247, -1.41421356237,
                              1.41421356237})
         if (X.contains(special)) ts.push_back(special);
+      // The crests of sin and cos (k pi / 2) that X holds, to the nearest double.
+      if (std::isfinite(X.lo()) && X.hi() - X.lo() < 100)
+        for (double k = std::ceil(X.lo() / 1.5707963267948966) - 1; k <= std::floor(X.hi() / 1.5707963267948966) + 1;
+             k += 1)
+          if (X.contains(k * 1.5707963267948966)) ts.push_back(k * 1.5707963267948966);
       for (int j = 0; j < 12; ++j) ts.push_back(X.lo() + (X.hi() - X.lo()) * unit(rng));
       for (double t : ts) {
         if (!X.contains(t)) continue;
         const Exact e = exact(cs.a, cs.p, t);
         const std::string at = std::string(cs.name) + " on [" + std::to_string(X.lo()) + ", " +
                                std::to_string(X.hi()) + "] at t = " + std::to_string(t);
+        if (!e.g_defined) continue;
         EXPECT_TRUE(in(e.g, G)) << at << ": g = " << e.g.approx() << " not in " << to_string(G);
         for (const Big* d : {&e.d_left, &e.d_right}) {
+          if (!e.d_defined) break;
           EXPECT_TRUE(in(*d, D)) << at << ": g' = " << d->approx() << " not in " << to_string(D);
           const Big v = *d - Big(Ls.alpha) * Big(t);
           EXPECT_TRUE(in(v, Interval(Ls.lower, Ls.upper))) << at << ": slope linearization";

@@ -104,25 +104,32 @@ def make_model(ck):
         if met["kind"] == "constant":
             return torch.tensor(met["M"]) + 0 * x.sum()
         l = net_forward(met, torch.cat([x, u]) if met["inputs"] == "xu" else x)
-        eps = met["eps"]
-        if met["kind"] == "network":
-            rows, cols = torch.tril_indices(n, n)
-            L = torch.zeros(n, n)
-            diag = rows == cols
-            vals = torch.where(diag, torch.nn.functional.softplus(l) + eps, l)
-            L = L.index_put((rows, cols), vals)
-        else:
-            L = l.reshape(n, n)
-        return L @ L.T + eps * torch.eye(n)
+        return metric_from_raw(l, met["kind"], n, met["eps"])
 
     return f, M
 
 
+def metric_from_raw(l, kind, n, eps):
+    """M from a metric network's raw outputs l, by the contract's formula for `kind`."""
+    if kind == "network":
+        rows, cols = torch.tril_indices(n, n)
+        L = torch.zeros(n, n)
+        diag = rows == cols
+        vals = torch.where(diag, torch.nn.functional.softplus(l) + eps, l)
+        L = L.index_put((rows, cols), vals)
+    else:
+        L = l.reshape(n, n)
+    return L @ L.T + eps * torch.eye(n)
+
+
 def reference(ck, x, u, ud):
     f, M = make_model(ck)
-    n, m = ck["state_dim"], ck["input_dim"]
-    lam = ck["certificate"]["lambda"]
-    E = torch.tensor(ck["certificate"]["E"])
+    return reference_from(f, M, ck["state_dim"], ck["input_dim"], ck["certificate"]["lambda"],
+                          torch.tensor(ck["certificate"]["E"]), x, u, ud)
+
+
+def reference_from(f, M, n, m, lam, E, x, u, ud):
+    """Every figure `eval --json` reports, by autograd, for the model (f(x, u), M(x, u))."""
     x, u, ud = torch.tensor(x), torch.tensor(u), torch.tensor(ud)
     fx = f(x, u)
     A, B = torch.autograd.functional.jacobian(f, (x, u))

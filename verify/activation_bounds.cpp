@@ -65,10 +65,94 @@ Interval piecewise_monotone(const Interval& x, F f, std::initializer_list<Bracke
   return r;
 }
 
+// ---- the elementwise functions of ONNX graphs ----------------------------------
+
+// sin (half_pi_shift 1) or cos (0) over X: the hull of the ends, widened by
+// kLibmUlps (glibc's sin and cos stay within 1 ulp, with exact argument
+// reduction), and +-1 where X may hold a crest: the crests are at
+// (k + shift / 2) pi with value (-1)^k, and every k with its crest in X lies
+// between the ceiling of the lower and the floor of the upper end of
+// (X - shift pi / 2) / pi computed outward (perhaps one more k: only wider).
+Interval periodic_over(const Interval& x, int half_pi_shift) {
+  const Interval whole(-1.0, 1.0);
+  if (!std::isfinite(x.lo()) || !std::isfinite(x.hi()) || x.hi() - x.lo() > 7.0) return whole;
+  const Interval pi = Interval::outward(M_PI, M_PI);  // M_PI is within half an ulp of pi
+  const Interval shift = Interval(0.5 * half_pi_shift) * pi;
+  const double klo = std::ceil(((Interval(x.lo()) - shift) / pi).lo());
+  const double khi = std::floor(((Interval(x.hi()) - shift) / pi).hi());
+  if (!(khi - klo < 4)) return whole;
+  auto f = [&](double t) { return half_pi_shift ? std::sin(t) : std::cos(t); };
+  const double a = f(x.lo()), b = f(x.hi());
+  Interval r = Interval::outward(std::min(a, b), std::max(a, b), Interval::kLibmUlps);
+  double lo = std::max(r.lo(), -1.0), hi = std::min(r.hi(), 1.0);
+  for (double k = klo; k <= khi; k += 1) {
+    if (std::fmod(std::fabs(k), 2.0) == 0) hi = 1.0;
+    else lo = -1.0;
+  }
+  return Interval(lo, hi);
+}
+Interval sin_over(const Interval& x) { return periodic_over(x, 1); }
+Interval cos_over(const Interval& x) { return periodic_over(x, 0); }
+
+// log over X (increasing; -inf to +inf where X reaches 0 or below: undefined).
+Interval log_over(const Interval& x) {
+  if (!(x.lo() > 0)) return Interval::entire();
+  return Interval::outward(std::log(x.lo()), std::log(x.hi()), Interval::kLibmUlps);
+}
+// 1 / X and -1 / X^2 for X > 0.
+Interval recip_over(const Interval& x) { return x.lo() > 0 ? Interval(1.0) / x : Interval::entire(); }
+
+// x^e over X for a constant exponent e. Integer e: x^e is monotone on X when e
+// is odd, or X lies on one side of 0; even e > 0 over an X holding 0 gives
+// [0, the larger end]; e < 0 over an X holding 0 is unbounded. Other e: x^e is
+// defined for x >= 0 (x > 0 when e < 0) and monotone there. glibc's pow stays
+// within 1 ulp; the ends are widened by kLibmUlps.
+Interval pow_over(const Interval& x, double e) {
+  if (e == 0) return Interval(1.0);
+  if (!std::isfinite(x.lo()) || !std::isfinite(x.hi()) || !std::isfinite(e)) return Interval::entire();
+  auto end = [e](double t) { return std::pow(t, e); };
+  const bool integer = e == std::trunc(e) && std::fabs(e) < 0x1p52;
+  if (!integer) {
+    if (!(x.lo() >= 0) || (e < 0 && !(x.lo() > 0))) return Interval::entire();
+    const double a = end(x.lo()), b = end(x.hi());
+    const Interval r = Interval::outward(std::min(a, b), std::max(a, b), Interval::kLibmUlps);
+    return Interval(std::max(r.lo(), 0.0), r.hi());
+  }
+  const bool even = std::fmod(e, 2.0) == 0;
+  const bool holds_zero = x.lo() <= 0 && x.hi() >= 0;
+  if (holds_zero && e < 0) return Interval::entire();
+  const double a = end(x.lo()), b = end(x.hi());
+  if (holds_zero && even) return Interval(0.0, Interval::outward(std::max(a, b), std::max(a, b), Interval::kLibmUlps).hi());
+  Interval r = Interval::outward(std::min(a, b), std::max(a, b), Interval::kLibmUlps);
+  if (even) r = Interval(std::max(r.lo(), 0.0), r.hi());
+  return r;
+}
+// e - k exactly (TwoSum: the rounding error of the difference is computed
+// exactly); false when the difference is not a double.
+bool exact_difference(double e, double k, double& d) {
+  d = e - k;
+  const double bb = d - e;
+  const double err = (e - (d - bb)) + (-k - bb);
+  return std::isfinite(d) && err == 0;
+}
+// c x^(e - k) over X for the derivatives of x^e (c the falling factorial).
+Interval pow_derivative_over(const Interval& x, double e, int k) {
+  Interval c(1.0);
+  for (int j = 0; j < k; ++j) {
+    double f = 0;
+    if (!exact_difference(e, j, f)) return Interval::entire();
+    if (f == 0) return Interval(0.0);  // e is an integer below k: the derivative vanishes
+    c = c * Interval(f);
+  }
+  double d = 0;
+  if (!exact_difference(e, k, d)) return Interval::entire();
+  return c * pow_over(x, d);
+}
+
 bool increasing(Activation a) {
   return a == Activation::kIdentity || a == Activation::kTanh || a == Activation::kSigmoid ||
          a == Activation::kSoftplus || a == Activation::kRelu || a == Activation::kLeakyRelu ||
-         a == Activation::kElu;
+         a == Activation::kElu || a == Activation::kExp || a == Activation::kLog;
 }
 
 double width(const affine_detail::Linearization& l) { return l.upper - l.lower; }
@@ -107,6 +191,11 @@ Interval activation_value_over(Activation a, double p, const Interval& x) {
     }
     case Activation::kSilu: return piecewise_monotone(x, silu_f, {kSiluMin});
     case Activation::kGelu: return piecewise_monotone(x, gelu_f, {kGeluMin});
+    case Activation::kExp: return exp(x);
+    case Activation::kLog: return log_over(x);
+    case Activation::kSin: return sin_over(x);
+    case Activation::kCos: return cos_over(x);
+    case Activation::kPow: return pow_over(x, p);
   }
   return Interval::entire();
 }
@@ -131,6 +220,11 @@ Interval activation_slope_over(Activation a, double p, const Interval& x) {
       return join(Interval(p) * exp(Interval(x.lo(), 0.0)), Interval(1.0));
     case Activation::kSilu: return piecewise_monotone(x, silu_d, {kSiluSlopeMin, kSiluSlopeMax});
     case Activation::kGelu: return piecewise_monotone(x, gelu_d, {kGeluSlopeMin, kGeluSlopeMax});
+    case Activation::kExp: return exp(x);
+    case Activation::kLog: return recip_over(x);
+    case Activation::kSin: return cos_over(x);
+    case Activation::kCos: return -sin_over(x);
+    case Activation::kPow: return pow_derivative_over(x, p, 1);
   }
   return Interval::entire();
 }
@@ -161,6 +255,11 @@ std::optional<Interval> activation_second_over(Activation a, double p, const Int
       return std::nullopt;
     case Activation::kSilu: return silu_d2(x);
     case Activation::kGelu: return gelu_d2(x);
+    case Activation::kExp: return exp(x);
+    case Activation::kLog: return x.lo() > 0 ? -sqr(recip_over(x)) : Interval::entire();
+    case Activation::kSin: return -sin_over(x);
+    case Activation::kCos: return -cos_over(x);
+    case Activation::kPow: return pow_derivative_over(x, p, 2);
   }
   return std::nullopt;
 }

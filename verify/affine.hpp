@@ -634,8 +634,16 @@ inline void activate(Activation act, double p, const Affine& z, Affine& value, A
       derivative = affine_detail::interval_form<Affine>(activation_slope_over(act, p, Z));
       return;
     }
-    value = affine_detail::linearized_form(z, linearize_activation(act, p, Z));
-    derivative = affine_detail::linearized_form(z, linearize_activation_slope(act, p, Z));
+    // Where no linearization is finite (log or a power over a range that
+    // reaches outside the function's domain) the value's enclosure stands alone:
+    // an infinite remainder, never a NaN centre.
+    auto form = [&](const affine_detail::Linearization& L, const Interval& hull) {
+      if (std::isfinite(L.alpha) && std::isfinite(L.lower) && std::isfinite(L.upper))
+        return affine_detail::linearized_form(z, L);
+      return affine_detail::interval_form<Affine>(hull);
+    };
+    value = form(linearize_activation(act, p, Z), activation_value_over(act, p, Z));
+    derivative = form(linearize_activation_slope(act, p, Z), activation_slope_over(act, p, Z));
     return;
   }
   switch (act) {

@@ -29,6 +29,7 @@
 #include "verify/affine.hpp"
 #include "models/error.hpp"
 #include "verify/affine_bounds.hpp"
+#include "verify/graph_scalars.hpp"
 #include "verify/long_affine.hpp"
 
 namespace asnde {
@@ -642,6 +643,12 @@ const LongMonomials& long_monomials() { return t_long_monomials; }
 
 template <>
 void Network::forward<Affine>(const Vec<Affine>& v, const Mat<Affine>& dv, Vec<Affine>& y, Mat<Affine>& dy) const {
+  if (graph) {
+    // An ONNX graph: the generic scalar pass (each nonlinear error goes to the
+    // remainder; no fresh symbols).
+    graph->forward<Affine>(v, dv, y, dy);
+    return;
+  }
   thread_local WorkspaceCache cache;
   const PassShape sh = forward_pass(*this, v, dv, cache);
   const Workspace& w = *sh.w;
@@ -676,6 +683,18 @@ void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine
   Mat<Affine> dvs(dv.rows(), dv.cols());
   for (Eigen::Index i = 0; i < v.size(); ++i) vs[i] = fold_to_affine(v[i], keep);
   for (Eigen::Index i = 0; i < dv.size(); ++i) dvs(i) = fold_to_affine(dv(i), keep);
+  if (graph) {
+    // An ONNX graph: the short forms' pass, its results as long forms of the
+    // same input symbols (the graph's nonlinear errors are in the remainders).
+    Vec<Affine> ys;
+    Mat<Affine> dys;
+    graph->forward<Affine>(vs, dvs, ys, dys);
+    y.resize(ys.size());
+    dy.resize(dys.rows(), dys.cols());
+    for (Eigen::Index i = 0; i < ys.size(); ++i) y[i] = LongAffine(ys[i]);
+    for (Eigen::Index i = 0; i < dys.size(); ++i) dy(i) = LongAffine(dys(i));
+    return;
+  }
   thread_local WorkspaceCache cache;
   const PassShape sh = forward_pass(*this, vs, dvs, cache);
   const Workspace& w = *sh.w;

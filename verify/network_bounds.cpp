@@ -1,6 +1,7 @@
 #include "verify/network_bounds.hpp"
 
 #include "verify/activation_bounds.hpp"
+#include "verify/graph_scalars.hpp"
 
 #include <cmath>
 #include <limits>
@@ -47,7 +48,34 @@ IntervalVector from_ends(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
   return v;
 }
 
+namespace {
+
+// An ONNX graph: its generic pass in outward-rounded interval arithmetic.
+NetworkEnclosure enclose_graph(const Graph& g, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  const Eigen::Index k = g.input_width;
+  Vec<Interval> v(k);
+  Mat<Interval> dv = Mat<Interval>::Constant(k, k, Interval(0.0));
+  for (Eigen::Index i = 0; i < k; ++i) {
+    v[i] = Interval(lo[i], hi[i]);
+    dv(i, i) = Interval(1.0);
+  }
+  Vec<Interval> y;
+  Mat<Interval> J;
+  g.forward<Interval>(v, dv, y, J);
+  NetworkEnclosure e;
+  e.value = {Eigen::VectorXd(y.size()), Eigen::VectorXd(y.size())};
+  e.jacobian = {Eigen::MatrixXd(J.rows(), J.cols()), Eigen::MatrixXd(J.rows(), J.cols())};
+  for (Eigen::Index i = 0; i < y.size(); ++i) {
+    to_mid_rad(y[i], e.value.mid[i], e.value.rad[i]);
+    for (Eigen::Index j = 0; j < J.cols(); ++j) to_mid_rad(J(i, j), e.jacobian.mid(i, j), e.jacobian.rad(i, j));
+  }
+  return e;
+}
+
+}  // namespace
+
 NetworkEnclosure enclose_network(const Network& net, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  if (net.graph) return enclose_graph(*net.graph, lo, hi);
   const Eigen::Index k0 = net.input_width();
   // Standardized inputs z = (v - mean) / std and J_0 = diag(1 / std), outward.
   IntervalVector z{Eigen::VectorXd(k0), Eigen::VectorXd(k0)};

@@ -388,7 +388,7 @@ PYBIND11_MODULE(_core, mod) {
               throw InputError(name, "", std::string("not valid JSON: ") + e.what());
             }
             Model m = parse_checkpoint(parsed, name);
-            m.sha256 = sha256_hex(text);
+            m.sha256 = model_sha256(m, text);
             return make_checkpoint(std::move(m));
           },
           py::arg("doc"), py::arg("name") = "<memory>")

@@ -160,10 +160,28 @@ def v11_controller_width(d):
                                                 "activation": "identity"}])
 case("v11_controller_outputs", "/controller/layers/0/weight", "the controller has m = 1 outputs",
      variant(v11_controller_width))
-def v11_onnx(d):
-    d["format"] = "asnde-checkpoint/1.1"
-    d["vector_field"]["onnx"] = "f.onnx"
-case("v11_with_onnx", "/vector_field/onnx", "not supported by this build", variant(v11_onnx))
+def v11_onnx(path, keep_layers=False, keep_prior=False):
+    def f(d):
+        d["format"] = "asnde-checkpoint/1.1"
+        d["vector_field"]["onnx"] = path
+        if not keep_layers:
+            del d["vector_field"]["layers"]
+        if not keep_prior:
+            d["vector_field"].pop("prior", None)
+        for key in ["input_mean", "input_std", "output_scale", "output_offset"]:
+            d["vector_field"].pop(key, None)
+    return f
+case("v11_onnx_missing", "/vector_field/onnx", "cannot find the ONNX file", variant(v11_onnx("f.onnx")))
+case("v11_onnx_with_layers", "/vector_field/layers", "cannot be given beside",
+     variant(v11_onnx("f.onnx", keep_layers=True)))
+case("v11_onnx_with_prior", "/vector_field/prior", "cannot be given beside",
+     variant(v11_onnx("f.onnx", keep_prior=True)))
+case("v11_onnx_directory", "/vector_field/onnx", "is not a regular file", variant(v11_onnx(".")))
+case("v11_onnx_garbage", "/vector_field/onnx", "not a valid ONNX model", variant(v11_onnx("not-onnx.onnx")))
+case("v11_onnx_input_width", "/vector_field/onnx", "reads [batch, 3]",
+     variant(v11_onnx("../onnx/mixed-f.onnx")))
+case("v11_onnx_output_width", "/vector_field/onnx", "gives 2 values per sample",
+     variant(v11_onnx("../onnx/pendulum-metric.onnx")))
 
 # Raw-text cases: what a JSON writer gets wrong.
 good = json.dumps(VALID, indent=1)
@@ -191,6 +209,9 @@ def main():
             with open(os.path.join(OUT, name + ".json"), "w") as fh:
                 fh.write(text if text is not None else json.dumps(doc, indent=1) + "\n")
             idx.write(f"{name}.json\t{path}\t{phrase}\n")
+    # Bytes that are no protobuf at all, for v11_onnx_garbage.
+    with open(os.path.join(OUT, "not-onnx.onnx"), "wb") as fh:
+        fh.write(b"\xff\xff\xff\xff not an ONNX model\n")
     print(len(CASES), "malformed checkpoints")
 
 
