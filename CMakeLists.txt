@@ -117,6 +117,7 @@ add_library(asnde_models STATIC
   models/batched_residual.cpp
   models/metric.cpp
   models/network.cpp
+  models/graph.cpp
   $<IF:$<BOOL:${ASNDE_WITH_ONNX}>,models/onnx_graph.cpp,models/onnx_graph_none.cpp>
   models/residual.cpp
   models/sha256.cpp

@@ -51,7 +51,11 @@ void parse_onnx_network(const JsonNode& node, const JsonNode& onnx, Eigen::Index
   if (!std::filesystem::is_regular_file(st))
     onnx.fail(printable(p.string()) + " is not a regular file", "name the .onnx file itself");
   try {
-    net.graph = load_onnx_graph(p.string(), k, out_width, "the network at " + node.path());
+    net.onnx = load_onnx_graph(p.string(), k, out_width, "the network at " + node.path());
+    if (auto layers = layers_of_graph(*net.onnx))
+      net.layers = std::move(*layers);
+    else
+      net.graph = net.onnx;
   } catch (const InputError& e) {
     // Named from the checkpoint (its file and JSON path) and inside the graph.
     onnx.fail("in the ONNX file " + printable(p.string()) + (e.where().empty() ? "" : ", " + e.where()) + ": " +
@@ -453,7 +457,7 @@ Model load_checkpoint(const std::string& file) {
 std::string model_sha256(const Model& model, const std::string& text) {
   std::string graphs;
   auto add = [&](const Network& net, const char* key) {
-    if (net.graph) graphs += std::string("onnx /") + key + " " + net.graph->sha256 + "\n";
+    if (net.onnx) graphs += std::string("onnx /") + key + " " + net.onnx->sha256 + "\n";
   };
   add(model.f.net, "vector_field");
   add(model.metric.net, "metric");

@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "models/activation.hpp"
@@ -46,6 +47,11 @@ struct Network {
   /// layers: then the graph is the whole map (no layers; the standardization is
   /// the identity, kept only for the widths).
   std::shared_ptr<const Graph> graph;
+  /// The ONNX file's graph, whichever way it is evaluated: as `graph`, or as the
+  /// layers it equals when it is a plain chain of linear layers and activations
+  /// (layers_of_graph; the layered passes are tighter and faster). The model's
+  /// identity (model_sha256) and the reports name it.
+  std::shared_ptr<const Graph> onnx;
 
   bool empty() const { return layers.empty() && !graph; }
   bool is_graph() const { return graph != nullptr; }
@@ -68,6 +74,13 @@ struct Network {
   template <class T>
   void value_and_jacobian(const Vec<T>& v, Vec<T>& y, Mat<T>& jac) const;
 };
+
+/// The layers a graph equals when it is a chain of linear maps (Gemm, MatMul,
+/// with or without a bias) each optionally followed by one of the layer
+/// activations (tanh, sigmoid, softplus, relu, leaky_relu, elu), reading the
+/// graph's input and giving its output: the same real function. nullopt for
+/// any other graph.
+std::optional<std::vector<Layer>> layers_of_graph(const Graph& g);
 
 /// The input vector a network reads at (x, u): x, or [x; u].
 template <class T>

@@ -29,12 +29,20 @@ namespace {
 const std::string kDir = std::string(ASNDE_TEST_DATA_DIR) + "/onnx/";
 const char* const kModels[] = {"pendulum", "pendulum-closed", "mixed", "mixed-identity"};
 
-// The networks of a model that are graphs, with the widths of their inputs.
-std::vector<std::pair<const Network*, std::string>> graphs_of(const Model& m) {
-  std::vector<std::pair<const Network*, std::string>> r;
-  if (m.f.net.is_graph()) r.emplace_back(&m.f.net, "f");
-  if (m.metric.net.is_graph()) r.emplace_back(&m.metric.net, "metric");
-  if (m.controller.is_graph()) r.emplace_back(&m.controller, "controller");
+// The networks of a model read from ONNX files, each evaluated as its graph
+// (also those that load as the layers they equal).
+std::vector<std::pair<Network, std::string>> graphs_of(const Model& m) {
+  std::vector<std::pair<Network, std::string>> r;
+  auto add = [&](const Network& net, const char* role) {
+    if (!net.onnx) return;
+    Network g = net;
+    g.layers.clear();
+    g.graph = g.onnx;
+    r.emplace_back(std::move(g), role);
+  };
+  add(m.f.net, "f");
+  add(m.metric.net, "metric");
+  add(m.controller, "controller");
   return r;
 }
 
@@ -47,7 +55,8 @@ TEST(Graph, EnclosuresHoldTheLongDoubleValues) {
   long checked = 0;
   for (const char* name : kModels) {
     const Model model = load_checkpoint(kDir + name + ".json");
-    for (const auto& [net, role] : graphs_of(model)) {
+    for (const auto& [graph_net, role] : graphs_of(model)) {
+      const Network* net = &graph_net;
       const Eigen::Index k = net->input_width();
       for (double frac : {1e-7, 1e-3, 0.05, 0.4}) {
         for (int b = 0; b < 6; ++b) {
@@ -140,7 +149,8 @@ TEST(Graph, DualNumbersGiveTheTangents) {
   std::uniform_real_distribution<double> unit(-1, 1);
   for (const char* name : kModels) {
     const Model model = load_checkpoint(kDir + name + ".json");
-    for (const auto& [net, role] : graphs_of(model)) {
+    for (const auto& [graph_net, role] : graphs_of(model)) {
+      const Network* net = &graph_net;
       const Eigen::Index k = net->input_width();
       Eigen::VectorXd v(k);
       for (Eigen::Index i = 0; i < k; ++i) v[i] = unit(rng);
@@ -168,6 +178,41 @@ TEST(Graph, DualNumbersGiveTheTangents) {
       }
     }
   }
+}
+
+// A chain of linear layers and activations loads as the layers it equals (the
+// layered passes are tighter); its values are the graph's.
+TEST(Graph, PlainChainsLoadAsLayers) {
+  if (!onnx_available()) GTEST_SKIP() << "built without ONNX";
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  int chains = 0;
+  for (const char* name : kModels) {
+    const Model model = load_checkpoint(kDir + name + ".json");
+    for (const Network* net : {&model.f.net, &model.metric.net, &model.controller}) {
+      if (!net->onnx) continue;
+      EXPECT_NE(net->layers.empty(), net->graph == nullptr) << name;
+      if (net->graph) continue;
+      ++chains;
+      Network g = *net;
+      g.layers.clear();
+      g.graph = g.onnx;
+      for (int s = 0; s < 20; ++s) {
+        Eigen::VectorXd v(net->input_width());
+        for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = 2 * unit(rng);
+        Eigen::VectorXd y1, y2;
+        Eigen::MatrixXd J1, J2;
+        net->value_and_jacobian<double>(v, y1, J1);
+        g.value_and_jacobian<double>(v, y2, J2);
+        EXPECT_LT((y1 - y2).cwiseAbs().maxCoeff(), 1e-13 * (1 + y2.cwiseAbs().maxCoeff())) << name;
+        EXPECT_LT((J1 - J2).cwiseAbs().maxCoeff(), 1e-13 * (1 + J2.cwiseAbs().maxCoeff())) << name;
+      }
+    }
+  }
+  // The metrics and the controller of tests/data/onnx are nn.Sequential chains;
+  // the vector fields (an analytic plant, a MatMul / Reshape graph) are not.
+  EXPECT_EQ(chains, 4);
+  EXPECT_TRUE(load_checkpoint(kDir + "pendulum.json").f.net.is_graph());
 }
 
 TEST(Graph, CompilesTheOperatorsTheGraphsHold) {
