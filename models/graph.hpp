@@ -20,15 +20,26 @@
 //
 // Registers 0 .. input_width - 1 hold the inputs; every step writes fresh
 // registers, in order, so a register is written once and read after.
+//
+// After compilation, fuse_layers replaces each chain of steps that is a
+// multilayer perceptron (a linear map of any registers, then linear maps,
+// biases and layer activations each reading only the previous one's outputs)
+// by one kNetwork step, which the layered passes evaluate (Network::forward:
+// for the affine forms, fresh symbols per neuron and second-order terms, much
+// tighter than the generic steps' remainders). A graph that is one such chain
+// reading its input becomes the layers themselves (layers_of_graph).
 #include <Eigen/Dense>
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "models/activation.hpp"
 
 namespace asnde {
+
+struct Network;
 
 struct GraphStep {
   enum class Kind {
@@ -39,6 +50,7 @@ struct GraphStep {
     kMul,     ///< out_i = a_i * b_i
     kDot,     ///< out_i = sum_{k < len} a_{i len + k} * b_{i len + k}
     kUnary,   ///< out_i = g(a_i), g the activation act with parameter param
+    kNetwork, ///< out = net([regs a]): a chain of linear layers and activations (fuse_layers)
   };
   Kind kind = Kind::kScale;
   int out = 0;    ///< the first of the `count` registers written
@@ -51,6 +63,7 @@ struct GraphStep {
   int len = 0;
   Activation act = Activation::kIdentity;
   double param = 1.0;
+  std::shared_ptr<const Network> net;
 };
 
 class Graph {
@@ -64,6 +77,9 @@ class Graph {
   std::vector<int> outputs;            ///< the output's registers, in order
   std::map<std::string, int> op_counts;  ///< ONNX op type -> nodes (for reports)
   int opset = 0;
+
+  /// Replaces the chains of linear layers and activations by kNetwork steps.
+  void fuse_layers();
 
   /// y(v) and dY = dy/dv * dV for the tangent columns dV (in x p), as Network::forward.
   template <class T>

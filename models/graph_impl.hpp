@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "models/graph.hpp"
+#include "models/network.hpp"
 
 namespace asnde {
 
@@ -42,6 +43,29 @@ void Graph::forward(const Eigen::Matrix<T, Eigen::Dynamic, 1>& v,
   auto reg = [&](int r) -> const T& { return R[static_cast<std::size_t>(r)]; };
   auto is_live = [&](int r) { return live[static_cast<std::size_t>(r)] != 0; };
   for (const GraphStep& s : steps) {
+    if (s.kind == GraphStep::Kind::kNetwork) {
+      const Eigen::Index k = static_cast<Eigen::Index>(s.a.size());
+      Eigen::Matrix<T, Eigen::Dynamic, 1> in(k);
+      MatT din = MatT::Constant(k, p, T(0));
+      bool any = false;
+      for (Eigen::Index j = 0; j < k; ++j) {
+        const int a = s.a[static_cast<std::size_t>(j)];
+        in[j] = reg(a);
+        if (is_live(a)) {
+          din.row(j) = D.row(a);
+          any = true;
+        }
+      }
+      Eigen::Matrix<T, Eigen::Dynamic, 1> out;
+      MatT dout;
+      s.net->forward<T>(in, din, out, dout);
+      for (int i = 0; i < s.count; ++i) {
+        R[static_cast<std::size_t>(s.out + i)] = out[i];
+        if (any) D.row(s.out + i) = dout.row(i);
+        live[static_cast<std::size_t>(s.out + i)] = any;
+      }
+      continue;
+    }
     for (int i = 0; i < s.count; ++i) {
       const int o = s.out + i;
       T& out = R[static_cast<std::size_t>(o)];
@@ -147,6 +171,8 @@ void Graph::forward(const Eigen::Matrix<T, Eigen::Dynamic, 1>& v,
           live[static_cast<std::size_t>(o)] = is_live(a);
           break;
         }
+        case GraphStep::Kind::kNetwork:
+          break;  // above
       }
     }
   }

@@ -51,7 +51,8 @@ class Compiler {
  public:
   Compiler(std::string file, Graph& g) : file_(std::move(file)), g_(g) {}
 
-  void run(const onnx::ModelProto& model, Eigen::Index in_width, Eigen::Index out_width, const std::string& role);
+  void run(const onnx::ModelProto& model, Eigen::Index in_width, Eigen::Index out_width, const std::string& role,
+           bool fuse);
 
  private:
   std::string file_;
@@ -239,8 +240,11 @@ std::vector<std::int64_t> Compiler::known_ints(const Tensor& t, const std::strin
          "shapes and indices must be constants (torch.onnx.export with fixed shapes gives this)");
   std::vector<std::int64_t> r;
   for (double v : t.values) {
-    if (!(std::fabs(v) < 9.0e15) || v != std::trunc(v)) fail(what + " holds " + std::to_string(v) + ", not an integer");
-    r.push_back(static_cast<std::int64_t>(v));
+    if (!std::isfinite(v) || v != std::trunc(v)) fail(what + " holds " + std::to_string(v) + ", not an integer");
+    // Exporters write INT64_MAX / INT64_MIN for "to the end" (a Slice clamps
+    // them); values that large are clamped to +-2^62, which every use clamps or
+    // refuses the same way.
+    r.push_back(static_cast<std::int64_t>(std::clamp(v, -0x1p62, 0x1p62)));
   }
   return r;
 }
@@ -859,7 +863,7 @@ void Compiler::node(const onnx::NodeProto& n) {
 }
 
 void Compiler::run(const onnx::ModelProto& model, Eigen::Index in_width, Eigen::Index out_width,
-                   const std::string& role) {
+                   const std::string& role, bool fuse) {
   for (const auto& o : model.opset_import())
     if (o.domain().empty() || o.domain() == "ai.onnx") g_.opset = static_cast<int>(o.version());
   if (g_.opset < 9 || g_.opset > 21)
@@ -920,12 +924,13 @@ void Compiler::run(const onnx::ModelProto& model, Eigen::Index in_width, Eigen::
   if (y.integer) fail("the graph's output is an integer tensor");
   g_.output_width = out_width;
   for (std::int64_t i = 0; i < total; ++i) g_.outputs.push_back(reg(y, static_cast<std::size_t>(i)));
+  if (fuse) g_.fuse_layers();
 }
 
 }  // namespace
 
 std::shared_ptr<const Graph> load_onnx_graph(const std::string& path, Eigen::Index input_width,
-                                             Eigen::Index output_width, const std::string& role) {
+                                             Eigen::Index output_width, const std::string& role, bool fuse) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > kMaxFileBytes)
@@ -947,7 +952,7 @@ std::shared_ptr<const Graph> load_onnx_graph(const std::string& path, Eigen::Ind
   auto g = std::make_shared<Graph>();
   g->file = path;
   g->sha256 = sha256_hex(bytes);
-  Compiler(path, *g).run(model, input_width, output_width, role);
+  Compiler(path, *g).run(model, input_width, output_width, role, fuse);
   return g;
 }
 

@@ -24,8 +24,9 @@ bool onnx_available();
 /// of shape [batch, input_width] (or [input_width]) to one output of
 /// output_width elements per sample. `role` names the network in messages
 /// ("the vector field", ...). Errors are InputErrors naming the ONNX file and
-/// the node.
+/// the node. `fuse`: replace the chains of layers by kNetwork steps
+/// (Graph::fuse_layers; off only in tests of the generic steps).
 std::shared_ptr<const Graph> load_onnx_graph(const std::string& path, Eigen::Index input_width,
-                                             Eigen::Index output_width, const std::string& role);
+                                             Eigen::Index output_width, const std::string& role, bool fuse = true);
 
 }  // namespace asnde

@@ -60,7 +60,7 @@ class Mixed(nn.Module):
     def forward(self, v):
         h = torch.sigmoid(torch.matmul(v, self.W))
         h = h.reshape(-1, 2, 3).transpose(1, 2).flatten(1)
-        return self.body(h) - v[:, :3]
+        return self.body(h) - v[:, :3] + 0.5 * torch.cat([v[:, 3:], v[:, 3:4]], dim=1)  # 3: ends at INT64_MAX
 
 
 def mlp(k_in, k_out, act, hidden=8):

@@ -30,7 +30,8 @@ const std::string kDir = std::string(ASNDE_TEST_DATA_DIR) + "/onnx/";
 const char* const kModels[] = {"pendulum", "pendulum-closed", "mixed", "mixed-identity"};
 
 // The networks of a model read from ONNX files, each evaluated as its graph
-// (also those that load as the layers they equal).
+// (also those that load as the layers they equal), with its chains of layers
+// fused (kNetwork steps) and, compiled again, as generic steps only.
 std::vector<std::pair<Network, std::string>> graphs_of(const Model& m) {
   std::vector<std::pair<Network, std::string>> r;
   auto add = [&](const Network& net, const char* role) {
@@ -38,7 +39,9 @@ std::vector<std::pair<Network, std::string>> graphs_of(const Model& m) {
     Network g = net;
     g.layers.clear();
     g.graph = g.onnx;
-    r.emplace_back(std::move(g), role);
+    r.emplace_back(g, role);
+    g.graph = load_onnx_graph(net.onnx->file, net.onnx->input_width, net.onnx->output_width, role, false);
+    r.emplace_back(std::move(g), std::string(role) + " unfused");
   };
   add(m.f.net, "f");
   add(m.metric.net, "metric");
@@ -227,8 +230,17 @@ TEST(Graph, CompilesTheOperatorsTheGraphsHold) {
   const Model mx = load_checkpoint(kDir + "mixed.json");
   for (const char* op : {"MatMul", "Reshape", "Transpose", "Flatten", "Elu", "LeakyRelu", "Softplus", "Relu"})
     EXPECT_GE(mx.f.net.graph->op_counts.count(op), 1u) << op;
-  // Index operations cost no steps: every step computes.
-  for (const GraphStep& s : mx.f.net.graph->steps) EXPECT_GT(s.count, 0);
+  // Index operations cost no steps: every step computes. The chains are fused:
+  // MatMul + Sigmoid, then the body's nine layers (after the Transpose).
+  int networks = 0;
+  for (const GraphStep& s : mx.f.net.graph->steps) {
+    EXPECT_GT(s.count, 0);
+    if (s.kind == GraphStep::Kind::kNetwork) {
+      ++networks;
+      EXPECT_TRUE(s.net->layers.size() == 1 || s.net->layers.size() == 5) << s.net->layers.size();
+    }
+  }
+  EXPECT_EQ(networks, 2);
   // The model's identity covers the graphs: it is not the JSON file's digest.
   EXPECT_EQ(p.sha256.size(), 64u);
   EXPECT_TRUE(p.closed_loop() == false);

@@ -72,6 +72,10 @@ class Interval {
   double lo_ = 0, hi_ = 0;
 };
 
+/// Equal ends (Eigen's products compare a scalar with zero).
+inline bool operator==(const Interval& a, const Interval& b) { return a.lo() == b.lo() && a.hi() == b.hi(); }
+inline bool operator!=(const Interval& a, const Interval& b) { return !(a == b); }
+
 inline Interval operator+(Interval a, const Interval& b) { return a += b; }
 inline Interval operator-(Interval a, const Interval& b) { return a -= b; }
 inline Interval operator*(Interval a, const Interval& b) { return a *= b; }

@@ -2,6 +2,7 @@
 
 #include "verify/activation_bounds.hpp"
 #include "verify/graph_scalars.hpp"
+#include "models/network_impl.hpp"  // Network::forward<Interval> for the chains inside graphs
 
 #include <cmath>
 #include <limits>
