@@ -935,6 +935,10 @@ std::shared_ptr<const Graph> load_onnx_graph(const std::string& path, Eigen::Ind
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > kMaxFileBytes)
     throw InputError(path, "", "the ONNX file is larger than 1 GiB", "a network this large is beyond the verifier");
+  // 0 bytes: an empty file, or a kernel file (/proc) whose reading may block.
+  if (ec || size == 0)
+    throw InputError(path, "", "the ONNX file is empty (0 bytes) or its size cannot be read",
+                     "write the model with torch.onnx.export or onnx.save");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the ONNX file for reading", "check the path and the permissions");
   std::string bytes;

@@ -62,6 +62,18 @@ add_test(NAME torch_crosscheck
          COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/torch_crosscheck.py $<TARGET_FILE:asnde-audit>)
 set_tests_properties(torch_crosscheck PROPERTIES TIMEOUT 600)
 if(ASNDE_WITH_ONNX)
+  # An analytic plant with a learned residual, as torch.onnx.export writes it
+  # (examples/python/onnx_plant_demo.py): certified, and the certificate rechecks.
+  add_test(NAME example_onnx_pendulum_certified
+           COMMAND $<TARGET_FILE:asnde-audit> verify ${PROJECT_SOURCE_DIR}/examples/onnx-pendulum.json
+                   --time-limit 0 --max-boxes 5000 --boxes --out ${CMAKE_CURRENT_BINARY_DIR}/onnx-pendulum-cert.json)
+  set_tests_properties(example_onnx_pendulum_certified PROPERTIES
+                       PASS_REGULAR_EXPRESSION "\\(complete,.*certified 100%, violated 0%, undecided 0%" TIMEOUT 300)
+  add_test(NAME recheck_onnx_pendulum
+           COMMAND $<TARGET_FILE:asnde-audit> recheck ${PROJECT_SOURCE_DIR}/examples/onnx-pendulum.json
+                   ${CMAKE_CURRENT_BINARY_DIR}/onnx-pendulum-cert.json)
+  set_tests_properties(recheck_onnx_pendulum PROPERTIES DEPENDS example_onnx_pendulum_certified LABELS cli)
+  set_tests_properties(example_onnx_pendulum_certified PROPERTIES LABELS cli)
   add_test(NAME onnx_crosscheck
            COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/onnx_crosscheck.py $<TARGET_FILE:asnde-audit>)
   set_tests_properties(onnx_crosscheck PROPERTIES TIMEOUT 300 LABELS python)
