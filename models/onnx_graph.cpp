@@ -26,8 +26,13 @@ using Shape = std::vector<std::int64_t>;
 
 // Guards against graphs that would not fit a verifier anyway (and against files
 // that claim huge shapes): elements per tensor and registers in all.
-constexpr std::int64_t kMaxElements = std::int64_t{1} << 22;
-constexpr std::int64_t kMaxRegisters = std::int64_t{1} << 24;
+constexpr std::int64_t kMaxElements = std::int64_t{1} << 20;
+constexpr std::int64_t kMaxRegisters = std::int64_t{1} << 22;
+// Elements of all the tensors compilation holds, and multiply-adds of a matrix
+// product (each is a stored weight or operand pair): bounds on the loader's
+// memory, whatever the file claims.
+constexpr std::int64_t kMaxTotalElements = std::int64_t{1} << 24;
+constexpr std::int64_t kMaxProductTerms = std::int64_t{1} << 24;
 constexpr std::size_t kMaxFileBytes = std::size_t{1} << 30;
 
 std::string shape_text(const Shape& s) {
@@ -59,6 +64,7 @@ class Compiler {
   Graph& g_;
   std::map<std::string, Tensor> tensors_;
   std::map<std::uint64_t, int> const_regs_;
+  std::int64_t held_ = 0;  // elements of the tensors in tensors_
   std::string where_ = "the model";
 
   [[noreturn]] void fail(const std::string& problem, const std::string& fix = {}) const {
@@ -406,6 +412,10 @@ Tensor Compiler::matmul(const Tensor& A, std::int64_t M, std::int64_t K, const T
   auto ib = [&](std::int64_t k, std::int64_t j) { return static_cast<std::size_t>(tb ? j * K + k : k * N + j); };
   if (A.integer || B.integer) fail("a matrix product of integer tensors");
   const std::int64_t n = checked_count({M, N});
+  if (K > 0 && n > kMaxProductTerms / K)
+    fail("a matrix product of " + std::to_string(M) + " x " + std::to_string(K) + " and " + std::to_string(K) +
+             " x " + std::to_string(N) + " is too large",
+         "a network this large is beyond the verifier");
   const int first = fresh(n);
   if (B.known) {
     // The common case: a constant weight. One linear step per row of A.
@@ -858,8 +868,14 @@ void Compiler::node(const onnx::NodeProto& n) {
          "Squeeze, Unsqueeze, Expand, Shape, Constant, ConstantOfShape, Identity, Cast, Dropout "
          "(docs/checkpoint-format.md)");
   }
-  for (std::size_t k = 0; k < outs.size() && static_cast<int>(k) < n.output_size(); ++k)
-    if (!n.output(static_cast<int>(k)).empty()) tensors_[n.output(static_cast<int>(k))] = std::move(outs[k]);
+  for (std::size_t k = 0; k < outs.size() && static_cast<int>(k) < n.output_size(); ++k) {
+    if (n.output(static_cast<int>(k)).empty()) continue;
+    held_ += static_cast<std::int64_t>(outs[k].known ? outs[k].values.size() : outs[k].regs.size());
+    if (held_ > kMaxTotalElements)
+      fail("the graph's tensors hold more than " + std::to_string(kMaxTotalElements) + " elements in all",
+           "a network this large is beyond the verifier");
+    tensors_[n.output(static_cast<int>(k))] = std::move(outs[k]);
+  }
 }
 
 void Compiler::run(const onnx::ModelProto& model, Eigen::Index in_width, Eigen::Index out_width,
@@ -874,6 +890,8 @@ void Compiler::run(const onnx::ModelProto& model, Eigen::Index in_width, Eigen::
     const auto& t = graph.initializer(i);
     where_ = "graph initializer '" + printable(t.name()) + "'";
     tensors_[t.name()] = from_proto(t, "the initializer");
+    held_ += static_cast<std::int64_t>(tensors_[t.name()].values.size());
+    if (held_ > kMaxTotalElements) fail("the initializers hold more than " + std::to_string(kMaxTotalElements) + " values");
   }
   // The one real input: the graph's inputs that no initializer provides.
   std::vector<const onnx::ValueInfoProto*> inputs;

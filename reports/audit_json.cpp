@@ -59,6 +59,20 @@ nlohmann::json document_header(const Model& model, const char* format, const cha
   if (evidence) doc["evidence"] = evidence;
   if (note) doc["note"] = note;
   doc["checkpoint"] = {{"path", model.file}, {"name", model.name}, {"sha256", model.sha256}};
+  // The ONNX graphs the digest covers, and how each was evaluated.
+  nlohmann::json graphs = nlohmann::json::array();
+  auto add_graph = [&](const Network& net, const char* key) {
+    if (!net.onnx) return;
+    graphs.push_back({{"network", key},
+                      {"path", net.onnx->file},
+                      {"sha256", net.onnx->sha256},
+                      {"opset", net.onnx->opset},
+                      {"evaluated_as", net.graph ? "graph" : "layers"}});
+  };
+  add_graph(model.f.net, "/vector_field");
+  add_graph(model.metric.net, "/metric");
+  add_graph(model.controller, "/controller");
+  if (!graphs.empty()) doc["checkpoint"]["onnx"] = std::move(graphs);
   // Where the domain comes from: the checkpoint's, or a box given with --domain.
   doc["domain_source"] = model.domain_overridden ? "--domain" : "checkpoint";
   // What every r, rate and lambda in the document is measured in.

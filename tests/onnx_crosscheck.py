@@ -200,6 +200,9 @@ def main():
             run(exe, "recheck", paths["pendulum-closed"], cert)
             with open(cert) as fh:
                 c = json.load(fh)
+            listed = [(g["network"], g["evaluated_as"]) for g in c["checkpoint"].get("onnx", [])]
+            if listed != [("/vector_field", "graph"), ("/metric", "layers"), ("/controller", "layers")]:
+                failures.append(("certificate's checkpoint.onnx", listed))
             print("verify on the closed loop: certified %.4g, violated %.4g, undecided %.4g; rechecked" %
                   (c["certified_fraction"], c["violated_fraction"], c["undecided_fraction"]))
             # The certificate names the graphs too: another graph under the same

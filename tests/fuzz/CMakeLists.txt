@@ -1,5 +1,9 @@
 # libFuzzer targets (clang with -DASNDE_FUZZ=ON; tests/fuzz/run.sh runs them).
-foreach(target checkpoint csv audit cert state)
+set(asnde_fuzz_targets checkpoint csv audit cert state)
+if(ASNDE_WITH_ONNX)
+  list(APPEND asnde_fuzz_targets onnx)
+endif()
+foreach(target ${asnde_fuzz_targets})
   add_executable(fuzz_${target} fuzz_${target}.cpp)
   target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(fuzz_${target} PRIVATE

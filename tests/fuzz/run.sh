@@ -8,7 +8,9 @@ here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"  # failing inputs (crash-*, timeout-*, ...) are written here
-for t in checkpoint csv audit cert state; do
+targets="checkpoint csv audit cert state"
+[[ -x "$build/tests/fuzz/fuzz_onnx" ]] && targets="$targets onnx"  # builds with ONNX
+for t in $targets; do
   mkdir -p "$work/$t"
   cp "$here/corpus/$t/"* "$work/$t/"
   echo "fuzz_$t: ${secs} s"
