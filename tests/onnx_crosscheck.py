@@ -49,7 +49,7 @@ class Pendulum(nn.Module):
 
 
 class Mixed(nn.Module):
-    """n = 3, m = 2: MatMul, Reshape, Transpose, Flatten and the 1.1 activations."""
+    """n = 3, m = 2: MatMul, Reshape, Transpose, Flatten, Gather, Squeeze, Unsqueeze and the 1.1 activations."""
 
     def __init__(self):
         super().__init__()
@@ -60,7 +60,9 @@ class Mixed(nn.Module):
     def forward(self, v):
         h = torch.sigmoid(torch.matmul(v, self.W))
         h = h.reshape(-1, 2, 3).transpose(1, 2).flatten(1)
-        return self.body(h) - v[:, :3] + 0.5 * torch.cat([v[:, 3:], v[:, 3:4]], dim=1)  # 3: ends at INT64_MAX
+        g = v[:, [4, 0]]  # Gather
+        tail = torch.cat([g, g[:, 0:1]], dim=1).unsqueeze(1).squeeze(1)  # Unsqueeze, Squeeze
+        return self.body(h) - v[:, :3] + 0.5 * torch.cat([v[:, 3:], v[:, 3:4]], dim=1) + 0.125 * tail  # 3: is INT64_MAX
 
 
 def mlp(k_in, k_out, act, hidden=8):

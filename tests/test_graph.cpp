@@ -165,7 +165,8 @@ TEST(Graph, DualNumbersGiveTheTangents) {
         for (Eigen::Index i = 0; i < k; ++i) vd[i] = Dual(v[i], i == j ? 1.0 : 0.0);
         const Vec<Dual> yd = net->value<Dual>(vd);
         for (Eigen::Index o = 0; o < y.size(); ++o) {
-          EXPECT_DOUBLE_EQ(yd[o].a, y[o]) << name << " " << role;
+          // (Eigen sums a double product in another order than a Dual one.)
+          EXPECT_NEAR(yd[o].a, y[o], 1e-14 * (1 + std::fabs(y[o]))) << name << " " << role;
           EXPECT_NEAR(yd[o].d, J(o, j), 1e-12 * (1 + std::fabs(J(o, j)))) << name << " " << role;
         }
       }
@@ -228,7 +229,8 @@ TEST(Graph, CompilesTheOperatorsTheGraphsHold) {
   for (const char* op : {"Sin", "Cos", "Div", "Pow", "Sqrt", "Exp", "Log", "Gemm", "Tanh", "Slice", "Concat"})
     EXPECT_GE(g.op_counts.count(op), 1u) << op;
   const Model mx = load_checkpoint(kDir + "mixed.json");
-  for (const char* op : {"MatMul", "Reshape", "Transpose", "Flatten", "Elu", "LeakyRelu", "Softplus", "Relu"})
+  for (const char* op : {"MatMul", "Reshape", "Transpose", "Flatten", "Elu", "LeakyRelu", "Softplus", "Relu", "Gather",
+                         "Squeeze", "Unsqueeze"})
     EXPECT_GE(mx.f.net.graph->op_counts.count(op), 1u) << op;
   // Index operations cost no steps: every step computes. The chains are fused:
   // MatMul + Sigmoid, then the body's nine layers (after the Transpose).
