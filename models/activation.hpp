@@ -20,6 +20,7 @@
 // bounds every element of the generalized (Clarke) Jacobian there, so a verdict
 // holds for each of them (docs/checkpoint-format.md).
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -138,8 +139,9 @@ void activate(Activation a, double p, const T& z, T& value, T& derivative) {
       derivative = value;
       return;
     case Activation::kLog:
+      // Undefined for z <= 0: the derivative too (1 / z would be log|z|'s).
       value = log(z);
-      derivative = T(1) / z;
+      derivative = z > T(0) ? T(1) / z : T(std::numeric_limits<double>::quiet_NaN());
       return;
     case Activation::kSin:
       value = sin(z);

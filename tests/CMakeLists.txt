@@ -74,6 +74,12 @@ if(ASNDE_WITH_ONNX)
                    ${CMAKE_CURRENT_BINARY_DIR}/onnx-pendulum-cert.json)
   set_tests_properties(recheck_onnx_pendulum PROPERTIES DEPENDS example_onnx_pendulum_certified LABELS cli)
   set_tests_properties(example_onnx_pendulum_certified PROPERTIES LABELS cli)
+  # The converter of the public ControlSynth spiral models, on random weights in
+  # their layouts (their own weights are not shipped: docs/third-party.md).
+  add_test(NAME convert_controlsynth_synthetic
+           COMMAND ${DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/examples/python/convert_controlsynth.py --synthetic
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/controlsynth --exe $<TARGET_FILE:asnde-audit>)
+  set_tests_properties(convert_controlsynth_synthetic PROPERTIES TIMEOUT 300 LABELS python)
   add_test(NAME onnx_crosscheck
            COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/onnx_crosscheck.py $<TARGET_FILE:asnde-audit>)
   set_tests_properties(onnx_crosscheck PROPERTIES TIMEOUT 300 LABELS python)
