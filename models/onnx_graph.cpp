@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "models/error.hpp"
@@ -466,6 +467,20 @@ Tensor Compiler::matmul(const Tensor& A, std::int64_t M, std::int64_t K, const T
 
 // ---- nodes --------------------------------------------------------------------
 
+// The elementwise operators without attributes, as an activation and its parameter.
+std::optional<std::pair<Activation, double>> unary_op(const std::string& op) {
+  static const std::map<std::string, std::pair<Activation, double>> kOps = {
+      {"Tanh", {Activation::kTanh, 1.0}},  {"Sigmoid", {Activation::kSigmoid, 1.0}},
+      {"Softplus", {Activation::kSoftplus, 1.0}}, {"Relu", {Activation::kRelu, 1.0}},
+      {"Exp", {Activation::kExp, 1.0}},    {"Log", {Activation::kLog, 1.0}},
+      {"Sin", {Activation::kSin, 1.0}},    {"Cos", {Activation::kCos, 1.0}},
+      {"Sqrt", {Activation::kPow, 0.5}},   {"Reciprocal", {Activation::kPow, -1.0}},
+  };
+  const auto it = kOps.find(op);
+  if (it == kOps.end()) return std::nullopt;
+  return it->second;
+}
+
 void Compiler::node(const onnx::NodeProto& n) {
   const std::string& op = n.op_type();
   if (!n.domain().empty() && n.domain() != "ai.onnx")
@@ -771,14 +786,8 @@ void Compiler::node(const onnx::NodeProto& n) {
     } else {
       one(scale(x, -1.0, 0.0));
     }
-  } else if (op == "Tanh") {
-    one(unary(input(n, 0), Activation::kTanh, 1.0));
-  } else if (op == "Sigmoid") {
-    one(unary(input(n, 0), Activation::kSigmoid, 1.0));
-  } else if (op == "Softplus") {
-    one(unary(input(n, 0), Activation::kSoftplus, 1.0));
-  } else if (op == "Relu") {
-    one(unary(input(n, 0), Activation::kRelu, 1.0));
+  } else if (const auto u = unary_op(op)) {
+    one(unary(input(n, 0), u->first, u->second));
   } else if (op == "LeakyRelu") {
     const double a = attr_float(n, "alpha", 0.01);
     if (!(a >= 0 && a <= 1)) fail("a LeakyRelu alpha of " + std::to_string(a) + "; the verifier takes 0 to 1");
@@ -787,18 +796,6 @@ void Compiler::node(const onnx::NodeProto& n) {
     const double a = attr_float(n, "alpha", 1.0);
     if (!(a > 0 && std::isfinite(a))) fail("an Elu alpha of " + std::to_string(a) + "; expected > 0");
     one(unary(input(n, 0), Activation::kElu, a));
-  } else if (op == "Exp") {
-    one(unary(input(n, 0), Activation::kExp, 1.0));
-  } else if (op == "Log") {
-    one(unary(input(n, 0), Activation::kLog, 1.0));
-  } else if (op == "Sin") {
-    one(unary(input(n, 0), Activation::kSin, 1.0));
-  } else if (op == "Cos") {
-    one(unary(input(n, 0), Activation::kCos, 1.0));
-  } else if (op == "Sqrt") {
-    one(unary(input(n, 0), Activation::kPow, 0.5));
-  } else if (op == "Reciprocal") {
-    one(unary(input(n, 0), Activation::kPow, -1.0));
   } else if (op == "Pow") {
     const Tensor& x = input(n, 0);
     const Tensor& y = input(n, 1);
