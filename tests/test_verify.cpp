@@ -308,15 +308,20 @@ TEST(Verify, ParentFormsLeavesHoldTheirVerdictsAndRecheck) {
   const ResidualEvaluator eval(model);
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<double> w(0, 1);
-  int from_forms = 0;
+  int from_forms = 0, queued = 0;
   for (const LeafBox& l : r.leaves) {
     if (l.forms_lo.size() == 0) continue;
-    ASSERT_NE(l.verdict, Verdict::kUndecided);
-    ++from_forms;
     for (Eigen::Index k = 0; k < l.lo.size(); ++k) {
       EXPECT_LE(l.forms_lo[k], l.lo[k]);
       EXPECT_GE(l.forms_hi[k], l.hi[k]);
     }
+    // An undecided leaf with a forms box: a box left queued at the stop, whose
+    // bounds came from its parent's forms.
+    if (l.verdict == Verdict::kUndecided) {
+      ++queued;
+      continue;
+    }
+    ++from_forms;
     for (int s = 0; s < 5; ++s) {
       Eigen::VectorXd z(l.lo.size());
       for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = l.lo[k] + w(rng) * (l.hi[k] - l.lo[k]);
@@ -329,6 +334,7 @@ TEST(Verify, ParentFormsLeavesHoldTheirVerdictsAndRecheck) {
     }
   }
   EXPECT_GT(from_forms, 100);
+  EXPECT_GT(queued, 0);
   const std::string path = ::testing::TempDir() + "parent_forms_cert.json";
   std::ofstream(path) << cert_json(model, r, true).dump();
   const RecheckResult ok = recheck_certificate(model, path);

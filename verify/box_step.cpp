@@ -109,17 +109,24 @@ BoxOutcome BoxStepper::step(const BoxTask& b) const {
   UdotPieceRequest request;
   if (config_->udot_pieces) request = {&pieces, config_->min_width * (domain_.hi - domain_.lo)};
   std::optional<LongBoxForms> forms;
-  o.b = tightest(bound_box(model_, b.lo, b.hi, config_->bounder, opts_, &o.decided_by, &o.score, request,
-                           config_->parent_forms ? &forms : nullptr),
-                 b.parent);
-  if (o.b.r_upper > 0 && o.b.r_lower <= 0) {
+  // `own`: what this box's own bounding proves; `tight`: that tightened with the
+  // bounds it inherited (they hold on it too), which the decisions, the
+  // look-ahead and the kids use. A record (o.b, a leaf piece) keeps only what its
+  // own box or its forms box proves, since recheck and resume repeat exactly that
+  // computation and have no ancestors to inherit from. The inherited part never
+  // changes a verdict: an undecided ancestor has r_upper > 0 and r_lower <= 0.
+  const BoxBounds own = bound_box(model_, b.lo, b.hi, config_->bounder, opts_, &o.decided_by, &o.score, request,
+                                  config_->parent_forms ? &forms : nullptr);
+  const BoxBounds tight = tightest(own, b.parent);
+  o.b = own;
+  if (tight.r_upper > 0 && tight.r_lower <= 0) {
     // A counterexample, proven at one point: the centre as a degenerate box.
     o.centre = 0.5 * (b.lo + b.hi);
     const ResidualEnclosure e = enclose_residual(model_, o.centre, o.centre, opts_);
     o.centre_violates = e.r_lower > 0;
     o.centre_r_lower = e.r_lower;
   }
-  if (!box_decided(o.b) && !pieces.empty()) {
+  if (!box_decided(tight) && !pieces.empty()) {
     // Decided udot pieces are leaves; the undecided ones are split along (x, u)
     // (their udot range was just refined as far as this box's forms allow).
     const Eigen::Index k = model_.n + model_.m + pieces.front().axis;
@@ -130,18 +137,19 @@ BoxOutcome BoxStepper::step(const BoxTask& b) const {
       piece.hi[k] = p.hi;
       const double share = (p.hi - p.lo) / range;
       const BoxBounds pb = tightest(p.bounds, b.parent);
-      if (box_decided(pb)) {
-        // Its bounds come from this box's forms over the piece: recorded, so
-        // that recheck can prove them again from the same forms.
-        o.leaf_pieces.push_back({piece.lo, piece.hi, share, pb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated,
-                                 pb, forms.has_value()});
+      // Its bounds come from this box's forms over the piece: recorded without
+      // the inherited ones, so that recheck can prove them again from the same forms.
+      const BoxBounds rec = tightest(p.bounds, own);
+      if (box_decided(rec)) {  // (decided(pb) is the same for an undecided parent)
+        o.leaf_pieces.push_back({piece.lo, piece.hi, share, rec.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated,
+                                 rec, forms.has_value()});
         continue;
       }
       Eigen::VectorXd sc = o.score;
       if (sc.size() == b.lo.size()) sc[k] = 0;
       const int axis = split_axis(piece.lo, piece.hi, domain_, sc, config_->min_width);
       if (axis < 0) {
-        o.leaf_pieces.push_back({piece.lo, piece.hi, share, Verdict::kUndecided, pb});
+        o.leaf_pieces.push_back({piece.lo, piece.hi, share, Verdict::kUndecided, rec, forms.has_value()});
         continue;
       }
       std::vector<BoxOutcome::Kid> kids;
@@ -155,11 +163,11 @@ BoxOutcome BoxStepper::step(const BoxTask& b) const {
         o.kids.push_back(std::move(kid));
       }
     }
-  } else if (!box_decided(o.b)) {  // also NaN bounds: such a box is split, not kept as a leaf
+  } else if (!box_decided(tight)) {  // also NaN bounds: such a box is split, not kept as a leaf
     o.axis = split_axis(b.lo, b.hi, domain_, o.score, config_->min_width);
-    if (o.axis >= 0) look_ahead_split(b, o.axis, o.b, o.score, domain_, *config_, evaluator_, o.kids);
+    if (o.axis >= 0) look_ahead_split(b, o.axis, tight, o.score, domain_, *config_, evaluator_, o.kids);
   }
-  if (forms && !box_decided(o.b)) {
+  if (forms && !box_decided(tight)) {
     // Parent forms: each kid bounded from this box's forms restricted to it.
     // On the trained Duffing AS-NDE tube (2 threads, 60 s): 7.47% left
     // undecided against 7.86% without; splitting an undecided kid again from
@@ -168,19 +176,25 @@ BoxOutcome BoxStepper::step(const BoxTask& b) const {
     // against 8.69%), the budget going to more and smaller queued boxes.
     std::vector<BoxOutcome::Kid> kept;
     for (BoxOutcome::Kid& kid : o.kids) {
-      const BoxBounds kb = tightest(forms->sub_box_bounds(kid.lo, kid.hi, kid.bounds), kid.bounds);
+      // rec: what these forms prove over the kid, the kid's verdict, record
+      // and queue bounds: recheck and resume repeat exactly this computation
+      // from the forms box. (Tightening it with the bounds this box inherited
+      // decided nothing more, since they are an undecided ancestor's, and left
+      // numbers in certificates and state files that nothing could prove again.)
+      const BoxBounds rec = tightest(forms->sub_box_bounds(kid.lo, kid.hi, own), own);
       ++o.sub_boxes;
-      if (box_decided(kb)) {
+      if (box_decided(rec)) {
         o.leaf_pieces.push_back({std::move(kid.lo), std::move(kid.hi), kid.volume_share,
-                                 kb.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, kb, true});
+                                 rec.r_upper <= 0 ? Verdict::kCertified : Verdict::kViolated, rec, true});
         continue;
       }
-      kid.bounds = kb;
+      kid.bounds = rec;
+      kid.from_forms = true;
       kept.push_back(std::move(kid));
     }
     o.kids = std::move(kept);
   }
-  if (forms && config_->cuts && !box_decided(o.b) && pieces.empty()) o.cut = cuts_of(*forms, b.lo, b.hi, o.b);
+  if (forms && config_->cuts && !box_decided(tight) && pieces.empty()) o.cut = cuts_of(*forms, b.lo, b.hi, tight);
 
   return o;
 }

@@ -43,6 +43,10 @@ struct BoxOutcome {
     double volume_share = 0;  ///< of the box's volume
     BoxBounds bounds;         ///< proven over the kid (its parent's, or its udot piece's)
     std::shared_ptr<const CutSlices> cut;  ///< its udot piece's cut, if any
+    /// `bounds` are what the parent's forms prove over the kid, without bounds
+    /// inherited from further up: recheck and resume prove them again from the
+    /// same forms (the parent's box).
+    bool from_forms = false;
   };
   /// The boxes that go to the queue in its place (its halves, or with look-ahead finer).
   std::vector<Kid> kids;

@@ -142,6 +142,7 @@ void put(Writer& w, const BoxOutcome& o) {
     w.f64(k.volume_share);
     put(w, k.bounds);
     put(w, k.cut);
+    w.i32(k.from_forms ? 1 : 0);
   }
   w.u64(o.leaf_pieces.size());
   for (const BoxOutcome::Piece& p : o.leaf_pieces) {
@@ -173,6 +174,7 @@ BoxOutcome get_outcome(Reader& r) {
     k.volume_share = r.f64();
     k.bounds = get_bounds(r);
     k.cut = get_cuts(r);
+    k.from_forms = r.i32() != 0;
     o.kids.push_back(std::move(k));
   }
   const std::uint64_t pieces = r.u64();

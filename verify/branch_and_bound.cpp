@@ -67,6 +67,9 @@ struct Node {
   double urgency = 0;  // kDecide: residual / closeness of the parent's bounds to a verdict
   std::shared_ptr<const CutSlices> cut;  // the parent's (or an ancestor's) cut, if any
   double residual = 0;  // kVolume: the volume its cut leaves undecided (all of it without a cut)
+  // The box whose forms proved `parent` (its parent's), where they did:
+  // resume and recheck prove the bounds again from the same forms.
+  Eigen::VectorXd forms_lo, forms_hi;
 };
 
 
@@ -335,7 +338,9 @@ void write_state(const State& s, const Model& model, const std::string& path) {
       const Node& n = nodes[order[k]];
       if (k > 0) out << ',';
       out << nlohmann::json{vec(n.lo), vec(n.hi), num(n.priority), n.id, num(n.volume), bounds_json(n.parent),
-                            num(n.urgency), cut_json(n.cut)}
+                            num(n.urgency), cut_json(n.cut),
+                            n.forms_lo.size() > 0 ? nlohmann::json::array({vec(n.forms_lo), vec(n.forms_hi)})
+                                                  : nlohmann::json()}
                  .dump();
     }
     out << ']' << text.substr(at_queue + 11) << "\n";
@@ -375,6 +380,8 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
           } else {
             nodes.push_back(Node{vec(e.at(0)), vec(e.at(1)), num(e.at(2)), e.at(3).get<std::uint64_t>(), num(e.at(4)),
                                  bounds_from(e.at(5)), num(e.at(6)), e.size() > 7 ? cut_from(e.at(7)) : nullptr});
+            if (e.size() > 8 && !e.at(8).is_null())
+              nodes.back().forms_lo = vec(e.at(8).at(0)), nodes.back().forms_hi = vec(e.at(8).at(1));
           }
         } catch (const nlohmann::json::exception& ex) {
           bad = "/" + key + "/" + std::to_string(i) + ": " + ex.what();
@@ -702,7 +709,9 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         const double vol = k.volume_share * b.volume;
         const std::shared_ptr<const CutSlices>& kc = k.cut ? k.cut : cut;
         const double rest = s.add_cut(kc, k.lo, k.hi, vol, 1);
-        s.queue.push(Node{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest});
+        Node n{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest};
+        if (k.from_forms) n.forms_lo = b.lo, n.forms_hi = b.hi;
+        s.queue.push(std::move(n));
       }
     }
     if (!c.state_file.empty() && c.checkpoint_every > 0 && elapsed() - last_write >= c.checkpoint_every) {
@@ -728,7 +737,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
   for (; !s.queue.empty(); s.queue.pop()) {
     const Node& b = s.queue.top();
     res.leaves.push_back({b.lo, b.hi, Verdict::kUndecided, recorded_bounds(b.parent, Verdict::kUndecided), b.volume,
-                          {}, {}, b.cut, 0, 0});
+                          b.forms_lo, b.forms_hi, b.cut, 0, 0});
   }
   if (c.refine_boxes > 0)
     res.boxes += refine_certified(model, res.leaves, c, s.res.region.domain, res.threads,
@@ -958,8 +967,8 @@ void validate_state(const Model& model, State& s, const std::string& path) {
     if (leaf && s.res.leaves[i].verdict == Verdict::kCertified) claims.r_upper = std::min(claims.r_upper, 0.0);
     if (leaf && s.res.leaves[i].verdict == Verdict::kViolated && !(claims.r_lower > 0))
       claims.r_lower = 0, claims.r_lower_strict = true;
-    unmet[i] = prove_claims(model, dom, *refs[i].lo, *refs[i].hi, leaf ? s.res.leaves[i].forms_lo : none,
-                            leaf ? s.res.leaves[i].forms_hi : none, opts, claims, kDepth);
+    unmet[i] = prove_claims(model, dom, *refs[i].lo, *refs[i].hi, leaf ? s.res.leaves[i].forms_lo : queued[i - L].forms_lo,
+                            leaf ? s.res.leaves[i].forms_hi : queued[i - L].forms_hi, opts, claims, kDepth);
     if (cut && !(leaf && s.res.leaves[i].verdict != Verdict::kUndecided))
       cut_ok[i] = confirm_cut_slices(model, dom, *refs[i].lo, *refs[i].hi, *cut, opts);
   }
