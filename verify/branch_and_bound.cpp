@@ -379,7 +379,8 @@ State read_state(const Model& model, const std::string& path, const VerifyConfig
             leaves.push_back(std::move(l));
           } else {
             nodes.push_back(Node{vec(e.at(0)), vec(e.at(1)), num(e.at(2)), e.at(3).get<std::uint64_t>(), num(e.at(4)),
-                                 bounds_from(e.at(5)), num(e.at(6)), e.size() > 7 ? cut_from(e.at(7)) : nullptr});
+                                 bounds_from(e.at(5)), num(e.at(6)), e.size() > 7 ? cut_from(e.at(7)) : nullptr, 0, {},
+                                 {}});
             if (e.size() > 8 && !e.at(8).is_null())
               nodes.back().forms_lo = vec(e.at(8).at(0)), nodes.back().forms_hi = vec(e.at(8).at(1));
           }
@@ -709,7 +710,7 @@ VerifyResult run(const Model& model, State& s, const VerifyConfig& cfg) {
         const double vol = k.volume_share * b.volume;
         const std::shared_ptr<const CutSlices>& kc = k.cut ? k.cut : cut;
         const double rest = s.add_cut(kc, k.lo, k.hi, vol, 1);
-        Node n{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest};
+        Node n{k.lo, k.hi, k.bounds.r_upper, s.next_id++, vol, k.bounds, rest / closeness(k.bounds), kc, rest, {}, {}};
         if (k.from_forms) n.forms_lo = b.lo, n.forms_hi = b.hi;
         s.queue.push(std::move(n));
       }
@@ -826,7 +827,7 @@ VerifyResult verify(const Model& model, const Region& region, const VerifyConfig
   for (const Box& b : region.cells)
   {
     const double v = total > 0 ? box_volume(b) / total : 1.0 / region.cells.size();
-    s.queue.push(Node{b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5, nullptr, v});
+    s.queue.push(Node{b.lo, b.hi, kInf, s.next_id++, v, {}, v / 0.5, nullptr, v, {}, {}});
   }
   return run(model, s, cfg);
 }
