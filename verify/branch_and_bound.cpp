@@ -97,13 +97,13 @@ struct NodeOrder {
 
 bool decided(const BoxBounds& b) { return b.r_upper <= 0 || b.r_lower > 0; }
 
-// What a leaf records of its bounds. A box's bounds are tightened with its
-// ancestors' (they hold on it too), which recheck cannot reproduce from the leaf:
-// a lower bound of r inherited that way may exceed anything the leaf's own box,
-// its forms box or their halves prove (a certified udot piece of the trained
-// Duffing box at 9000 boxes). The lower bound is a claim only where it is the
-// verdict (violated: then it is the leaf's own, since an ancestor with r_lower > 0
-// would have been a violated leaf itself); elsewhere it is left out.
+// What a leaf records of its bounds. The bounds handed to it are already those
+// its own box or its forms box proves (BoxStepper::step keeps the inherited
+// tightening out of every record; a box left queued without a forms box still
+// carries its parent's). The lower bound is a claim only where it is the
+// verdict (violated); elsewhere it is left out, as it was when inherited lower
+// bounds reached records (a certified udot piece of the trained Duffing box at
+// 9000 boxes held one that nothing could prove again).
 BoxBounds recorded_bounds(BoxBounds b, Verdict v) {
   if (v != Verdict::kViolated) b.r_lower = -std::numeric_limits<double>::infinity();
   return b;
