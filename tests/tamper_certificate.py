@@ -3,16 +3,21 @@
 claim a reader could edit, for tests/verify_cli.sh: recheck must name each one
 and exit 1.
 
-usage: tamper_certificate.py CERT.json OUTDIR   (prints one file name per line)
+usage: tamper_certificate.py CERT.json OUTDIR EXE CHECKPOINT   (prints one file name per line)
+
+EXE and CHECKPOINT evaluate r at an undecided leaf's centre (asnde-audit eval), so
+that the leaf's edited r_upper is certainly false.
 """
 import copy
 import json
 import os
+import subprocess
 import sys
+import tempfile
 
 
 def main():
-    cert, out = sys.argv[1], sys.argv[2]
+    cert, out, exe, checkpoint = sys.argv[1:5]
     d = json.load(open(cert))
     boxes = d["boxes"]
     cases = {}
@@ -54,9 +59,25 @@ def main():
     case("counterexample_moved", moved_counterexample)
     case("counterexample_null", lambda t: t.update(counterexample=None))
 
+    def r_at_centre(b):
+        n, m = d["model"]["state_dim"], d["model"]["input_dim"]
+        z = [(lo + hi) / 2 for lo, hi in zip(b["lo"], b["hi"])]
+        names = [f"x{i + 1}" for i in range(n)] + [f"u{j + 1}" for j in range(m)] + [f"udot{j + 1}" for j in range(m)]
+        with tempfile.TemporaryDirectory() as tmp:
+            pts, res = os.path.join(tmp, "p.csv"), os.path.join(tmp, "r.csv")
+            with open(pts, "w") as f:
+                f.write(",".join(names) + "\n" + ",".join(repr(v) for v in z) + "\n")
+            subprocess.run([exe, "eval", checkpoint, "--points", pts, "--out", res], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            header, row = open(res).read().split("\n")[:2]
+            return float(row.split(",")[header.split(",").index("r")])
+
     def leaf_bound(t):
+        # Below r at the leaf's centre, so the edited claim is false. (A fixed low
+        # value need not be: a leaf left undecided with its parent's loose bound
+        # may have r below it everywhere, and recheck then proves the claim.)
         b = next(b for b in t["boxes"] if b["verdict"] == "undecided" and b["r_upper"] is not None)
-        b["r_upper"] = b["r_lower"] if b["r_lower"] is not None else -1.0
+        b["r_upper"] = r_at_centre(b) - 0.01
     case("leaf_r_upper", leaf_bound)
 
     os.makedirs(out, exist_ok=True)

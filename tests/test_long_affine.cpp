@@ -9,6 +9,7 @@
 // vertices to within its tolerance.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "tests/bound_checks.hpp"
@@ -903,4 +904,81 @@ TEST(LongAffineScalar, RestrictedMonomialsHoldTheirValuesOnTheSubCube) {
   }
 }
 
+}  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// The splitter's weights (nonlinear_axis_weights): per (x, u) coordinate, the
+// first layers' column sums |W_:k|_1 over input_std_k, summed over the networks
+// that read the coordinate; one over the domain's width when no network does.
+TEST(Splitter, AxisWeightsAreTheFirstLayersColumnSumsOverTheirStd) {
+  for (const MetricKind kind : {MetricKind::kNetwork, MetricKind::kConstant}) {
+    testing::RandomModelSpec spec;
+    spec.n = 3;
+    spec.m = 2;
+    spec.metric = kind;
+    spec.metric_inputs = NetworkInputs::kX;
+    const Model model = testing::random_model(spec, 31);
+    const Eigen::VectorXd w = nonlinear_axis_weights(model);
+    ASSERT_EQ(w.size(), 5);
+    for (int k = 0; k < 5; ++k) {
+      double want = model.f.net.layers.front().weight.col(k).cwiseAbs().sum() / model.f.net.input_std[k];
+      if (kind == MetricKind::kNetwork && k < 3)
+        want += model.metric.net.layers.front().weight.col(k).cwiseAbs().sum() / model.metric.net.input_std[k];
+      EXPECT_NEAR(w[k], want, 1e-14 * want) << "coordinate " << k;
+    }
+  }
+  // A linear plant with a constant metric: no network, so the domain's widths.
+  testing::RandomModelSpec spec;
+  spec.metric = MetricKind::kConstant;
+  Model model = testing::random_model(spec, 32);
+  model.f.net = Network{};
+  const Eigen::VectorXd w = nonlinear_axis_weights(model);
+  const Eigen::VectorXd W = model.domain.joint().width();
+  for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(w[k], 1.0 / W[k]);
+}
+
+// On a wide box of a trained model, S's radius is mostly its fresh symbols and
+// remainders; which axis shrinks them is the one that moves the networks'
+// pre-activations most. A cell of the trained cart-pole's tube (1/16 of the
+// domain per axis) is widest in u in physical units and in x4 in the networks'
+// units (0.33 against 1.04 standard deviations): the score picks an axis whose
+// halving leaves the worse half's proven upper bound of r at most 2/3 of what
+// halving u leaves (measured: 52 against 107 for x4, u the splitter's old pick).
+TEST(Splitter, HalvesTheAxisThatShrinksAWideBoxsBoundMost) {
+  const Model model = load_checkpoint(ASNDE_EXAMPLES_DIR "/trained/cartpole-asnde-adaptive.json");
+  const Box dom = model.domain.joint();
+  const int cell[5] = {7, 10, 7, 6, 7};
+  Eigen::VectorXd lo = dom.lo, hi = dom.hi;
+  for (int k = 0; k < 5; ++k) {
+    lo[k] = dom.lo[k] + dom.width()[k] * cell[k] / 16.0;
+    hi[k] = dom.lo[k] + dom.width()[k] * (cell[k] + 1) / 16.0;
+  }
+  Eigen::VectorXd score;
+  const BoxBounds whole = long_affine_box_bounds(model, lo, hi, {}, &score);
+  ASSERT_EQ(score.size(), 6);
+  EXPECT_EQ(score[5], 0.0);  // udot: S is bounded at its vertices
+  auto worse_half = [&](int k) {
+    double worst = -std::numeric_limits<double>::infinity();
+    for (int side = 0; side < 2; ++side) {
+      Eigen::VectorXd l = lo, h = hi;
+      (side == 0 ? h : l)[k] = 0.5 * (lo[k] + hi[k]);
+      worst = std::max(worst, long_affine_box_bounds(model, l, h).r_upper);
+    }
+    return worst;
+  };
+  int picked = 0, widest = 0;
+  for (int k = 1; k < 5; ++k) {
+    if (score[k] > score[picked]) picked = k;
+    if (hi[k] - lo[k] > hi[widest] - lo[widest]) widest = k;
+  }
+  ASSERT_EQ(widest, 4);
+  ASSERT_NE(picked, widest);
+  const double at_picked = worse_half(picked), at_widest = worse_half(widest);
+  EXPECT_LT(at_picked, whole.r_upper);
+  EXPECT_LT(at_picked, 2.0 / 3.0 * at_widest) << "picked " << picked;
+}
+
+}  // namespace
 }  // namespace asnde

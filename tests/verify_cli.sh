@@ -44,7 +44,7 @@ check "recheck rejects a box claimed certified that is not (exit 1)" "[ $? -eq 1
 "$exe" verify "$demo" --boxes --max-boxes 512 --time-limit 0 --out "$work/small.json" 2>/dev/null
 "$exe" recheck "$demo" "$work/small.json" > "$work/t.txt"
 check "recheck confirms the small certificate (exit 0)" "[ $? -eq 0 ]"
-for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_certificate.py" "$work/small.json" "$work/tampered"); do
+for t in $(/usr/bin/python3 "$(dirname "$0")/tamper_certificate.py" "$work/small.json" "$work/tampered" "$exe" "$demo"); do
   "$exe" recheck "$demo" "$t" > "$work/t.txt" 2>&1
   rc=$?
   check "recheck rejects the tampered $(basename "$t" .json) (exit 1)" "[ $rc -eq 1 ] && grep -q 'NOT confirmed' '$work/t.txt'"

@@ -217,10 +217,20 @@ class LongBoxForms {
 LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const std::vector<double>& half,
                       const LongMonomials& monomials = {});
 
+/// Per (x, u) coordinate, how much one unit of its width feeds the networks'
+/// nonlinear errors: the sum over the networks that read it (vector field,
+/// metric, controller) of its first layer's column |W_:k|_1 / input_std_k, i.e.
+/// how far the first pre-activations move per unit; for an ONNX graph, whose
+/// first layer is not known, one over the domain's width. Zero weights
+/// everywhere (no network) become one over the domain's widths. A splitter's
+/// heuristic only: it chooses which axis is halved, never a verdict.
+Eigen::VectorXd nonlinear_axis_weights(const Model& model);
+
 /// The splitter's score from per-coordinate sensitivities s and the nonlinear
 /// part rem of S: rem is shared among the first nu coordinates (x, u) by their
-/// widths (it shrinks when they are split, not when udot is). Empty when not finite.
+/// widths in the networks' own units, width_k x weights_k (nonlinear_axis_weights;
+/// it shrinks when they are split, not when udot is). Empty when not finite.
 Eigen::VectorXd finish_split_score(Eigen::VectorXd s, double rem, const Eigen::VectorXd& lo,
-                                   const Eigen::VectorXd& hi, Eigen::Index nu);
+                                   const Eigen::VectorXd& hi, Eigen::Index nu, const Eigen::VectorXd& weights);
 
 }  // namespace asnde

@@ -22,13 +22,24 @@ bool udot_at_vertices(const Model& model, const EvalOptions& options) {
   return model.m > 0 && model.m <= kMaxUdotVertexInputs && !options.drop_dMdu_udot && model.metric.is_network();
 }
 
+// Adds `part` to t's first nu entries in proportion to width_k x weights_k.
+void share_by_weighted_width(Eigen::VectorXd& t, double part, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                             Eigen::Index nu, const Eigen::VectorXd& weights) {
+  double wsum = 0;
+  for (Eigen::Index k = 0; k < nu; ++k) wsum += (hi[k] - lo[k]) * weights[k];
+  if (wsum > 0)
+    for (Eigen::Index k = 0; k < nu; ++k) t[k] += part * (hi[k] - lo[k]) * weights[k] / wsum;
+}
+
 // The splitter's score with udot at the vertices and second-order forms: per
 // (x, u) coordinate k, how much halving it shrinks the nonlinear part of S (the
 // part that no cut or bound over the box can get past), and 0 for udot.
 // Halving k (eps_k = +-1/2 + eta_k / 2) takes 3/4 of a monomial eps_k^2's
 // coefficient and half of each eps_k eps_l's into the kids' linear parts; the
-// rest of the nonlinear part (fresh symbols, remainders) is shared by relative
-// width. The linear part does not count: halving along it moves a kid's centre
+// rest of the nonlinear part (fresh symbols, remainders) is shared by width in
+// the networks' own units (nonlinear_axis_weights): on wide boxes that rest is
+// most of S's radius, and what shrinks it is halving the axis that moves the
+// pre-activations most, not the one widest in its physical unit. The linear part does not count: halving along it moves a kid's centre
 // by what it takes off its radius, so the worse kid's bound stays where it was,
 // and a box the surface r = 0 crosses keeps its slab of undecided volume, whose
 // thickness the nonlinear part sets. udot does not count either: S is affine in
@@ -37,7 +48,8 @@ bool udot_at_vertices(const Model& model, const EvalOptions& options) {
 // 1.85% with width x sensitivity (udot's weight 1/4: 1.50%, 1/8: 1.10%). Empty
 // when the nonlinear part is 0 or not finite (the caller's fallback).
 Eigen::VectorXd curvature_split_score(const Mat<LongAffine>& S, const LongMonomials& ml, double rem,
-                                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n, int m) {
+                                      const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n, int m,
+                                      const Eigen::VectorXd& weights) {
   const int nu = n + m, d = n + 2 * m;
   Eigen::VectorXd t = Eigen::VectorXd::Zero(d);
   double mono = 0;
@@ -55,11 +67,8 @@ Eigen::VectorXd curvature_split_score(const Mat<LongAffine>& S, const LongMonomi
             t[l] += 0.5 * c;
           }
         }
-  double wsum = 0;
-  for (int k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
   const double rest = std::max(0.0, rem - mono);  // rem holds the monomials' magnitudes too
-  if (wsum > 0)
-    for (int k = 0; k < nu; ++k) t[k] += rest * (hi[k] - lo[k]) / wsum;
+  share_by_weighted_width(t, rest, lo, hi, nu, weights);
   const double total = t.sum();
   return std::isfinite(total) && total > 0 ? t : Eigen::VectorXd();
 }
@@ -110,10 +119,11 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
           }
       }
     if (split_score && vertices && monomials && monomials->nu == static_cast<std::size_t>(n + m))
-      *split_score = curvature_split_score(S, *monomials, rem, lo, hi, n, m);
+      *split_score = curvature_split_score(S, *monomials, rem, lo, hi, n, m, nonlinear_axis_weights(model));
   }
   if (linear) *linear = s, *nonlinear = rem;
-  if (split_score && split_score->size() == 0) *split_score = finish_split_score(s, rem, lo, hi, n + m);
+  if (split_score && split_score->size() == 0)
+    *split_score = finish_split_score(s, rem, lo, hi, n + m, nonlinear_axis_weights(model));
   if (pieces.out) {
     pieces.out->clear();
     if (vertices && undecided(b.r_lower, b.r_upper)) {
@@ -243,12 +253,37 @@ BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, 
 }
 
 Eigen::VectorXd finish_split_score(Eigen::VectorXd s, double rem, const Eigen::VectorXd& lo,
-                                   const Eigen::VectorXd& hi, Eigen::Index nu) {
-  double wsum = 0;
-  for (Eigen::Index k = 0; k < nu; ++k) wsum += hi[k] - lo[k];
-  if (wsum > 0)
-    for (Eigen::Index k = 0; k < nu; ++k) s[k] += rem * (hi[k] - lo[k]) / wsum;
+                                   const Eigen::VectorXd& hi, Eigen::Index nu, const Eigen::VectorXd& weights) {
+  share_by_weighted_width(s, rem, lo, hi, nu, weights);
   return std::isfinite(s.sum()) ? s : Eigen::VectorXd();
+}
+
+Eigen::VectorXd nonlinear_axis_weights(const Model& model) {
+  const int n = model.n, m = model.m, nu = n + m;
+  const Eigen::VectorXd W = model.domain.joint().width();
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(nu);
+  // Column c of a network's inputs is coordinate c: x first, then u (in a closed
+  // loop the vector field's u is k(x) + v, and v is the coordinate).
+  auto add = [&](const Network& net, int inputs) {
+    if (net.empty()) return;
+    if (net.is_graph() || net.layers.empty()) {
+      for (int k = 0; k < inputs; ++k)
+        if (W[k] > 0) w[k] += 1.0 / W[k];
+      return;
+    }
+    const Eigen::MatrixXd& W1 = net.layers.front().weight;
+    for (int k = 0; k < inputs && k < W1.cols(); ++k) {
+      const double sd = net.input_std.size() > k ? net.input_std[k] : 1.0;
+      if (sd > 0) w[k] += W1.col(k).cwiseAbs().sum() / sd;
+    }
+  };
+  auto width_of = [&](const Network& net) { return net.inputs == NetworkInputs::kX ? n : nu; };
+  add(model.f.net, width_of(model.f.net));
+  if (model.metric.is_network()) add(model.metric.net, width_of(model.metric.net));
+  add(model.controller, n);
+  if (!(w.sum() > 0) || !std::isfinite(w.sum()))
+    for (int k = 0; k < nu; ++k) w[k] = W[k] > 0 ? 1.0 / W[k] : 0.0;
+  return w;
 }
 
 }  // namespace asnde

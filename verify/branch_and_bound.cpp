@@ -793,8 +793,8 @@ BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::
     if (decided(b)) by = 1;
     if (split_score) {
       // width x sensitivity: |coefficient| of each symbol in S, plus the remainder
-      // shared among the (x, u) coordinates by relative width (it shrinks when they
-      // are split, not when udot is).
+      // shared among the (x, u) coordinates by width in the networks' units (it
+      // shrinks when they are split, not when udot is).
       const Eigen::Index d = lo.size();
       Eigen::VectorXd s = Eigen::VectorXd::Zero(d);
       double rem = 0;
@@ -803,7 +803,7 @@ BoxBounds bound_box(const Model& model, const Eigen::VectorXd& lo, const Eigen::
           for (Eigen::Index k = 0; k < d; ++k) s[k] += std::fabs(p.S(i, j).a[k]);
           rem += p.S(i, j).e;
         }
-      *split_score = finish_split_score(s, rem, lo, hi, model.n + model.m);
+      *split_score = finish_split_score(s, rem, lo, hi, model.n + model.m, nonlinear_axis_weights(model));
     }
   }
   if (!use_affine || (bounder == Bounder::kBest && by == 0)) {

@@ -9,13 +9,13 @@
 //    interval propagation (residual_bounds.hpp), or the best of both per box;
 //  * the splitter: with the second-order forms and udot at the vertices, the
 //    (x, u) coordinate whose halving shrinks the nonlinear part of S the most
-//    (its monomials' coefficients, the rest shared by relative width;
-//    curvature_split_score in affine_bounds.cpp); otherwise the coordinate with
-//    the largest width x sensitivity, read off the affine form of S (its
-//    coefficient of a symbol is the half-width times the partial derivative),
-//    the nonlinear remainder shared among the (x, u) coordinates by relative
-//    width; with the interval bounder alone, the widest coordinate relative to
-//    the domain;
+//    (its monomials' coefficients, the rest shared by width in the networks'
+//    units, nonlinear_axis_weights; curvature_split_score in box_forms.cpp);
+//    otherwise the coordinate with the largest width x sensitivity, read off
+//    the affine form of S (its coefficient of a symbol is the half-width times
+//    the partial derivative), the nonlinear remainder shared among the (x, u)
+//    coordinates the same way; with the interval bounder alone, the widest
+//    coordinate relative to the domain;
 //  * the queue order: the largest box (default; the volume its cut leaves
 //    undecided), the box whose parent was closest to a verdict per volume, or
 //    the largest proven upper bound; ties by creation order.
