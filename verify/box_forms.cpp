@@ -39,8 +39,9 @@ void share_by_weighted_width(Eigen::VectorXd& t, double part, const Eigen::Vecto
 // rest of the nonlinear part (fresh symbols, remainders) is shared by width in
 // the networks' own units (nonlinear_axis_weights): on wide boxes that rest is
 // most of S's radius, and what shrinks it is halving the axis that moves the
-// pre-activations most, not the one widest in its physical unit. The linear part does not count: halving along it moves a kid's centre
-// by what it takes off its radius, so the worse kid's bound stays where it was,
+// pre-activations most, not the one widest in its physical unit. The linear
+// part does not count: halving along it moves a kid's centre by what it takes
+// off its radius, so the worse kid's bound stays where it was,
 // and a box the surface r = 0 crosses keeps its slab of undecided volume, whose
 // thickness the nonlinear part sets. udot does not count either: S is affine in
 // udot and bounded exactly at its vertices (joint cuts carry it as a symbol).
@@ -266,7 +267,7 @@ Eigen::VectorXd nonlinear_axis_weights(const Model& model) {
   // loop the vector field's u is k(x) + v, and v is the coordinate).
   auto add = [&](const Network& net, int inputs) {
     if (net.empty()) return;
-    if (net.is_graph() || net.layers.empty()) {
+    if (net.is_graph()) {
       for (int k = 0; k < inputs; ++k)
         if (W[k] > 0) w[k] += 1.0 / W[k];
       return;
