@@ -27,7 +27,7 @@ struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume, shard;
   int cells = 16, dilate = 1, fresh_budget = 2048;
   std::string fresh = "all", progress = "auto", domain;
-  bool boxes = false, fold = false, first_order = false;
+  bool boxes = false, fold = false, first_order = false, coordinate_frame = false;
   VerifyConfig config;
 };
 
@@ -73,6 +73,9 @@ void add_verify_command(CLI::App& app) {
   sub->add_flag("--first-order", a->first_order,
                 "affine bounder: give every nonlinear error of a network its own symbol (ablation; by default\n"
                 "the second-order terms of the box's (x, u) symbols are kept as monomial symbols: tighter)");
+  sub->add_flag("--coordinate-frame", a->coordinate_frame,
+                "affine bounder, n > 2: carry the state's derivatives along the coordinate axes (ablation; by\n"
+                "default along the eigenvectors of S at each box's centre, whose forms are tighter)");
   sub->add_flag("--boxes", a->boxes, "write every leaf box with its verdict and bounds (for recheck)");
   sub->add_option("--max-boxes", c.max_boxes, "boxes bounded before stopping (default 200000)")
       ->check(kNonNegative);
@@ -132,7 +135,8 @@ void add_verify_command(CLI::App& app) {
           {"--refine-constants", "refine_constants"}, {"--drop-dmdu-udot", "drop_dMdu_udot"},
           {"--batch", "batch"},
           {"--fresh-symbols", "fresh_symbols"},   {"--fresh-budget", "fresh_symbol_budget"},
-          {"--fold-fresh-symbols", "carry_fresh_symbols"}, {"--first-order", "second_order"}};
+          {"--fold-fresh-symbols", "carry_fresh_symbols"}, {"--first-order", "second_order"},
+          {"--coordinate-frame", "eigen_frame"}};
       for (const auto& [opt, name] : settings)
         if (sub->count(opt) > 0) a->config.explicit_settings.push_back(name);
     }
@@ -147,6 +151,7 @@ void add_verify_command(CLI::App& app) {
     b.fresh_symbol_budget = a->fresh_budget;
     b.carry_fresh_symbols = !a->fold;
     b.second_order = !a->first_order;
+    b.eigen_frame = !a->coordinate_frame;
     if (const std::string bad = b.invalid(); !bad.empty()) throw InputError("--fresh-budget", "", bad);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;
     const MpiPlace place = mpi_place();

@@ -2,6 +2,7 @@
 // The template bodies of Metric (metric.hpp), for the scalar types instantiated
 // in metric.cpp (double, Dual) and by the verifier (verify/affine.hpp).
 #include "models/error.hpp"
+#include "models/form_products.hpp"
 #include "models/metric.hpp"
 
 namespace asnde {
@@ -38,11 +39,11 @@ void Metric::forward(const Vec<T>& x, const Vec<T>& u, const Mat<T>& dv, Mat<T>&
   Mat<T> L;
   std::vector<Mat<T>> dL;
   factor<T>(l, dl, L, dL);
-  M = L * L.transpose();
+  M = product_transposed<T>(L, L);
   M.diagonal().array() += T(eps);
   dM.resize(static_cast<std::size_t>(p));
   for (Eigen::Index q = 0; q < p; ++q) {
-    const Mat<T> G = dL[q] * L.transpose();
+    const Mat<T> G = product_transposed<T>(dL[q], L);
     dM[q] = G + G.transpose();
   }
 }

@@ -24,9 +24,11 @@ PointDetail ResidualEvaluator::detail(const double* z) const {
 }
 
 template void assemble_residual<double>(const Model&, const EvalOptions&, const Vec<double>&, const Vec<double>&,
-                                        const Vec<double>&, ResidualParts<double>&);
+                                        const Vec<double>&, ResidualParts<double>&,
+                                        const Eigen::MatrixXd*);
 template void assemble_residual<Dual>(const Model&, const EvalOptions&, const Vec<Dual>&, const Vec<Dual>&,
-                                      const Vec<Dual>&, ResidualParts<Dual>&);
+                                      const Vec<Dual>&, ResidualParts<Dual>&,
+                                      const Eigen::MatrixXd*);
 
 PointDetail ResidualEvaluator::detail(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                       const Eigen::VectorXd& udot) const {

@@ -42,6 +42,10 @@ struct BounderOptions {
   /// Keep the second-order terms of the box's (x, u) symbols as monomial
   /// symbols (affine_network.cpp). Default: true.
   bool second_order = true;
+  /// For n > 2: carry the state's derivatives along the eigenvectors of S at
+  /// the box's centre instead of along the coordinate axes, and bound S's
+  /// eigenvalues in that frame (verify/box_forms.cpp). Default: true.
+  bool eigen_frame = true;
   /// Empty when the settings are valid; otherwise what is wrong (in the manner
   /// of Ceres' Solver::Options::IsValid).
   std::string invalid() const {
@@ -54,7 +58,8 @@ struct BounderOptions {
   }
   bool operator==(const BounderOptions& o) const {
     return fresh_symbols == o.fresh_symbols && fresh_symbol_budget == o.fresh_symbol_budget &&
-           carry_fresh_symbols == o.carry_fresh_symbols && second_order == o.second_order;
+           carry_fresh_symbols == o.carry_fresh_symbols && second_order == o.second_order &&
+           eigen_frame == o.eigen_frame;
   }
 };
 const char* fresh_symbols_name(FreshSymbols f);
@@ -84,9 +89,16 @@ struct ResidualParts {
 
 /// f, A, B, M, dM, Mdot, T and S at (x, u, udot): the one body of the residual,
 /// for double (the scalar path) and Dual (second derivatives for the search).
+///
+/// With a `frame` Q (n x n, invertible), the state's tangents are Q's columns
+/// instead of the coordinate axes: A holds A Q (the vector field's derivatives
+/// along Q's columns, each its own forward-mode tangent), and T and S hold
+/// Q^T T Q and Q^T S Q, congruent to T and S; f, B, M, dM and Mdot stay in the
+/// coordinates. The affine bounder uses it to carry the derivatives along the
+/// centre's eigenvectors (verify/box_forms.cpp).
 template <class Scalar>
 void assemble_residual(const Model& model, const EvalOptions& options, const Vec<Scalar>& x, const Vec<Scalar>& u,
-                       const Vec<Scalar>& udot, ResidualParts<Scalar>& out);
+                       const Vec<Scalar>& udot, ResidualParts<Scalar>& out, const Eigen::MatrixXd* frame = nullptr);
 
 /// Everything known about one point.
 struct PointDetail : ResidualParts<double> {

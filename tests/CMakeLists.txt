@@ -5,6 +5,7 @@ add_executable(asnde_tests
   test_affine_bounds.cpp
   test_box_wire.cpp
   test_long_affine.cpp
+  test_eigen_frame.cpp
   test_batched.cpp
   test_checkpoint.cpp
   test_exact_volume.cpp

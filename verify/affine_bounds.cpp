@@ -22,9 +22,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
 template void assemble_residual<Affine>(const Model&, const EvalOptions&, const Vec<Affine>&, const Vec<Affine>&,
-                                        const Vec<Affine>&, ResidualParts<Affine>&);
+                                        const Vec<Affine>&, ResidualParts<Affine>&,
+                                        const Eigen::MatrixXd*);
 template void assemble_residual<LongAffine>(const Model&, const EvalOptions&, const Vec<LongAffine>&,
-                                            const Vec<LongAffine>&, const Vec<LongAffine>&, ResidualParts<LongAffine>&);
+                                            const Vec<LongAffine>&, const Vec<LongAffine>&, ResidualParts<LongAffine>&,
+                                            const Eigen::MatrixXd*);
 
 ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                       EvalOptions options) {
@@ -222,7 +224,7 @@ BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>
 // Long forms: the residual with the networks' fresh symbols carried through.
 
 ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                                               EvalOptions options) {
+                                               EvalOptions options, const Eigen::MatrixXd* frame) {
   if (!affine_supported(model))
     throw InternalError("long_affine_residual: more coordinates than affine symbols (" +
                         std::to_string(kAffineSymbols) + ")");
@@ -241,7 +243,7 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
   set_next_long_symbol(base + monomials);
   ResidualParts<LongAffine> parts;
   const ScopedBounderOptions scope(options.bounder);
-  assemble_residual<LongAffine>(model, options, x, u, udot, parts);
+  assemble_residual<LongAffine>(model, options, x, u, udot, parts, frame);
   return parts;
 }
 

@@ -78,9 +78,11 @@ BoxBounds affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const
 BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>& parts);
 
 
-/// The residual's long forms over the box [lo, hi] (fresh symbols carried).
+/// The residual's long forms over the box [lo, hi] (fresh symbols carried); with
+/// a frame Q, A, T and S in it (assemble_residual).
 ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo,
-                                               const Eigen::VectorXd& hi, EvalOptions options = {});
+                                               const Eigen::VectorXd& hi, EvalOptions options = {},
+                                               const Eigen::MatrixXd* frame = nullptr);
 /// Bounds of lambda_max over the set of a symmetric matrix of long forms: the
 /// lower bound from the Rayleigh quotient at the centre's top eigenvector; the
 /// upper bound for n <= 2 exact over the symbols' cube up to a small tolerance
@@ -161,6 +163,15 @@ void cut_shares(const CutSlices& cuts, const Eigen::VectorXd& lo, const Eigen::V
 double udot_overlap(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const Eigen::VectorXd& flo,
                     const Eigen::VectorXd& fhi, Eigen::Index first);
 
+/// r's bounds of Q^T S Q taken back to S (LongBoxForms' frame Q, delta >=
+/// ||Q^T Q - I||_F, delta < 1): by Ostrowski, lambda_max(Q^T S Q) = theta
+/// lambda_max(S) with theta in [1 - delta, 1 + delta]; signs are kept.
+void frame_to_coordinates(BoxBounds& b, double delta);
+
+/// One evaluation of the residual's long forms over a box (verify/box_forms.cpp,
+/// cuts in verify/cuts.cpp). For n > 2 (BounderOptions::eigen_frame) the forms
+/// are made in the frame of S's eigenvectors at the box's centre, and every r
+/// bound is taken back to S's coordinates.
 class LongBoxForms {
  public:
   LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {});
@@ -205,9 +216,16 @@ class LongBoxForms {
   const Eigen::VectorXd& hi() const { return hi_; }
 
  private:
+  /// r's bounds from the forms, in the frame, taken back to S (Ostrowski).
+  void to_coordinates(BoxBounds& b) const;
+
   const Model& model_;
   Eigen::VectorXd lo_, hi_;
   bool vertices_;
+  /// The frame of p_'s A, T, S and dM_du (BounderOptions::eigen_frame, n > 2):
+  /// S's eigenvectors at the box's centre; empty: the coordinates.
+  Eigen::MatrixXd frame_;
+  double frame_delta_ = 0;  ///< >= ||frame_^T frame_ - I||_F
   ResidualParts<LongAffine> p_;
   LongMonomials monomials_;  ///< where p_ holds the (x, u) monomials (long_affine_residual's)
 };

@@ -99,9 +99,12 @@ class UdotVertexBounder {
   // S at the udot point v.
   Mat<LongAffine> at(const std::vector<double>& v) const {
     Mat<LongAffine> S = p_.S;
+    LongAffine term;
     for (int j = 0; j < m_; ++j)
-      for (Eigen::Index i = 0; i < S.size(); ++i)
-        S(i) += scaled(p_.dM_du[static_cast<std::size_t>(j)](i), p_.udot_sign * v[static_cast<std::size_t>(j)]);
+      for (Eigen::Index i = 0; i < S.size(); ++i) {
+        scale_into(term, p_.dM_du[static_cast<std::size_t>(j)](i), p_.udot_sign * v[static_cast<std::size_t>(j)]);
+        S(i) += term;
+      }
     return S;
   }
 

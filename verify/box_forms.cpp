@@ -196,19 +196,93 @@ LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const
   return r;
 }
 
+namespace {
+
+// The eigenvectors of S at the box's (x, u) centre as the frame of the box's
+// forms, and delta >= ||Q^T Q - I||_F; empty where S is not finite there, the
+// solver fails or delta is not below 1/2 (the coordinates are kept). udot is
+// taken at the domain's centre, so that a udot piece of a box, bounded as a box
+// of its own, has the box's frame and forms (the networks do not see udot).
+//
+// Why: the vector field's derivative along a direction q is one forward-mode
+// tangent whose nonlinear errors (an activation slope's error times the
+// tangent's centre, the largest term on wide boxes) are those of J q itself;
+// assembled from the coordinate tangents, A q = sum_j A e_j q_j pays each
+// column's independent errors, sum_j |q_j| err_j. And lambda_max(S) is decided
+// along the top eigenvectors, where Q^T S Q is nearly diagonal.
+Eigen::MatrixXd centre_frame(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                             const EvalOptions& options, double& delta) {
+  const int n = model.n;
+  Eigen::VectorXd c = 0.5 * lo + 0.5 * hi;
+  const Box dom = model.domain.joint();
+  for (Eigen::Index k = n + model.m; k < c.size(); ++k) c[k] = 0.5 * dom.lo[k] + 0.5 * dom.hi[k];
+  EvalOptions point = options;
+  point.drop_dMdu_udot = false;
+  const ResidualEvaluator ev(model, point);
+  const PointDetail d = ev.detail(c.data());
+  if (!d.S.allFinite()) return {};
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (d.S + d.S.transpose()));
+  if (es.info() != Eigen::Success || !es.eigenvectors().allFinite()) return {};
+  const Eigen::MatrixXd Q = es.eigenvectors();
+  Interval frob(0.0);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b) {
+      Interval g = a == b ? Interval(-1.0) : Interval(0.0);
+      for (Eigen::Index i = 0; i < n; ++i) g += Interval(Q(i, a)) * Interval(Q(i, b));
+      frob += sqr(g);
+    }
+  delta = next_up(std::sqrt(frob.hi()));
+  if (!(delta < 0.5)) return {};
+  return Q;
+}
+
+// Q^T D Q for the frame Q (constant forms: products exact but for rounding).
+Mat<LongAffine> congruent(const Eigen::MatrixXd& Q, const Mat<LongAffine>& D) {
+  const Mat<LongAffine> Qs = Q.cast<LongAffine>(), Qt = Q.transpose().cast<LongAffine>();
+  return product<LongAffine>(product<LongAffine>(Qt, D), Qs);
+}
+
+}  // namespace
+
 LongBoxForms::LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                            EvalOptions options)
     : model_(model), lo_(lo), hi_(hi), vertices_(udot_at_vertices(model, options)) {
   EvalOptions without = options;
   if (vertices_) without.drop_dMdu_udot = true;
-  p_ = long_affine_residual(model, lo, hi, without);
+  if (options.bounder.eigen_frame && model.n > 2 && !model.metric.is_dual())
+    frame_ = centre_frame(model, lo, hi, options, frame_delta_);
+  p_ = long_affine_residual(model, lo, hi, without, frame_.size() > 0 ? &frame_ : nullptr);
   monomials_ = long_monomials();
+  // S's udot part in the frame too (the udot vertices add it to Q^T S Q).
+  if (frame_.size() > 0)
+    for (Mat<LongAffine>& D : p_.dM_du) D = congruent(frame_, D);
+}
+
+// With a frame Q, the forms' r bounds are of lambda_max(Q^T S Q) = theta
+// lambda_max(S), theta in [1 - delta, 1 + delta] (Ostrowski; delta bounds
+// ||Q^T Q - I||_F, so Q^T Q's eigenvalues): an upper bound t of the first gives
+// t / (1 + delta) for S where t < 0 and t / (1 - delta) otherwise; a lower bound
+// t gives t / (1 + delta) where t > 0 and t / (1 - delta) otherwise. Signs are
+// kept (Sylvester), so what certifies or proves a violation in the frame does
+// for S, and the cuts' claims (signs over parts of the box) hold as proven.
+void frame_to_coordinates(BoxBounds& b, double delta) {
+  const Interval big(next_up(1 + delta)), small(next_down(1 - delta));
+  const double u = b.r_upper, l = b.r_lower;
+  if (std::isfinite(u)) b.r_upper = (Interval(u) / (u < 0 ? big : small)).hi();
+  if (std::isfinite(l)) b.r_lower = (Interval(l) / (l > 0 ? big : small)).lo();
+}
+
+void LongBoxForms::to_coordinates(BoxBounds& b) const {
+  if (frame_.size() > 0) frame_to_coordinates(b, frame_delta_);
 }
 
 BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
   BoxBounds b;
   long_metric_bounds(model_, p_, b);
   r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces, false, nullptr, nullptr, &monomials_);
+  to_coordinates(b);
+  if (pieces.out)
+    for (UdotPiece& piece : *pieces.out) to_coordinates(piece.bounds);
   return b;
 }
 
@@ -243,8 +317,23 @@ BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::V
     for (Mat<LongAffine>& D : sub.dM_du)
       for (Eigen::Index i = 0; i < D.size(); ++i) D(i) = restricted(D(i), mid, half, monomials_);
   }
+  if (frame_.size() == 0) {
+    BoxBounds b = inherited;
+    r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);
+    return b;
+  }
+  // In the frame: r bounded from scratch, taken back, and tightened with the
+  // inherited ones (which are the coordinates').
+  BoxBounds t = inherited;
+  t.r_lower = -kInf;
+  t.r_upper = kInf;
+  r_bounds(model_, sub, vertices_, lo, hi, t, nullptr, pieces, true, linear, nonlinear);
+  to_coordinates(t);
+  if (pieces.out)
+    for (UdotPiece& piece : *pieces.out) to_coordinates(piece.bounds);
   BoxBounds b = inherited;
-  r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);
+  b.r_lower = std::max(b.r_lower, t.r_lower);
+  b.r_upper = std::min(b.r_upper, t.r_upper);
   return b;
 }
 

@@ -214,7 +214,8 @@ nlohmann::json result_settings(const VerifyConfig& c) {
           {"fresh_symbols", fresh_symbols_name(c.affine.fresh_symbols)},
           {"fresh_symbol_budget", c.affine.fresh_symbol_budget},
           {"carry_fresh_symbols", c.affine.carry_fresh_symbols},
-          {"second_order", c.affine.second_order}};
+          {"second_order", c.affine.second_order},
+          {"eigen_frame", c.affine.eigen_frame}};
 }
 
 namespace {
@@ -263,6 +264,9 @@ void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string
   if (auto v = get("fresh_symbol_budget")) c.affine.fresh_symbol_budget = v->get<int>();
   if (auto v = get("carry_fresh_symbols")) c.affine.carry_fresh_symbols = v->get<bool>();
   if (auto v = get("second_order")) c.affine.second_order = v->get<bool>();
+  // A state from before the frame was a setting: its forms were the coordinates'.
+  c.affine.eigen_frame = false;
+  if (auto v = get("eigen_frame")) c.affine.eigen_frame = v->get<bool>();
   if (const std::string bad = c.affine.invalid(); !bad.empty())
     throw InputError(path, "/settings", bad, "give the file --state-file wrote");
   if (!(c.min_width > 0) || c.batch < 1 || c.cut_slices < 0 || c.cut_slices > 64)

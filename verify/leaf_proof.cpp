@@ -72,7 +72,8 @@ struct CachedForms {
     return forms && model == &m && lo.size() == l.size() && (lo.array() == l.array()).all() &&
            (hi.array() == h.array()).all() && options.drop_dMdu_udot == o.drop_dMdu_udot &&
            a.fresh_symbols == b.fresh_symbols && a.fresh_symbol_budget == b.fresh_symbol_budget &&
-           a.carry_fresh_symbols == b.carry_fresh_symbols && a.second_order == b.second_order;
+           a.carry_fresh_symbols == b.carry_fresh_symbols && a.second_order == b.second_order &&
+           a.eigen_frame == b.eigen_frame;
   }
 };
 struct FormsCache {

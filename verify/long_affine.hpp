@@ -23,6 +23,7 @@
 #include <cmath>
 #include <vector>
 
+#include "models/form_products.hpp"
 #include "models/network.hpp"
 #include "verify/affine.hpp"
 
@@ -108,14 +109,6 @@ inline LongAffine operator+(const LongAffine& x, const LongAffine& y) {
 
 inline LongAffine operator-(const LongAffine& x, const LongAffine& y) { return x + (-y); }
 
-inline LongAffine scaled(const LongAffine& x, double s) {
-  LongAffine r;
-  r.c = x.c * s;
-  r.a.resize(x.a.size());
-  for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = x.a[i] * s;
-  r.e = affine_detail::up(x.e * std::fabs(s) + affine_detail::kU * r.magnitude());
-  return r;
-}
 
 inline LongAffine divided(const LongAffine& x, double s) {
   LongAffine r;
@@ -126,12 +119,21 @@ inline LongAffine divided(const LongAffine& x, double s) {
   return r;
 }
 
-inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
+/// r = x s, reusing r's storage (r must not be x).
+inline void scale_into(LongAffine& r, const LongAffine& x, double s) {
+  r.c = x.c * s;
+  r.a.resize(x.a.size());
+  for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = x.a[i] * s;
+  r.e = affine_detail::up(x.e * std::fabs(s) + affine_detail::kU * r.magnitude());
+}
+
+/// r = x y, reusing r's storage (r must be neither x nor y): what operator*
+/// returns, bit for bit, without allocating once r has grown to the length.
+inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& y) {
   using affine_detail::kU;
   // A constant factor: a scaling (tighter, and cheaper).
-  if (x.a.empty() && x.e == 0) return scaled(y, x.c);
-  if (y.a.empty() && y.e == 0) return scaled(x, y.c);
-  LongAffine r;
+  if (x.a.empty() && x.e == 0) return scale_into(r, y, x.c);
+  if (y.a.empty() && y.e == 0) return scale_into(r, x, y.c);
   r.c = x.c * y.c;
   const std::size_t len = std::max(x.a.size(), y.a.size());
   r.a.assign(len, 0.0);
@@ -187,6 +189,17 @@ inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
   //   = x_c ey + y_c ex + (lx + ex)(ly + ey), the last in (mid, rad).
   const double rem = std::fabs(x.c) * y.e + std::fabs(y.c) * x.e + rad;
   r.e = affine_detail::up(rem + kU * acc);
+}
+
+inline LongAffine operator*(const LongAffine& x, const LongAffine& y) {
+  LongAffine r;
+  multiply_into(r, x, y);
+  return r;
+}
+
+inline LongAffine scaled(const LongAffine& x, double s) {
+  LongAffine r;
+  scale_into(r, x, s);
   return r;
 }
 
@@ -199,8 +212,25 @@ inline bool operator==(const LongAffine& x, const LongAffine& y) {
 }
 inline bool operator!=(const LongAffine& x, const LongAffine& y) { return !(x == y); }
 
-inline LongAffine& operator+=(LongAffine& x, const LongAffine& y) { return x = x + y; }
-inline LongAffine& operator-=(LongAffine& x, const LongAffine& y) { return x = x - y; }
+// In place, the same values bit for bit as x = x + y and x = x - y (the
+// coefficients' sums commute; x.a grows with zeros where y is longer), without
+// the temporaries. y may be x.
+inline LongAffine& operator+=(LongAffine& x, const LongAffine& y) {
+  const double e = x.e + y.e;
+  x.c += y.c;
+  if (x.a.size() < y.a.size()) x.a.resize(y.a.size(), 0.0);
+  for (std::size_t i = 0; i < y.a.size(); ++i) x.a[i] += y.a[i];
+  x.e = affine_detail::up(e + affine_detail::kU * x.magnitude());
+  return x;
+}
+inline LongAffine& operator-=(LongAffine& x, const LongAffine& y) {
+  const double e = x.e + y.e;
+  x.c += -y.c;
+  if (x.a.size() < y.a.size()) x.a.resize(y.a.size(), 0.0);
+  for (std::size_t i = 0; i < y.a.size(); ++i) x.a[i] += -y.a[i];
+  x.e = affine_detail::up(e + affine_detail::kU * x.magnitude());
+  return x;
+}
 inline LongAffine& operator*=(LongAffine& x, const LongAffine& y) { return x = x * y; }
 
 inline LongAffine tanh(const LongAffine& x) { return affine_detail::tanh_form(x); }
@@ -218,6 +248,18 @@ std::size_t next_long_symbol();
 template <>
 void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine>& dv, Vec<LongAffine>& y,
                                   Mat<LongAffine>& dy) const;
+
+// The residual's matrix products on long forms (verify/long_products.cpp): each
+// entry a left-to-right sum as Eigen's coefficient-wise product makes it, with
+// the products of an exact zero left out (they are exactly zero) and the sum
+// accumulated in place. A Gram matrix X X^T is computed on and below the
+// diagonal and mirrored: its entries (i, j) and (j, i) enclose the same number.
+template <>
+Mat<LongAffine> product<LongAffine>(const Mat<LongAffine>& X, const Mat<LongAffine>& Y);
+template <>
+Mat<LongAffine> product_transposed<LongAffine>(const Mat<LongAffine>& X, const Mat<LongAffine>& Y);
+template <>
+void add_scaled<LongAffine>(Mat<LongAffine>& acc, const Mat<LongAffine>& X, const LongAffine& s);
 
 }  // namespace asnde
 

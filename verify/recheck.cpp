@@ -273,11 +273,13 @@ RecheckResult recheck_certificate(const Model& checkpoint_model, const std::stri
   // was proven from are rebuilt with them (older certificates, without
   // second_order, were made by the first-order bounder).
   opts.bounder.second_order = false;
+  opts.bounder.eigen_frame = false;  // older certificates: the coordinates' forms
   double min_width = 1e-6;
   if (const auto st = root.find("settings")) {
     st->expect_object();
     if (const auto v = st->find("drop_dMdu_udot")) opts.drop_dMdu_udot = v->boolean();
     if (const auto v = st->find("second_order")) opts.bounder.second_order = v->boolean();
+    if (const auto v = st->find("eigen_frame")) opts.bounder.eigen_frame = v->boolean();
     if (const auto v = st->find("carry_fresh_symbols")) opts.bounder.carry_fresh_symbols = v->boolean();
     if (const auto v = st->find("fresh_symbol_budget")) {
       const long b = v->integer();
