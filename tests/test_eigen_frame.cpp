@@ -16,6 +16,7 @@
 #include "tests/bound_checks.hpp"
 #include "tests/random_model.hpp"
 #include "verify/affine_bounds.hpp"
+#include "verify/eigen_bounds.hpp"
 #include "verify/long_affine.hpp"
 
 namespace asnde {
@@ -190,6 +191,13 @@ TEST(EigenFrame, BoundsComeBackThroughTheFramesDepartureFromOrthogonality) {
       EXPECT_GE(b.r_upper, top) << "s " << s << " top " << top;
       EXPECT_EQ(b.r_upper <= 0, t <= 0);  // signs are kept
     }
+  // The defect the bounder takes for its frame: ||Q^T Q - I||_F, from above.
+  for (double s : {1.1, 0.9}) {
+    const double exact = std::fabs(s * s - 1) * std::sqrt(3.0);
+    const double delta = orthogonality_defect(s * Eigen::MatrixXd::Identity(3, 3));
+    EXPECT_GE(delta, exact);
+    EXPECT_LE(delta, exact * (1 + 1e-12));
+  }
   BoxBounds none;
   frame_to_coordinates(none, 0.1);  // infinite bounds stay so
   EXPECT_EQ(none.r_upper, std::numeric_limits<double>::infinity());

@@ -224,14 +224,7 @@ Eigen::MatrixXd centre_frame(const Model& model, const Eigen::VectorXd& lo, cons
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (d.S + d.S.transpose()));
   if (es.info() != Eigen::Success || !es.eigenvectors().allFinite()) return {};
   const Eigen::MatrixXd Q = es.eigenvectors();
-  Interval frob(0.0);
-  for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = 0; b < n; ++b) {
-      Interval g = a == b ? Interval(-1.0) : Interval(0.0);
-      for (Eigen::Index i = 0; i < n; ++i) g += Interval(Q(i, a)) * Interval(Q(i, b));
-      frob += sqr(g);
-    }
-  delta = next_up(std::sqrt(frob.hi()));
+  delta = orthogonality_defect(Q);
   if (!(delta < 0.5)) return {};
   return Q;
 }

@@ -360,17 +360,23 @@ void QuadForms::bilinear_range(const double* a, const double* b, double& lo, dou
 // extreme eigenvalues of Q^T Q, in [1 - delta, 1 + delta] for
 // delta >= ||Q^T Q - I||_F. So lambda_max(X) <= t / (1 + delta) when the bound t
 // of lambda_max(T) is negative, t / (1 - delta) otherwise.
-double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& G) {
-  const Eigen::Index n = Q.rows();
-  if (n == 0 || !Q.allFinite() || !G.allFinite()) return kInf;
+double orthogonality_defect(const Eigen::MatrixXd& Q) {
+  const Eigen::Index n = Q.cols();
+  if (!Q.allFinite()) return kInf;
   Interval frob(0.0);
   for (Eigen::Index a = 0; a < n; ++a)
     for (Eigen::Index b = 0; b < n; ++b) {
       Interval g = a == b ? Interval(-1.0) : Interval(0.0);
-      for (Eigen::Index i = 0; i < n; ++i) g += Interval(Q(i, a)) * Interval(Q(i, b));
+      for (Eigen::Index i = 0; i < Q.rows(); ++i) g += Interval(Q(i, a)) * Interval(Q(i, b));
       frob += sqr(g);
     }
-  const double delta = next_up(std::sqrt(frob.hi()));
+  return next_up(std::sqrt(frob.hi()));
+}
+
+double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& G) {
+  const Eigen::Index n = Q.rows();
+  if (n == 0 || !Q.allFinite() || !G.allFinite()) return kInf;
+  const double delta = orthogonality_defect(Q);
   if (!(delta < 0.5)) return kInf;
   // The bound at a positive y: max_a (G y)_a / y_a, outward.
   auto at = [&](const Eigen::VectorXd& y) {

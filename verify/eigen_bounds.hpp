@@ -30,6 +30,10 @@ namespace asnde {
 /// fails): a direction for Rayleigh bounds (any vector gives a sound bound).
 Eigen::VectorXd top_eigenvector(const Eigen::MatrixXd& C);
 
+/// An upper bound of ||Q^T Q - I||_F, in interval arithmetic (inf when Q is not
+/// finite): Q^T Q's eigenvalues lie within it of 1.
+double orthogonality_defect(const Eigen::MatrixXd& Q);
+
 /// A symmetric matrix of long forms (upper triangle), laid out for quadratic
 /// forms w^T S w: one column of coefficients per entry (i <= j), zero-padded.
 struct QuadForms {
