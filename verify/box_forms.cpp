@@ -216,9 +216,7 @@ Eigen::MatrixXd centre_frame(const Model& model, const Eigen::VectorXd& lo, cons
   Eigen::VectorXd c = 0.5 * lo + 0.5 * hi;
   const Box dom = model.domain.joint();
   for (Eigen::Index k = n + model.m; k < c.size(); ++k) c[k] = 0.5 * dom.lo[k] + 0.5 * dom.hi[k];
-  EvalOptions point = options;
-  point.drop_dMdu_udot = false;
-  const ResidualEvaluator ev(model, point);
+  const ResidualEvaluator ev(model, options);
   const PointDetail d = ev.detail(c.data());
   if (!d.S.allFinite()) return {};
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (d.S + d.S.transpose()));
