@@ -26,9 +26,9 @@ void assemble_residual(const Model& model, const EvalOptions& options, const Vec
   // f, A, B: the prior plus the network's Jacobian over the inputs it reads;
   // in a closed loop A = f_x + f_u K, and B = f_u (the input v's).
   d.f = vf.A0.cast<Scalar>() * x + vf.B0.cast<Scalar>() * ue + vf.c.cast<Scalar>();
-  // (A0 Q as a product of scalars: for forms, rounding included.)
-  d.A = frame ? product<Scalar>(Mat<Scalar>(vf.A0.cast<Scalar>()), Mat<Scalar>(frame->cast<Scalar>()))
-              : Mat<Scalar>(vf.A0.cast<Scalar>());
+  // The frame's products are of scalars (for forms: rounding included).
+  const Mat<Scalar> Qs = frame ? Mat<Scalar>(frame->cast<Scalar>()) : Mat<Scalar>();
+  d.A = frame ? product<Scalar>(Mat<Scalar>(vf.A0.cast<Scalar>()), Qs) : Mat<Scalar>(vf.A0.cast<Scalar>());
   d.B = vf.B0.cast<Scalar>();
   if (!vf.net.empty()) {
     Vec<Scalar> y;
@@ -37,8 +37,7 @@ void assemble_residual(const Model& model, const EvalOptions& options, const Vec
     if (frame) {
       // The tangents: Q's columns in the state's block, the input axes after it.
       Mat<Scalar> dv = Mat<Scalar>::Zero(v.size(), v.size());
-      for (Eigen::Index i = 0; i < n; ++i)
-        for (Eigen::Index b = 0; b < n; ++b) dv(i, b) = Scalar((*frame)(i, b));
+      dv.topLeftCorner(n, n) = Qs;
       for (Eigen::Index j = n; j < v.size(); ++j) dv(j, j) = Scalar(1.0);
       vf.net.forward<Scalar>(v, dv, y, J);
     } else {
@@ -50,8 +49,7 @@ void assemble_residual(const Model& model, const EvalOptions& options, const Vec
   }
   if (model.closed_loop()) {
     if (frame) {
-      const Mat<Scalar> KQ = product<Scalar>(K, Mat<Scalar>(frame->cast<Scalar>()));
-      d.A += product<Scalar>(d.B, KQ);
+      d.A += product<Scalar>(d.B, product<Scalar>(K, Qs));
     } else {
       d.A += d.B * K;
     }
@@ -78,7 +76,7 @@ void assemble_residual(const Model& model, const EvalOptions& options, const Vec
     // constant Q. The dual metric's A W + W A^T has no A Q factor.
     if (model.metric.is_dual())
       throw InternalError("assemble_residual: a frame for a dual metric");
-    const Mat<Scalar> Qs = frame->cast<Scalar>(), Qt = frame->transpose().cast<Scalar>();
+    const Mat<Scalar> Qt = Qs.transpose();
     const Mat<Scalar> QtM = product<Scalar>(Qt, d.M);
     const Mat<Scalar> MA = product<Scalar>(QtM, d.A);
     d.T = product<Scalar>(product<Scalar>(Qt, d.Mdot), Qs) + MA.transpose() + MA;

@@ -6,9 +6,12 @@
 #include <Eigen/Dense>
 #include <string>
 
+#include <vector>
+
 #include "models/residual.hpp"
 #include "tests/random_model.hpp"
 #include "verify/box_bounds.hpp"
+#include "verify/long_affine.hpp"
 
 namespace asnde::testing {
 
@@ -46,6 +49,31 @@ inline void expect_bounds_hold_at(const PointDetail& d, const PointSummary& ps, 
   EXPECT_LE(ps.metric_eig_max, b.metric_eig_max_upper + tol) << where;
   EXPECT_LE(ps.b_u, b.b_u_upper + 1e-9 * (1 + ps.b_u)) << where;
   EXPECT_LE(ps.b_w, b.b_w_upper + 1e-9 * (1 + ps.b_w)) << where;
+}
+
+/// The box's input symbols at the point z (eps_k = (z_k - c_k) / r_k; 0 on a
+/// degenerate coordinate).
+inline std::vector<double> symbols_at(const Eigen::VectorXd& z, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  std::vector<double> eps(static_cast<std::size_t>(z.size()), 0.0);
+  for (Eigen::Index k = 0; k < z.size(); ++k) {
+    if (lo[k] == hi[k]) continue;
+    const Affine s = Affine::symbol(lo[k], hi[k], static_cast<int>(k));
+    eps[static_cast<std::size_t>(k)] = (z[k] - s.c) / s.a[k];
+  }
+  return eps;
+}
+
+/// The value lies in the form for the given input symbols (eps_0..eps_{d-1}) and
+/// some value of the others: |value - c - sum_{k<d} a_k eps_k| <= e + sum_{k>=d} |a_k|.
+inline void expect_contains(const LongAffine& form, const std::vector<double>& eps, double value,
+                            const std::string& what) {
+  const std::size_t d = eps.size();
+  double lin = form.c, mag = std::fabs(form.c);
+  for (std::size_t k = 0; k < d; ++k) lin += form.coef(k) * eps[k], mag += std::fabs(form.coef(k));
+  const double free = form.linear_radius_from(d);
+  const double tol = 1e-12 * (1 + mag + free + std::fabs(value));
+  EXPECT_LE(std::fabs(value - lin), form.e + free + tol)
+      << what << ": value " << value << " form " << lin << " +- " << form.e << " + " << free;
 }
 
 }  // namespace asnde::testing

@@ -103,26 +103,8 @@ TEST(LongProducts, InPlaceSumsAreTheSumsBitForBit) {
   }
 }
 
-std::vector<double> symbols_at(const Eigen::VectorXd& z, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-  std::vector<double> eps(static_cast<std::size_t>(z.size()), 0.0);
-  for (Eigen::Index k = 0; k < z.size(); ++k) {
-    if (lo[k] == hi[k]) continue;
-    const Affine s = Affine::symbol(lo[k], hi[k], static_cast<int>(k));
-    eps[static_cast<std::size_t>(k)] = (z[k] - s.c) / s.a[k];
-  }
-  return eps;
-}
-
-// |value - c - sum_{k<d} a_k eps_k| <= e + sum_{k>=d} |a_k|, up to the rounding
-// of this check's own sum.
-void expect_contains(const LongAffine& form, const std::vector<double>& eps, double value, const std::string& what) {
-  const std::size_t d = eps.size();
-  double lin = form.c, mag = std::fabs(form.c);
-  for (std::size_t k = 0; k < d; ++k) lin += form.coef(k) * eps[k], mag += std::fabs(form.coef(k) * eps[k]);
-  const double free = form.linear_radius_from(d);
-  const double tol = 1e-13 * (1 + mag + std::fabs(value));
-  EXPECT_LE(std::fabs(value - lin), form.e + free + tol) << what << ": value " << value << " form " << lin;
-}
+using testing::expect_contains;
+using testing::symbols_at;
 
 TEST(EigenFrame, FormsHoldTheFramesMatricesAtSampledPoints) {
   int models = 0;

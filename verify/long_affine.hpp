@@ -212,25 +212,19 @@ inline bool operator==(const LongAffine& x, const LongAffine& y) {
 }
 inline bool operator!=(const LongAffine& x, const LongAffine& y) { return !(x == y); }
 
-// In place, the same values bit for bit as x = x + y and x = x - y (the
-// coefficients' sums commute; x.a grows with zeros where y is longer), without
-// the temporaries. y may be x.
-inline LongAffine& operator+=(LongAffine& x, const LongAffine& y) {
+// x += sign y in place (sign +-1, an exact scaling): the same values bit for
+// bit as x = x + y and x = x - y (the coefficients' sums commute; x.a grows
+// with zeros where y is longer), without the temporaries. y may be x.
+inline LongAffine& add_in_place(LongAffine& x, const LongAffine& y, double sign) {
   const double e = x.e + y.e;
-  x.c += y.c;
+  x.c += sign * y.c;
   if (x.a.size() < y.a.size()) x.a.resize(y.a.size(), 0.0);
-  for (std::size_t i = 0; i < y.a.size(); ++i) x.a[i] += y.a[i];
+  for (std::size_t i = 0; i < y.a.size(); ++i) x.a[i] += sign * y.a[i];
   x.e = affine_detail::up(e + affine_detail::kU * x.magnitude());
   return x;
 }
-inline LongAffine& operator-=(LongAffine& x, const LongAffine& y) {
-  const double e = x.e + y.e;
-  x.c += -y.c;
-  if (x.a.size() < y.a.size()) x.a.resize(y.a.size(), 0.0);
-  for (std::size_t i = 0; i < y.a.size(); ++i) x.a[i] += -y.a[i];
-  x.e = affine_detail::up(e + affine_detail::kU * x.magnitude());
-  return x;
-}
+inline LongAffine& operator+=(LongAffine& x, const LongAffine& y) { return add_in_place(x, y, 1.0); }
+inline LongAffine& operator-=(LongAffine& x, const LongAffine& y) { return add_in_place(x, y, -1.0); }
 inline LongAffine& operator*=(LongAffine& x, const LongAffine& y) { return x = x * y; }
 
 inline LongAffine tanh(const LongAffine& x) { return affine_detail::tanh_form(x); }

@@ -6,8 +6,9 @@
 // of the same products, computed into one scratch form and added in place
 // (operator+= is operator+ bit for bit). A product with an exact zero factor is
 // left out of its sum: it is exactly zero, whatever the other factor encloses,
-// so leaving it out is exact. Only the remainders' tiny up() steps of those
-// zero terms (2^-1000 each) differ from Eigen's result.
+// so leaving it out is exact. The remainders differ from Eigen's only by what
+// those zero terms' sums added (u times the sum's magnitude, and up()'s
+// factor 1 + 2^-40): they are never larger.
 #include <Eigen/Core>
 
 #include "verify/long_affine.hpp"
