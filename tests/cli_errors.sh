@@ -87,6 +87,12 @@ ln -s "$tmp/target.json" "$tmp/link.json"
 printf 'garbage' >> "$tmp/state.json"
 "$bin" verify "$data/valid_small.json" --resume "$tmp/state.json" --out "$tmp/c2.json" 2> "$tmp/err"; s=$?
 [[ $s -eq 2 && ! -e "$tmp/c2.json" ]] || { echo "FAIL state with trailing garbage: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
+# A state file whose setting has the wrong type: exit 2 naming its JSON path, the state untouched.
+"$bin" verify "$data/valid_small.json" --max-boxes 10 --time-limit 0 --state-file "$tmp/st2.json" --out "$tmp/c.json" 2> /dev/null
+/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); d["settings"]["eigen_frame"]="yes"; json.dump(d,open(sys.argv[1],"w"))' "$tmp/st2.json"
+cp "$tmp/st2.json" "$tmp/st2-copy.json"
+"$bin" verify "$data/valid_small.json" --resume "$tmp/st2.json" --out "$tmp/c3.json" 2> "$tmp/err"; s=$?
+[[ $s -eq 2 && ! -e "$tmp/c3.json" ]] && cmp -s "$tmp/st2.json" "$tmp/st2-copy.json" && grep -q 'st2.json: /settings/eigen_frame: a setting of the wrong type' "$tmp/err" || { echo "FAIL state setting of the wrong type: $s"; cat "$tmp/err"; fail=$((fail + 1)); }
 # A CSV with CR-only line ends, or with a header and no rows: exit 2, not 0 points.
 printf 'x1,x2,u1\r0,0,0\r1,1,1\r' > "$tmp/cr.csv"
 "$bin" eval "$data/valid_small.json" --points "$tmp/cr.csv" --out "$tmp/out" 2> "$tmp/err"; s=$?

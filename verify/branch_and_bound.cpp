@@ -238,35 +238,43 @@ void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string
                            "; a resumed run keeps the settings that shape its result",
                        "resume without that option (the state's setting is kept), or start a new run without --resume");
   }
+  // The key read last, so that a value of the wrong type is reported by its path.
+  std::string reading;
   const auto get = [&](const char* key) -> const nlohmann::json* {
+    reading = key;
     return st.contains(key) ? &st[key] : nullptr;
   };
-  if (auto v = get("min_width")) c.min_width = v->get<double>();
-  if (auto v = get("batch")) c.batch = v->get<std::size_t>();
-  if (auto v = get("drop_dMdu_udot")) c.drop_dMdu_udot = v->get<bool>();
-  if (auto v = get("bounder")) {
-    const auto b = parse_bounder(v->get<std::string>());
-    if (!b) throw InputError(path, "/settings/bounder", "expected affine, best or interval", "give the file --state-file wrote");
-    c.bounder = *b;
+  try {
+    if (auto v = get("min_width")) c.min_width = v->get<double>();
+    if (auto v = get("batch")) c.batch = v->get<std::size_t>();
+    if (auto v = get("drop_dMdu_udot")) c.drop_dMdu_udot = v->get<bool>();
+    if (auto v = get("bounder")) {
+      const auto b = parse_bounder(v->get<std::string>());
+      if (!b) throw InputError(path, "/settings/bounder", "expected affine, best or interval", "give the file --state-file wrote");
+      c.bounder = *b;
+    }
+    if (auto v = get("look_ahead")) c.look_ahead = v->get<bool>();
+    if (auto v = get("udot_pieces")) c.udot_pieces = v->get<bool>();
+    if (auto v = get("parent_forms")) c.parent_forms = v->get<bool>();
+    if (auto v = get("cuts")) c.cuts = v->get<bool>();
+    if (auto v = get("cut_slices")) c.cut_slices = v->get<int>();
+    if (auto v = get("refine_constants")) c.refine_boxes = v->get<std::size_t>();
+    if (auto v = get("fresh_symbols")) {
+      const std::string f = v->get<std::string>();
+      if (f != "all" && f != "values" && f != "none")
+        throw InputError(path, "/settings/fresh_symbols", "expected all, values or none", "give the file --state-file wrote");
+      c.affine.fresh_symbols = f == "all" ? FreshSymbols::kAll : f == "values" ? FreshSymbols::kValues : FreshSymbols::kNone;
+    }
+    if (auto v = get("fresh_symbol_budget")) c.affine.fresh_symbol_budget = v->get<int>();
+    if (auto v = get("carry_fresh_symbols")) c.affine.carry_fresh_symbols = v->get<bool>();
+    if (auto v = get("second_order")) c.affine.second_order = v->get<bool>();
+    // A state from before the frame was a setting: its forms were the coordinates'.
+    c.affine.eigen_frame = false;
+    if (auto v = get("eigen_frame")) c.affine.eigen_frame = v->get<bool>();
+  } catch (const nlohmann::json::type_error& e) {
+    throw InputError(path, "/settings/" + reading, std::string("a setting of the wrong type (") + e.what() + ")",
+                     "give the file --state-file wrote");
   }
-  if (auto v = get("look_ahead")) c.look_ahead = v->get<bool>();
-  if (auto v = get("udot_pieces")) c.udot_pieces = v->get<bool>();
-  if (auto v = get("parent_forms")) c.parent_forms = v->get<bool>();
-  if (auto v = get("cuts")) c.cuts = v->get<bool>();
-  if (auto v = get("cut_slices")) c.cut_slices = v->get<int>();
-  if (auto v = get("refine_constants")) c.refine_boxes = v->get<std::size_t>();
-  if (auto v = get("fresh_symbols")) {
-    const std::string f = v->get<std::string>();
-    if (f != "all" && f != "values" && f != "none")
-      throw InputError(path, "/settings/fresh_symbols", "expected all, values or none", "give the file --state-file wrote");
-    c.affine.fresh_symbols = f == "all" ? FreshSymbols::kAll : f == "values" ? FreshSymbols::kValues : FreshSymbols::kNone;
-  }
-  if (auto v = get("fresh_symbol_budget")) c.affine.fresh_symbol_budget = v->get<int>();
-  if (auto v = get("carry_fresh_symbols")) c.affine.carry_fresh_symbols = v->get<bool>();
-  if (auto v = get("second_order")) c.affine.second_order = v->get<bool>();
-  // A state from before the frame was a setting: its forms were the coordinates'.
-  c.affine.eigen_frame = false;
-  if (auto v = get("eigen_frame")) c.affine.eigen_frame = v->get<bool>();
   if (const std::string bad = c.affine.invalid(); !bad.empty())
     throw InputError(path, "/settings", bad, "give the file --state-file wrote");
   if (!(c.min_width > 0) || c.batch < 1 || c.cut_slices < 0 || c.cut_slices > 64)
