@@ -22,7 +22,7 @@ struct SearchArgs {
   std::string checkpoint, out, method = "portfolio", bounder = "affine", progress = "auto", domain;
   std::vector<std::string> starts;
   SearchConfig config;
-  bool prove = false;
+  bool prove = false, no_look_ahead = false;
   MaxBoundConfig proof;
 };
 
@@ -96,6 +96,9 @@ void add_search_command(CLI::App& app) {
                   "with --prove: boxes bounded at most (default 10^7); with --time-limit 0 the result does not\n"
                   "depend on the machine or the thread count")
       ->check(kNonNegative);
+  sub->add_flag("--no-look-ahead", a->no_look_ahead,
+                "with --prove: always halve a box (ablation; by default a box whose bound did not improve on\n"
+                "its parent's is cut into 4 or 8 pieces at once)");
   sub->add_option("--bounder", a->bounder, "with --prove: affine (default), interval, or best")
       ->check(CLI::IsMember({"affine", "interval", "best"}));
   sub->callback([a, time_opt] {
@@ -116,6 +119,7 @@ void add_search_command(CLI::App& app) {
       MaxBoundConfig pc = a->proof;
       pc.threads = cfg.threads;
       pc.bounder = *parse_bounder(a->bounder);
+      pc.look_ahead = !a->no_look_ahead;
       pc.options = EvalOptions{cfg.drop_dMdu_udot, {}};
       pc.time_limit = total > 0 ? std::max(1e-3, total - res.wall_s) : 0;
       Progress progress(progress_mode(a->progress));

@@ -31,6 +31,7 @@ nlohmann::json max_bound_json(const Model& model, const MaxBoundResult& p) {
             {"batch", c.batch},
             {"min_width", c.min_width},
             {"bounder", bounder_name(c.bounder)},
+            {"look_ahead", c.look_ahead},
             {"drop_dMdu_udot", c.options.drop_dMdu_udot}}}};
 }
 

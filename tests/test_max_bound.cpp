@@ -103,6 +103,38 @@ TEST(MaxBound, SameResultForOneAndTwoThreadsUnderABoxBudget) {
   EXPECT_LE(one.r_max_upper_bound, one.initial_upper_bound);
 }
 
+TEST(MaxBound, LookAheadOnAWideFourStateBoxIsSoundAndThreadIndependent) {
+  // The cart-pole's domain is far wider than its networks' scale: its first
+  // boxes' bounds saturate, so look-ahead cuts them into 4 or 8 pieces. The
+  // bracket must still hold every sampled point's proven value, and not depend
+  // on the thread count.
+  const Model model = trained("cartpole-asnde-adaptive");
+  const Box box = model.domain.joint();
+  MaxBoundConfig c = budget_config(kSanitized ? 40 : 150, 1);
+  c.rel_tol = 0;
+  const MaxBoundResult one = prove_max_r(model, box, box.center(), c);
+  c.threads = 2;
+  const MaxBoundResult two = prove_max_r(model, box, box.center(), c);
+  EXPECT_EQ(one.boxes, two.boxes);
+  EXPECT_EQ(one.open, two.open);
+  EXPECT_EQ(one.r_max, two.r_max);
+  EXPECT_EQ(one.r_max_upper_bound, two.r_max_upper_bound);
+  c.look_ahead = false;
+  const MaxBoundResult halving = prove_max_r(model, box, box.center(), c);
+  // Cut into more pieces per split: more boxes open for the same boxes bounded.
+  EXPECT_GT(one.open, halving.open);
+  const std::size_t P = kSanitized ? 256 : 2048;
+  const SobolPoints pts(box, P, true, 11);
+  std::vector<double> z(P * static_cast<std::size_t>(box.size()));
+  pts.fill(0, P, z.data());
+  for (std::size_t i = 0; i < P; ++i) {
+    const Eigen::VectorXd zi = Eigen::Map<const Eigen::VectorXd>(&z[i * box.size()], box.size());
+    const double r = enclose_residual(model, zi, zi).r_lower;
+    ASSERT_LE(r, one.r_max_upper_bound) << "sampled point " << i;
+    ASSERT_LE(r, halving.r_max_upper_bound) << "sampled point " << i;
+  }
+}
+
 TEST(MaxBound, AConstantResidualIsBracketedAtOnce) {
   // The prior alone, with the metric solving A^T P + P A = -I: S is the same
   // everywhere, so the first box's bound is already tight.

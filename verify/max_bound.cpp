@@ -30,6 +30,7 @@ struct Node {
   double upper;           // proven over the box
   Eigen::VectorXd score;  // the bounder's split score per coordinate
   std::size_t id;         // creation order: ties, and determinism
+  int levels = 1;         // how many times it is halved when split (look_ahead_levels)
 };
 struct ByUpper {
   bool operator()(const Node& a, const Node& b) const {
@@ -60,18 +61,73 @@ PointValue centre_value(const ResidualEvaluator& eval, int n, int m, const Eigen
 
 // The coordinate to halve: the largest split score among those still wider than
 // min_width (relative to the searched box); without scores, the widest. -1: none.
-int split_axis(const Node& b, const Box& box, double min_width) {
+int split_axis(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const Eigen::VectorXd& score, const Box& box,
+               double min_width) {
   int best = -1;
   double top = -1;
-  for (Eigen::Index k = 0; k < b.lo.size(); ++k) {
+  const bool scored = score.size() == lo.size() && score.maxCoeff() > 0;
+  for (Eigen::Index k = 0; k < lo.size(); ++k) {
     const double W = box.hi[k] - box.lo[k];
     if (!(W > 0)) continue;
-    const double w = (b.hi[k] - b.lo[k]) / W;
+    const double w = (hi[k] - lo[k]) / W;
     if (!(w > min_width)) continue;
-    const double s = b.score.size() == b.lo.size() && b.score.maxCoeff() > 0 ? b.score[k] : w;
+    const double s = scored ? score[k] : w;
     if (s > top) top = s, best = static_cast<int>(k);
   }
   return best;
+}
+int split_axis(const Node& b, const Box& box, double min_width) { return split_axis(b.lo, b.hi, b.score, box, min_width); }
+
+// How many halvings a box gets when it is split. Over a box much wider than
+// the networks' own scale the bounds saturate: a half's proven bound is no
+// better than its box's (on the trained cart-pole's domain it stays near 4e4
+// from the whole box down to an eighth of it per axis, then falls a
+// hundredfold per halving). Bounding the halves there only to split them
+// again is wasted, so a box whose own bound closed less than a quarter of its
+// parent's gap to the best point is split into 4, one that closed none of it
+// into 8, and only the final pieces are bounded; once the bounds move, boxes are
+// halved again. Which pieces are bounded changes, not what they prove: each
+// piece's bound holds on it, and the parent's on all of them.
+int look_ahead_levels(double own, double parent, double best) {
+  const double gap_parent = parent - best, gap_own = own - best;
+  if (!(gap_parent > 0) || !std::isfinite(gap_parent) || !(gap_own > 0)) return 1;
+  if (!std::isfinite(own) || gap_own >= gap_parent) return 3;
+  return gap_own > 0.75 * gap_parent ? 2 : 1;
+}
+
+// The pieces of b after `levels` rounds of halving each piece along its own
+// split axis; after an axis is halved its score is halved (the part of S's
+// radius it carries is proportional to its width). Unsplittable pieces stay whole.
+void halve(const Node& b, int levels, const Box& box, double min_width, std::vector<Node>& out) {
+  struct Piece {
+    Eigen::VectorXd lo, hi, score;
+  };
+  std::vector<Piece> pieces{{b.lo, b.hi, b.score}}, next;
+  for (int l = 0; l < levels; ++l) {
+    next.clear();
+    for (Piece& p : pieces) {
+      const int axis = split_axis(p.lo, p.hi, p.score, box, min_width);
+      if (axis < 0) {
+        next.push_back(std::move(p));
+        continue;
+      }
+      if (p.score.size() == p.lo.size()) p.score[axis] *= 0.5;
+      const double mid = 0.5 * (p.lo[axis] + p.hi[axis]);
+      Piece a = p, c = std::move(p);
+      a.hi[axis] = mid;
+      c.lo[axis] = mid;
+      next.push_back(std::move(a));
+      next.push_back(std::move(c));
+    }
+    pieces.swap(next);
+  }
+  for (Piece& p : pieces) {
+    Node k;
+    k.lo = std::move(p.lo);
+    k.hi = std::move(p.hi);
+    k.upper = b.upper;
+    out.push_back(std::move(k));
+  }
 }
 
 }  // namespace
@@ -138,8 +194,10 @@ MaxBoundResult prove_max_r(const Model& model, const Box& box, const Eigen::Vect
   struct Child {
     Node node;
     PointValue point;
+    double parent_upper;  // the bound of the box it was cut from
+    double own = kInf;    // its own bound
   };
-  std::vector<Node> round;
+  std::vector<Node> round, pieces;
   std::vector<Child> kids;
   res.stop_reason = "tolerance";
   for (;;) {
@@ -171,39 +229,34 @@ MaxBoundResult prove_max_r(const Model& model, const Box& box, const Eigen::Vect
       round.push_back(queue.top());
       queue.pop();
     }
-    kids.assign(2 * round.size(), Child{});
-    for (std::size_t i = 0; i < round.size(); ++i) {
-      const Node& b = round[i];
-      const int axis = split_axis(b, box, cfg.min_width);
-      for (int h = 0; h < 2; ++h) {
-        Node& k = kids[2 * i + static_cast<std::size_t>(h)].node;
-        k.lo = b.lo;
-        k.hi = b.hi;
-        k.upper = b.upper;
+    // Each box's pieces (two, or with look-ahead four or eight); a box that
+    // cannot be split is bounded no further.
+    kids.clear();
+    for (const Node& b : round) {
+      pieces.clear();
+      if (split_axis(b, box, cfg.min_width) >= 0) halve(b, b.levels, box, cfg.min_width, pieces);
+      for (Node& k : pieces) {
         k.id = next_id++;
-        if (axis >= 0) {
-          const double mid = 0.5 * (b.lo[axis] + b.hi[axis]);
-          (h == 0 ? k.hi : k.lo)[axis] = mid;
-        }
+        kids.push_back(Child{std::move(k), {}, b.upper});
       }
-      if (axis < 0) kids[2 * i + 1].node.upper = -kInf;  // one copy of an unsplittable box is enough
+      if (pieces.empty()) upper_dropped = std::max(upper_dropped, b.upper);
     }
     const long count = static_cast<long>(kids.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(res.threads)
     for (long i = 0; i < count; ++i) {
       Child& c = kids[static_cast<std::size_t>(i)];
-      if (c.node.upper == -kInf) continue;
       const BoxBounds bb =
           bound_box(model, c.node.lo, c.node.hi, cfg.bounder, cfg.options, nullptr, &c.node.score);
-      // The parent's bound holds on its halves too.
-      if (bb.r_upper < c.node.upper) c.node.upper = bb.r_upper;
+      c.own = std::isnan(bb.r_upper) ? kInf : bb.r_upper;
+      // The parent's bound holds on its pieces too.
+      if (c.own < c.node.upper) c.node.upper = c.own;
       c.point = centre_value(eval, n, m, c.node.lo, c.node.hi);
     }
     for (std::size_t i = 0; i < kids.size(); ++i) {
       Child& c = kids[i];
-      if (c.node.upper == -kInf) continue;
       ++res.boxes;
       if (c.point.r > res.r_max) res.r_max = c.point.r, res.argmax = c.point.z;
+      c.node.levels = cfg.look_ahead ? look_ahead_levels(c.own, c.parent_upper, res.r_max) : 1;
       const bool unsplittable = split_axis(c.node, box, cfg.min_width) < 0;
       if (unsplittable) upper_dropped = std::max(upper_dropped, c.node.upper);
       else queue.push(std::move(c.node));

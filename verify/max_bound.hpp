@@ -54,6 +54,10 @@ struct MaxBoundConfig {
   /// Smallest box width relative to the box searched, per axis, below which a
   /// coordinate is not split. Default 1e-9.
   double min_width = 1e-9;
+  /// Split a box into 4 or 8 pieces at once where its bound did not improve on
+  /// its parent's (max_bound.cpp, look_ahead_levels); false: always halve.
+  /// Default true.
+  bool look_ahead = true;
   /// The box bounder. Default affine.
   Bounder bounder = Bounder::kAffine;
   /// Evaluation options (the ablation, the affine bounder's settings).
