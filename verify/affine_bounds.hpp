@@ -177,6 +177,10 @@ class LongBoxForms {
   LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {});
   /// The bounds over the box (what long_affine_box_bounds returns).
   BoxBounds bounds(Eigen::VectorXd* split_score = nullptr, UdotPieceRequest pieces = {}) const;
+  /// r's bounds alone, as bounds() gives them, without the metric's and the
+  /// gains' (left unbounded: lambda_min(M) >= -inf, the upper ends +inf), which
+  /// cost as much as an eighth of a box; for the proven max of r.
+  BoxBounds r_only(Eigen::VectorXd* split_score = nullptr) const;
   /// r's bounds over the sub-box [lo, hi] from the forms restricted to it; the
   /// metric's and the gains' bounds are `inherited`'s (the box's hold on it).
   /// The upper bound is refined only while it could still certify, and not

@@ -277,6 +277,14 @@ BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pi
   return b;
 }
 
+BoxBounds LongBoxForms::r_only(Eigen::VectorXd* split_score) const {
+  BoxBounds b;
+  b.metric_eig_min_lower = -std::numeric_limits<double>::infinity();
+  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, {}, false, nullptr, nullptr, &monomials_);
+  to_coordinates(b);
+  return b;
+}
+
 BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                        const BoxBounds& inherited, Eigen::VectorXd* linear, double* nonlinear,
                                        UdotPieceRequest pieces) const {

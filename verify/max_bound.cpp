@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "models/error.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/branch_and_bound.hpp"
 #include "verify/residual_bounds.hpp"
 
@@ -130,6 +131,16 @@ void halve(const Node& b, int levels, const Box& box, double min_width, std::vec
   }
 }
 
+// r's proven bounds over [lo, hi] and the split score: the affine bounder's r
+// alone where it carries its forms (the metric's and gains' bounds are not
+// needed here), bound_box otherwise.
+BoxBounds r_bounds_of(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                      const MaxBoundConfig& cfg, Eigen::VectorXd* score) {
+  if (cfg.bounder == Bounder::kAffine && cfg.options.bounder.carry_fresh_symbols && affine_supported(model))
+    return LongBoxForms(model, lo, hi, cfg.options).r_only(score);
+  return bound_box(model, lo, hi, cfg.bounder, cfg.options, nullptr, score);
+}
+
 }  // namespace
 
 MaxBoundResult prove_max_r(const Model& model, const Box& box, const Eigen::VectorXd& start,
@@ -173,7 +184,7 @@ MaxBoundResult prove_max_r(const Model& model, const Box& box, const Eigen::Vect
   double upper_dropped = -kInf;  // the largest upper bound among the boxes dropped or left unsplittable
   {
     Node root{box.lo, box.hi, kInf, {}, next_id++};
-    root.upper = bound_box(model, box.lo, box.hi, cfg.bounder, cfg.options, nullptr, &root.score).r_upper;
+    root.upper = r_bounds_of(model, box.lo, box.hi, cfg, &root.score).r_upper;
     ++res.boxes;
     res.initial_upper_bound = root.upper;
     const PointValue p = centre_value(eval, n, m, box.lo, box.hi);
@@ -245,8 +256,7 @@ MaxBoundResult prove_max_r(const Model& model, const Box& box, const Eigen::Vect
 #pragma omp parallel for schedule(dynamic, 1) num_threads(res.threads)
     for (long i = 0; i < count; ++i) {
       Child& c = kids[static_cast<std::size_t>(i)];
-      const BoxBounds bb =
-          bound_box(model, c.node.lo, c.node.hi, cfg.bounder, cfg.options, nullptr, &c.node.score);
+      const BoxBounds bb = r_bounds_of(model, c.node.lo, c.node.hi, cfg, &c.node.score);
       c.own = std::isnan(bb.r_upper) ? kInf : bb.r_upper;
       // The parent's bound holds on its pieces too.
       if (c.own < c.node.upper) c.node.upper = c.own;
