@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "models/checkpoint.hpp"
 #include "sampling/point_set.hpp"
 #include "tests/random_model.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/max_bound.hpp"
 #include "verify/residual_bounds.hpp"
 #include "verify/worst_case.hpp"
@@ -112,6 +114,7 @@ TEST(MaxBound, LookAheadOnAWideFourStateBoxIsSoundAndThreadIndependent) {
   const Box box = model.domain.joint();
   MaxBoundConfig c = budget_config(kSanitized ? 40 : 150, 1);
   c.rel_tol = 0;
+  c.batch = 8;  // rounds of at most 64 pieces: the budget is not overshot much
   const MaxBoundResult one = prove_max_r(model, box, box.center(), c);
   c.threads = 2;
   const MaxBoundResult two = prove_max_r(model, box, box.center(), c);
@@ -132,6 +135,29 @@ TEST(MaxBound, LookAheadOnAWideFourStateBoxIsSoundAndThreadIndependent) {
     const double r = enclose_residual(model, zi, zi).r_lower;
     ASSERT_LE(r, one.r_max_upper_bound) << "sampled point " << i;
     ASSERT_LE(r, halving.r_max_upper_bound) << "sampled point " << i;
+  }
+}
+
+TEST(MaxBound, TheRBoundsAloneAreTheBoxBoundsR) {
+  // What the proven max bounds boxes with (LongBoxForms::r_only) is exactly
+  // bounds()' r, on a 2-state model (udot at the vertices) and a 4-state one (in
+  // the frame), and it claims nothing about the metric.
+  for (const char* name : {"duffing-asnde-adaptive", "cartpole-asnde-adaptive"}) {
+    const Model model = trained(name);
+    const Box box = model.domain.joint();
+    const Eigen::VectorXd c = box.center(), h = 0.5 * (box.hi - box.lo);
+    for (double s : {1.0, 1.0 / 16, 1.0 / 64}) {
+      const Eigen::VectorXd lo = c - s * h, hi = c + s * h;
+      const LongBoxForms F(model, lo, hi);
+      Eigen::VectorXd score_all, score_r;
+      const BoxBounds all = F.bounds(&score_all), r = F.r_only(&score_r);
+      EXPECT_EQ(r.r_upper, all.r_upper) << name << " scale " << s;
+      EXPECT_EQ(r.r_lower, all.r_lower) << name << " scale " << s;
+      EXPECT_EQ(score_r, score_all) << name << " scale " << s;
+      EXPECT_EQ(r.metric_eig_min_lower, -std::numeric_limits<double>::infinity());
+      EXPECT_EQ(r.metric_eig_max_upper, std::numeric_limits<double>::infinity());
+      EXPECT_EQ(r.b_u_upper, std::numeric_limits<double>::infinity());
+    }
   }
 }
 

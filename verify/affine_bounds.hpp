@@ -192,8 +192,8 @@ class LongBoxForms {
   BoxBounds sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const BoxBounds& inherited,
                            Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
                            UdotPieceRequest pieces = {}) const;
-  /// The box's cut (n = 2; otherwise empty): h from the Rayleigh quotient at the
-  /// centre's top eigenvector, the thresholds by four steps of false position
+  /// The box's cut (n >= 2; for n = 1 empty): h from the Rayleigh quotient at the
+  /// centre's top eigenvector, the thresholds by six steps of false position
   /// from a quarter of h . eps's range, steered by the box's bounds r_upper and
   /// r_lower if given (they only steer the search).
   /// With `joint` (and udot at the vertices) a joint cut, else a sliced one.
