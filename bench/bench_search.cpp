@@ -5,9 +5,11 @@
 // method alone (Ipopt multi-start, NLopt DIRECT-L and MLSL, polished by Ipopt),
 // and plain dense sampling (scrambled Sobol) given the portfolio's wall time.
 // With --prove S: the proven bracket of max r (max_bound.hpp) to 1e-2 and 1e-3
-// relative, S seconds at most each.
+// relative, S seconds at most each. With --prove-boxes N: the bracket after N
+// boxes (no time limit, so the same on any machine) with look-ahead and with
+// halving, and the wall time of each.
 //
-// usage: bench_search [--prove SECONDS] CKPT...
+// usage: bench_search [--prove SECONDS] [--prove-boxes N] CKPT...
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -38,14 +40,16 @@ double evals_of(const SearchResult& res) {
 
 int run_bench(int argc, char** argv) {
   double prove_s = 0;
+  std::size_t prove_boxes = 0;
   std::vector<std::string> files;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--prove" && a + 1 < argc) prove_s = std::stod(argv[++a]);
+    else if (arg == "--prove-boxes" && a + 1 < argc) prove_boxes = std::stoul(argv[++a]);
     else files.push_back(arg);
   }
   if (files.empty()) {
-    std::fprintf(stderr, "usage: bench_search [--prove SECONDS] CKPT...\n");
+    std::fprintf(stderr, "usage: bench_search [--prove SECONDS] [--prove-boxes N] CKPT...\n");
     return 2;
   }
   std::printf("asnde-audit %s worst-case search benchmark (2 workers / threads)\n", ASNDE_VERSION);
@@ -95,6 +99,20 @@ int run_bench(int argc, char** argv) {
         std::printf("  prove to %-6g  [%.12g, %.12g]  gap %.3g  %zu boxes  %.2f s  (%s)\n", tol,
                     p.r_max_lower_bound, p.r_max_upper_bound, p.relative_gap(), p.boxes, p.wall_s,
                     p.stop_reason.c_str());
+      }
+    }
+    if (prove_boxes > 0) {
+      // The bracket at a box budget, with and without look-ahead.
+      for (bool look_ahead : {true, false}) {
+        MaxBoundConfig pc;
+        pc.threads = 2;
+        pc.rel_tol = 0;
+        pc.time_limit = 0;
+        pc.max_boxes = prove_boxes;
+        pc.look_ahead = look_ahead;
+        const MaxBoundResult p = prove_max_r(model, pf.box, pf.argmax, pc);
+        std::printf("  prove, %-10s [%.12g, %.12g]  %zu boxes  %.2f s\n", look_ahead ? "look-ahead" : "halving",
+                    p.r_max_lower_bound, p.r_max_upper_bound, p.boxes, p.wall_s);
       }
     }
   }
