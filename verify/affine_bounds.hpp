@@ -222,6 +222,8 @@ class LongBoxForms {
  private:
   /// r's bounds from the forms, in the frame, taken back to S (Ostrowski).
   void to_coordinates(BoxBounds& b) const;
+  /// r's bounds over the box (and the udot pieces, if asked) into b, in S's coordinates.
+  void r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceRequest pieces) const;
 
   const Model& model_;
   Eigen::VectorXd lo_, hi_;

@@ -267,21 +267,24 @@ void LongBoxForms::to_coordinates(BoxBounds& b) const {
   if (frame_.size() > 0) frame_to_coordinates(b, frame_delta_);
 }
 
-BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
-  BoxBounds b;
-  long_metric_bounds(model_, p_, b);
+void LongBoxForms::r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
   r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces, false, nullptr, nullptr, &monomials_);
   to_coordinates(b);
   if (pieces.out)
     for (UdotPiece& piece : *pieces.out) to_coordinates(piece.bounds);
+}
+
+BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
+  BoxBounds b;
+  long_metric_bounds(model_, p_, b);
+  r_into(b, split_score, pieces);
   return b;
 }
 
 BoxBounds LongBoxForms::r_only(Eigen::VectorXd* split_score) const {
   BoxBounds b;
   b.metric_eig_min_lower = -std::numeric_limits<double>::infinity();
-  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, {}, false, nullptr, nullptr, &monomials_);
-  to_coordinates(b);
+  r_into(b, split_score, {});
   return b;
 }
 
