@@ -86,6 +86,122 @@ TEST(EigenBounds, RotatedBoundHoldsAtSampledMembersForEveryN) {
   }
 }
 
+TEST(EigenBounds, AllPairsAtOnceHoldAtSampledMembersAndAgreeWithEachPair) {
+  // rotated_bounds takes every pair's symbols' part from one matrix product; its
+  // G must hold a^T X b at members of the set (long double, zero tolerance) and
+  // agree with bilinear_range pair by pair up to the products' rounding. K runs
+  // past the product's blocking (hundreds of symbols).
+  std::mt19937_64 rng(41);
+  for (int n : {3, 6, 10})
+    for (int K : {1, 37, 700}) {
+      const double scale = K > 100 ? 0.002 : 0.05;
+      const Mat<LongAffine> S = random_set(rng, n, K, scale, 0.1 * scale);
+      const QuadForms F(S);
+      Eigen::MatrixXd C(n, n);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) C(i, j) = S(i, j).c;
+      const Eigen::MatrixXd V = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(C).eigenvectors();
+      const Eigen::MatrixXd G = F.rotated_bounds(V);
+      for (int a = 0; a < n; ++a)
+        for (int b = a; b < n; ++b) {
+          double lo = 0, hi = 0;
+          F.bilinear_range(V.col(a).data(), V.col(b).data(), lo, hi);
+          const double g = a == b ? hi : std::max(std::fabs(lo), std::fabs(hi));
+          EXPECT_NEAR(G(a, b), g, 1e-12 * (std::fabs(g) + F.spread)) << n << " " << K << " " << a << " " << b;
+          EXPECT_EQ(G(a, b), G(b, a));
+        }
+      for (int s = 0; s < 200; ++s) {
+        const LMat X = member(rng, S, s % 2 == 0);
+        const LMat Vl = V.cast<long double>();
+        const LMat T = Vl.transpose() * X * Vl;
+        for (int a = 0; a < n; ++a)
+          for (int b = a; b < n; ++b) {
+            if (a == b) {
+              ASSERT_LE(T(a, a), static_cast<long double>(G(a, a))) << n << " " << K << " " << a;
+            } else {
+              ASSERT_LE(std::fabs(T(a, b)), static_cast<long double>(G(a, b))) << n << " " << K << " " << a << b;
+            }
+          }
+      }
+    }
+}
+
+TEST(EigenBounds, AllPairsAtOnceNeedTheirProductsRoundingTerm) {
+  // Coefficient columns nearly orthogonal to the top direction's weights alpha
+  // (big entries whose combination cancels): the computed t_k carry errors as
+  // large as themselves. At the vertex eps_k = sign(exact t_k) the quadratic
+  // form's value is sum_k |exact t_k|; in some sets that exceeds the sum of the
+  // computed |t_k| (the bound without the rounding term), and G must hold it.
+  std::mt19937_64 rng(43);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 3, K = 400;
+  int beyond_naive = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    Eigen::MatrixXd C = Eigen::MatrixXd::Random(n, n);
+    C = (C + C.transpose()).eval();
+    const Eigen::MatrixXd V = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(C).eigenvectors();
+    const Eigen::VectorXd w = V.col(n - 1);
+    // alpha as the bounds compute it (entries (0,0), (0,1), (0,2), (1,1), ...).
+    std::vector<std::pair<int, int>> entries;
+    for (int i = 0; i < n; ++i)
+      for (int j = i; j < n; ++j) entries.emplace_back(i, j);
+    const int P = static_cast<int>(entries.size());
+    Eigen::VectorXd alpha(P);
+    for (int p = 0; p < P; ++p) {
+      const auto [i, j] = entries[static_cast<std::size_t>(p)];
+      alpha[p] = i == j ? w[i] * w[i] : w[i] * w[j] + w[j] * w[i];
+    }
+    Mat<LongAffine> S(n, n);
+    for (int p = 0; p < P; ++p) {
+      const auto [i, j] = entries[static_cast<std::size_t>(p)];
+      S(i, j) = LongAffine(0.0);
+      S(i, j).a.assign(K, 0.0);
+    }
+    for (int k = 0; k < K; ++k) {
+      Eigen::VectorXd z(P);
+      for (int p = 0; p < P; ++p) z[p] = g(rng);
+      z -= (alpha.dot(z) / alpha.squaredNorm()) * alpha;
+      for (int p = 0; p < P; ++p) {
+        const auto [i, j] = entries[static_cast<std::size_t>(p)];
+        S(i, j).a[static_cast<std::size_t>(k)] = 1e6 * z[p];
+      }
+    }
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < i; ++j) S(i, j) = S(j, i);
+    const QuadForms F(S);
+    const Eigen::MatrixXd G = F.rotated_bounds(V);
+    // The exact t_k (long double products of the doubles) and the computed ones.
+    const LMat Vl = V.cast<long double>();
+    long double value = 0, naive = 0;
+    std::vector<long double> eps(K);
+    for (int k = 0; k < K; ++k) {
+      long double t = 0;
+      double tc = 0;
+      for (int p = 0; p < P; ++p) {
+        const auto [i, j] = entries[static_cast<std::size_t>(p)];
+        const long double al = i == j ? Vl(i, n - 1) * Vl(i, n - 1) : 2 * Vl(i, n - 1) * Vl(j, n - 1);
+        t += al * static_cast<long double>(F.coef(k, p));
+        tc += alpha[p] * F.coef(k, p);
+      }
+      eps[static_cast<std::size_t>(k)] = t < 0 ? -1.0L : 1.0L;
+      naive += std::fabs(static_cast<long double>(tc));
+    }
+    // v^T X v at that vertex, X built from the forms in long double.
+    LMat X(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        long double v = 0;
+        const LongAffine& s = S(std::min(i, j), std::max(i, j));
+        for (int k = 0; k < K; ++k) v += static_cast<long double>(s.a[static_cast<std::size_t>(k)]) * eps[static_cast<std::size_t>(k)];
+        X(i, j) = v;
+      }
+    value = (Vl.col(n - 1).transpose() * X * Vl.col(n - 1))(0, 0);
+    EXPECT_LE(value, static_cast<long double>(G(n - 1, n - 1))) << trial;
+    if (value > naive * (1 + 1e-12L)) ++beyond_naive;
+  }
+  EXPECT_GT(beyond_naive, 0);  // the rounding term is what holds these
+}
+
 TEST(EigenBounds, ConstantMatrixGivesItsTopEigenvalueToRounding) {
   std::mt19937_64 rng(12);
   for (int n = 3; n <= 12; ++n) {

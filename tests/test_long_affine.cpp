@@ -11,10 +11,13 @@
 
 #include <limits>
 #include <random>
+#include <string>
 
 #include "tests/bound_checks.hpp"
 #include "tests/random_model.hpp"
+#include "models/checkpoint.hpp"
 #include "verify/affine_bounds.hpp"
+#include "verify/affine_bounds_detail.hpp"
 #include "verify/long_affine.hpp"
 
 namespace asnde {
@@ -381,6 +384,42 @@ namespace {
 // centre), the pieces partition the udot range in order, at least one is decided,
 // every piece's bounds hold at points sampled in it, and each decided piece is
 // decided again when it is bounded as a box of its own (what recheck does).
+TEST(UdotVertices, AVertexLayoutIsTheLayoutOfSAtTheVertexBitForBit) {
+  // The vertex bounder lays S + sum_j v_j dM/du_j out for quadratic forms
+  // without making that matrix; the layout must be the one made from it.
+  for (const char* name : {"cartpole-asnde-adaptive", "pmsm-asnde-adaptive"}) {
+    const Model model = load_checkpoint(std::string(ASNDE_EXAMPLES_DIR) + "/trained/" + name + ".json");
+    const Box dom = model.domain.joint();
+    const int n = model.n, m = model.m;
+    for (double frac : {0.5, 1.0 / 16}) {
+      const Eigen::VectorXd c = dom.center(), h = frac * 0.5 * (dom.hi - dom.lo);
+      Eigen::VectorXd lo = c - h, hi = c + h;
+      EvalOptions o;
+      o.drop_dMdu_udot = true;
+      const ResidualParts<LongAffine> p = long_affine_residual(model, lo, hi, o);
+      const UdotVertexBounder V(p, n, m);
+      for (unsigned mask = 0; mask < (1u << m); ++mask) {
+        std::vector<double> v(static_cast<std::size_t>(m)), scale(static_cast<std::size_t>(m));
+        for (int j = 0; j < m; ++j) {
+          v[static_cast<std::size_t>(j)] = (mask >> j) & 1u ? hi[n + m + j] : lo[n + m + j];
+          scale[static_cast<std::size_t>(j)] = p.udot_sign * v[static_cast<std::size_t>(j)];
+        }
+        const QuadForms A(V.at(v)), B(p.S, p.dM_du, scale.data());
+        ASSERT_EQ(A.K, B.K) << name;
+        EXPECT_TRUE(A.coef == B.coef) << name << " vertex " << mask;
+        EXPECT_TRUE(A.centre == B.centre) << name << " vertex " << mask;
+        EXPECT_TRUE(A.rem == B.rem) << name << " vertex " << mask;
+        EXPECT_TRUE(A.absum == B.absum) << name << " vertex " << mask;
+        EXPECT_EQ(A.finite, B.finite);
+        EXPECT_EQ(A.norm_bound, B.norm_bound);
+        EXPECT_EQ(A.spread, B.spread);
+        EXPECT_EQ(A.deviation_bound, B.deviation_bound);
+        EXPECT_GT(B.K, n + 2 * m);  // the networks' fresh symbols are there
+      }
+    }
+  }
+}
+
 TEST(UdotPieces, PartitionTheRangeHoldAtSamplesAndDecideAgainAsBoxes) {
   int boxes_with_pieces = 0, decided_pieces = 0;
   const auto specs = testing::all_specs();

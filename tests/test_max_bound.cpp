@@ -138,10 +138,10 @@ TEST(MaxBound, LookAheadOnAWideFourStateBoxIsSoundAndThreadIndependent) {
   }
 }
 
-TEST(MaxBound, TheRBoundsAloneAreTheBoxBoundsR) {
-  // What the proven max bounds boxes with (LongBoxForms::r_only) is exactly
-  // bounds()' r, on a 2-state model (udot at the vertices) and a 4-state one (in
-  // the frame), and it claims nothing about the metric.
+TEST(MaxBound, TheUpperBoundAloneIsTheBoxBoundsUpperBound) {
+  // What the proven max bounds boxes with (LongBoxForms::r_upper_only) is
+  // exactly bounds()' upper bound of r and split score, on a 2-state model (udot
+  // at the vertices) and a 4-state one (in the frame), and it claims nothing else.
   for (const char* name : {"duffing-asnde-adaptive", "cartpole-asnde-adaptive"}) {
     const Model model = trained(name);
     const Box box = model.domain.joint();
@@ -150,9 +150,9 @@ TEST(MaxBound, TheRBoundsAloneAreTheBoxBoundsR) {
       const Eigen::VectorXd lo = c - s * h, hi = c + s * h;
       const LongBoxForms F(model, lo, hi);
       Eigen::VectorXd score_all, score_r;
-      const BoxBounds all = F.bounds(&score_all), r = F.r_only(&score_r);
+      const BoxBounds all = F.bounds(&score_all), r = F.r_upper_only(&score_r);
       EXPECT_EQ(r.r_upper, all.r_upper) << name << " scale " << s;
-      EXPECT_EQ(r.r_lower, all.r_lower) << name << " scale " << s;
+      EXPECT_EQ(r.r_lower, -std::numeric_limits<double>::infinity());
       EXPECT_EQ(score_r, score_all) << name << " scale " << s;
       EXPECT_EQ(r.metric_eig_min_lower, -std::numeric_limits<double>::infinity());
       EXPECT_EQ(r.metric_eig_max_upper, std::numeric_limits<double>::infinity());

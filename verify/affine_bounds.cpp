@@ -268,18 +268,23 @@ Mat<Affine> folded(const Mat<LongAffine>& S, int d) {
 
 }  // namespace
 
-double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols,
-                             double stop_above) {
+double long_lambda_max_upper(const std::function<const Mat<LongAffine>&()>& S_of, const QuadForms& Q,
+                             int short_symbols, double stop_above) {
   if (!Q.finite) return kInf;
-  if (S.rows() == 1) return S(0, 0).range().hi();
-  if (S.rows() == 2) return lambda_max_upper_2(Q, stop_above);
+  if (Q.n == 1) return S_of()(0, 0).range().hi();
+  if (Q.n == 2) return lambda_max_upper_2(Q, stop_above);
   // n > 2: the centre's eigenbasis (the folded forms' vertices, Gershgorin's
   // bound at each, only where it fails).
   const double rotated = lambda_max_upper_rotated(Q);
   if (rotated < kInf) return rotated;
   double lo_unused = 0, upper = kInf;
-  affine_lambda_max_bounds(folded(S, short_symbols), lo_unused, upper);
+  affine_lambda_max_bounds(folded(S_of(), short_symbols), lo_unused, upper);
   return upper;
+}
+
+double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols,
+                             double stop_above) {
+  return long_lambda_max_upper([&]() -> const Mat<LongAffine>& { return S; }, Q, short_symbols, stop_above);
 }
 
 void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper) {

@@ -177,10 +177,12 @@ class LongBoxForms {
   LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {});
   /// The bounds over the box (what long_affine_box_bounds returns).
   BoxBounds bounds(Eigen::VectorXd* split_score = nullptr, UdotPieceRequest pieces = {}) const;
-  /// r's bounds alone, as bounds() gives them, without the metric's and the
-  /// gains' (left unbounded: lambda_min(M) >= -inf, the upper ends +inf), which
-  /// cost as much as an eighth of a box; for the proven max of r.
-  BoxBounds r_only(Eigen::VectorXd* split_score = nullptr) const;
+  /// r's upper bound alone, as bounds() gives it, and bounds()' split score;
+  /// everything else is left unbounded (r >= -inf, lambda_min(M) >= -inf, the
+  /// upper ends +inf). The metric's and gains' bounds cost as much as an eighth
+  /// of a box, the lower bound's Rayleigh ranges a few percent; for the proven
+  /// max of r.
+  BoxBounds r_upper_only(Eigen::VectorXd* split_score = nullptr) const;
   /// r's bounds over the sub-box [lo, hi] from the forms restricted to it; the
   /// metric's and the gains' bounds are `inherited`'s (the box's hold on it).
   /// The upper bound is refined only while it could still certify, and not
@@ -223,7 +225,8 @@ class LongBoxForms {
   /// r's bounds from the forms, in the frame, taken back to S (Ostrowski).
   void to_coordinates(BoxBounds& b) const;
   /// r's bounds over the box (and the udot pieces, if asked) into b, in S's coordinates.
-  void r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceRequest pieces) const;
+  /// upper_only: r_lower is not computed (see r_upper_only).
+  void r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceRequest pieces, bool upper_only) const;
 
   const Model& model_;
   Eigen::VectorXd lo_, hi_;

@@ -6,8 +6,10 @@
 // the cuts). Not part of the verifier's interface.
 #include <Eigen/Dense>
 
+#include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include "models/checkpoint.hpp"
@@ -24,6 +26,10 @@ namespace asnde {
 /// folded forms' vertices where that fails).
 double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols,
                              double stop_above = std::numeric_limits<double>::infinity());
+/// The same, with S made by S_of() only where it is needed (n = 1, and n > 2
+/// where the eigenbasis bound fails).
+double long_lambda_max_upper(const std::function<const Mat<LongAffine>&()>& S_of, const QuadForms& Q,
+                             int short_symbols, double stop_above = std::numeric_limits<double>::infinity());
 /// The metric's and the gains' bounds (everything but r) from the long forms.
 void long_metric_bounds(const Model& model, const ResidualParts<LongAffine>& p, BoxBounds& b);
 
@@ -59,7 +65,14 @@ class UdotVertexBounder {
     double upper = -std::numeric_limits<double>::infinity();
     for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
       Vertex& x = vertex(v);
-      if (!x.has_upper) x.upper = long_lambda_max_upper(x.S, x.Q, n_ + 2 * m_, stop_above_), x.has_upper = true;
+      if (!x.has_upper) {
+        auto S_of = [&]() -> const Mat<LongAffine>& {
+          if (!x.S) x.S = at(v);
+          return *x.S;
+        };
+        x.upper = long_lambda_max_upper(S_of, x.Q, n_ + 2 * m_, stop_above_);
+        x.has_upper = true;
+      }
       upper = std::max(upper, x.upper);
       if (!(x.upper < std::numeric_limits<double>::infinity())) upper = std::numeric_limits<double>::infinity();  // also NaN
     });
@@ -133,23 +146,28 @@ class UdotVertexBounder {
     std::vector<std::pair<const Mat<LongAffine>*, QuadForms*>> out;
     for_each_vertex(ulo, uhi, [&](const std::vector<double>& v) {
       Vertex& x = vertex(v);
-      out.emplace_back(&x.S, &x.Q);
+      if (!x.S) x.S = at(v);
+      out.emplace_back(&*x.S, &x.Q);
     });
     return out;
   }
 
  private:
-  // S at a udot point, its quadratic-form layout and (once asked) its upper bound.
+  // At a udot point: S's quadratic-form layout, S itself once the cuts ask for
+  // it, and (once asked) the upper bound.
   struct Vertex {
-    explicit Vertex(Mat<LongAffine> s) : S(std::move(s)), Q(S) {}
-    Mat<LongAffine> S;
     QuadForms Q;
+    std::optional<Mat<LongAffine>> S;
     double upper = std::numeric_limits<double>::infinity();
     bool has_upper = false;
   };
   Vertex& vertex(const std::vector<double>& v) {
     auto hit = vertices_.find(v);
-    if (hit == vertices_.end()) hit = vertices_.emplace(v, Vertex(at(v))).first;
+    if (hit == vertices_.end()) {
+      std::vector<double> scale(static_cast<std::size_t>(m_));
+      for (int j = 0; j < m_; ++j) scale[static_cast<std::size_t>(j)] = p_.udot_sign * v[static_cast<std::size_t>(j)];
+      hit = vertices_.emplace(v, Vertex{QuadForms(p_.S, p_.dM_du, scale.data()), std::nullopt}).first;
+    }
     return hit->second;
   }
 

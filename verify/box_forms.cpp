@@ -77,12 +77,15 @@ Eigen::VectorXd curvature_split_score(const Mat<LongAffine>& S, const LongMonomi
 // r's bounds over the box [lo, hi] from forms p that hold on it (S, and with
 // udot at the vertices S without its dM/du udot term and dM/du), into b; the
 // splitter's score and the udot pieces if asked.
-// With decide_only the upper bound is refined only while it could still certify,
-// and not computed when the lower bound proves a violation (b's r_upper is kept).
+// RNeed::kDecide refines the upper bound only while it could still certify, and
+// does not compute it when the lower bound proves a violation (b's r_upper is
+// kept); RNeed::kUpper computes the upper bound alone (b's r_lower is kept).
+enum class RNeed { kBoth, kDecide, kUpper };
 void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool vertices, const Eigen::VectorXd& lo,
               const Eigen::VectorXd& hi, BoxBounds& b, Eigen::VectorXd* split_score, const UdotPieceRequest& pieces,
-              bool decide_only = false, Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
+              RNeed need = RNeed::kBoth, Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
               const LongMonomials* monomials = nullptr) {
+  const bool decide_only = need == RNeed::kDecide;
   const int n = model.n, m = model.m, d = n + 2 * m;
   std::optional<UdotVertexBounder> V;
   std::vector<double> ulo, uhi;
@@ -92,11 +95,15 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
     if (decide_only) {
       b.r_lower = V->lower(ulo, uhi);
       if (!(b.r_lower > 0)) b.r_upper = V->upper(ulo, uhi);
+    } else if (need == RNeed::kUpper) {
+      b.r_upper = V->upper(ulo, uhi);
     } else {
       V->bounds(ulo, uhi, b.r_lower, b.r_upper);
     }
   } else {
-    long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
+    double lower = 0;
+    long_lambda_max_bounds(p.S, d, lower, b.r_upper);
+    if (need != RNeed::kUpper) b.r_lower = lower;
   }
   // width x sensitivity: |coefficient| of each input symbol in S, plus the
   // nonlinear part (remainder and fresh symbols) shared among the (x, u)
@@ -267,8 +274,10 @@ void LongBoxForms::to_coordinates(BoxBounds& b) const {
   if (frame_.size() > 0) frame_to_coordinates(b, frame_delta_);
 }
 
-void LongBoxForms::r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
-  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces, false, nullptr, nullptr, &monomials_);
+void LongBoxForms::r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceRequest pieces,
+                          bool upper_only) const {
+  r_bounds(model_, p_, vertices_, lo_, hi_, b, split_score, pieces, upper_only ? RNeed::kUpper : RNeed::kBoth,
+           nullptr, nullptr, &monomials_);
   to_coordinates(b);
   if (pieces.out)
     for (UdotPiece& piece : *pieces.out) to_coordinates(piece.bounds);
@@ -277,14 +286,15 @@ void LongBoxForms::r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceR
 BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
   BoxBounds b;
   long_metric_bounds(model_, p_, b);
-  r_into(b, split_score, pieces);
+  r_into(b, split_score, pieces, false);
   return b;
 }
 
-BoxBounds LongBoxForms::r_only(Eigen::VectorXd* split_score) const {
+BoxBounds LongBoxForms::r_upper_only(Eigen::VectorXd* split_score) const {
   BoxBounds b;
+  b.r_lower = -std::numeric_limits<double>::infinity();
   b.metric_eig_min_lower = -std::numeric_limits<double>::infinity();
-  r_into(b, split_score, {});
+  r_into(b, split_score, {}, true);
   return b;
 }
 
@@ -321,7 +331,7 @@ BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::V
   }
   if (frame_.size() == 0) {
     BoxBounds b = inherited;
-    r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, true, linear, nonlinear);
+    r_bounds(model_, sub, vertices_, lo, hi, b, nullptr, pieces, RNeed::kDecide, linear, nonlinear);
     return b;
   }
   // In the frame: r bounded from scratch, taken back, and tightened with the
@@ -329,7 +339,7 @@ BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::V
   BoxBounds t = inherited;
   t.r_lower = -kInf;
   t.r_upper = kInf;
-  r_bounds(model_, sub, vertices_, lo, hi, t, nullptr, pieces, true, linear, nonlinear);
+  r_bounds(model_, sub, vertices_, lo, hi, t, nullptr, pieces, RNeed::kDecide, linear, nonlinear);
   to_coordinates(t);
   if (pieces.out)
     for (UdotPiece& piece : *pieces.out) to_coordinates(piece.bounds);

@@ -52,6 +52,12 @@ QuadForms::QuadForms(const Mat<LongAffine>& S) : n(S.rows()) {
     norm += entries[static_cast<std::size_t>(p)].first == entries[static_cast<std::size_t>(p)].second ? entry
                                                                                                       : 2 * entry;
   }
+  finish_norms(norm);
+}
+
+// norm_bound from norm >= sum_ab |X_ab| (computed), and for n = 2 deviation_bound.
+void QuadForms::finish_norms(double norm) {
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
   // ||X||_2 <= ||X||_F <= sum_ab |X_ab| for every X of the set.
   norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
   if (n == 2) {
@@ -63,6 +69,58 @@ QuadForms::QuadForms(const Mat<LongAffine>& S) : n(S.rows()) {
   }
 }
 
+
+QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>>& D, const double* scale)
+    : n(S.rows()) {
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j) {
+      entries.emplace_back(i, j);
+      std::size_t len = S(i, j).a.size();
+      for (const Mat<LongAffine>& Dq : D) len = std::max(len, Dq(i, j).a.size());
+      K = std::max<Eigen::Index>(K, static_cast<Eigen::Index>(len));
+    }
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  coef.resize(K, P);
+  centre.resize(P);
+  rem.resize(P);
+  absum.resize(P);
+  thread_local std::vector<double> term;
+  double norm = 0;
+  for (Eigen::Index p = 0; p < P; ++p) {
+    const auto [i, j] = entries[static_cast<std::size_t>(p)];
+    const LongAffine& s = S(i, j);
+    double* x = coef.col(p).data();
+    std::size_t len = s.a.size();
+    std::copy(s.a.begin(), s.a.end(), x);
+    double c = s.c, e = s.e;
+    for (std::size_t q = 0; q < D.size(); ++q) {
+      const LongAffine& d = D[q](i, j);
+      const double sc = scale[q];
+      // term = scale_into(d, sc)
+      const double tc = d.c * sc;
+      term.resize(d.a.size());
+      for (std::size_t k = 0; k < d.a.size(); ++k) term[k] = d.a[k] * sc;
+      const double te = up(d.e * std::fabs(sc) + kU * (std::fabs(tc) + LongAffine::abs_sum(term, 0)));
+      // x += term (add_in_place)
+      const double sum_e = e + te;
+      c += 1.0 * tc;
+      if (len < term.size()) std::fill(x + len, x + term.size(), 0.0), len = term.size();
+      for (std::size_t k = 0; k < term.size(); ++k) x[k] += 1.0 * term[k];
+      e = up(sum_e + kU * (std::fabs(c) + LongAffine::abs_sum(x, len)));
+    }
+    coef.col(p).tail(K - static_cast<Eigen::Index>(len)).setZero();
+    double fin = c + e;
+    for (std::size_t k = 0; k < len; ++k) fin += x[k];
+    finite = finite && std::isfinite(fin);
+    centre[p] = c;
+    rem[p] = e;
+    absum[p] = up(LongAffine::abs_sum(x, len) * (1 + gamma_k(static_cast<double>(K + 1))));
+    spread += absum[p] + e;
+    const double entry = up(std::fabs(c) + absum[p] + e);
+    norm += i == j ? entry : 2 * entry;
+  }
+  finish_norms(norm);
+}
 
 // max over eps in the cube with h . eps <= tau of t . eps (first h.size()
 // coordinates), bounded above by weak duality: for mu >= 0,
@@ -298,18 +356,22 @@ QuadForms::QuadForms(const IMat& S) : n(S.rows()) {
 //    and the computed sum of the magnitudes is within a factor 1 + gamma_K.
 //  * The remainders' part is within sum_p (|alpha^_p| + err_p) e_p.
 // The few sums over p of nonnegative terms are made safe by up().
-void QuadForms::bilinear_range(const double* a, const double* b, double& lo, double& hi) const {
-  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-  const Eigen::Index d =
-      cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size()) ? 0 : static_cast<Eigen::Index>(cut_h.size());
-  thread_local std::vector<double> scratch;
-  scratch.resize(static_cast<std::size_t>(P + 2 * d));
-  double* alpha = scratch.data();
-  double centre_value = 0, centre_abs = 0;
-  double alpha_abs = 0, err_abs = 0, rem_part = 0, err_centre = 0;
+namespace {
+
+// The parts of a^T X b over the set that do not need the symbols' sum: alpha
+// (alpha_p = a_i b_j + a_j b_i, or a_i b_i on the diagonal, into alpha[0..P)),
+// the centre's value and error, the bound of the errors of the t_k, and the
+// remainders' part.
+struct PairParts {
+  double centre_value = 0, centre_err = 0, t_err = 0, rem_part = 0;
+};
+PairParts pair_parts(const QuadForms& F, const double* a, const double* b, double* alpha) {
+  const Eigen::Index P = static_cast<Eigen::Index>(F.entries.size());
+  PairParts q;
+  double centre_abs = 0, alpha_abs = 0, err_abs = 0, rem_part = 0, err_centre = 0;
   const double g3 = gamma_k(3);
   for (Eigen::Index p = 0; p < P; ++p) {
-    const auto [i, j] = entries[static_cast<std::size_t>(p)];
+    const auto [i, j] = F.entries[static_cast<std::size_t>(p)];
     double al = 0, err = 0;
     if (i == j) {
       al = a[i] * b[i];
@@ -320,33 +382,98 @@ void QuadForms::bilinear_range(const double* a, const double* b, double& lo, dou
       err = g3 * (std::fabs(x) + std::fabs(y));
     }
     alpha[p] = al;
-    centre_value += al * centre[p];
-    centre_abs += std::fabs(al * centre[p]);
-    err_centre += err * std::fabs(centre[p]);
-    alpha_abs += std::fabs(al) * absum[p];
-    err_abs += err * absum[p];
-    rem_part += (std::fabs(al) + err) * rem[p];
+    q.centre_value += al * F.centre[p];
+    centre_abs += std::fabs(al * F.centre[p]);
+    err_centre += err * std::fabs(F.centre[p]);
+    alpha_abs += std::fabs(al) * F.absum[p];
+    err_abs += err * F.absum[p];
+    rem_part += (std::fabs(al) + err) * F.rem[p];
   }
-  const double centre_err = up(gamma_k(static_cast<double>(P + 1)) * up(centre_abs) + up(err_centre));
-  const double gk = gamma_k(static_cast<double>(K + 1)), gp = gamma_k(static_cast<double>(P + 1));
+  q.centre_err = up(gamma_k(static_cast<double>(P + 1)) * up(centre_abs) + up(err_centre));
+  q.t_err = up(gamma_k(static_cast<double>(P + 1)) * up(alpha_abs) + up(err_abs));
+  q.rem_part = up(rem_part);
+  return q;
+}
+
+// a^T X b's bounds from its parts and the symbols' part's extremes +up_part, -lo_part.
+void pair_range(const PairParts& q, double up_part, double lo_part, double& lo, double& hi) {
+  hi = (Interval(q.centre_value) + Interval(q.centre_err) + Interval(up_part) + Interval(q.rem_part)).hi();
+  lo = (Interval(q.centre_value) - Interval(q.centre_err) - Interval(lo_part) - Interval(q.rem_part)).lo();
+}
+
+}  // namespace
+
+void QuadForms::bilinear_range(const double* a, const double* b, double& lo, double& hi) const {
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
+  const Eigen::Index d =
+      cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size()) ? 0 : static_cast<Eigen::Index>(cut_h.size());
+  thread_local std::vector<double> scratch;
+  scratch.resize(static_cast<std::size_t>(P + 2 * d));
+  double* alpha = scratch.data();
+  const PairParts q = pair_parts(*this, a, b, alpha);
+  const double gk = gamma_k(static_cast<double>(K + 1));
   // The symbols' part's extremes, +up_part and -lo_part, and the errors of the t_k.
   double up_part = 0, lo_part = 0;
   if (K > 0) {
-    const double t_err = up(gp * up(alpha_abs) + up(err_abs));
     if (d > 0) {
       double up_cut = 0, lo_cut = 0, fresh = 0;
       cut_extremes(alpha, d, up_cut, lo_cut, fresh);
       const double rest = up(fresh * (1 + gk));
-      up_part = (Interval(up_cut) + Interval(rest) + Interval(t_err)).hi();
-      lo_part = (Interval(lo_cut) + Interval(rest) + Interval(t_err)).hi();
+      up_part = (Interval(up_cut) + Interval(rest) + Interval(q.t_err)).hi();
+      lo_part = (Interval(lo_cut) + Interval(rest) + Interval(q.t_err)).hi();
     } else {
       const double s = affine_detail::combination_abs_sum(coef.data(), K, alpha, P, K);
-      up_part = lo_part = up(s * (1 + gk) + t_err);
+      up_part = lo_part = up(s * (1 + gk) + q.t_err);
     }
   }
-  const double rp = up(rem_part);
-  hi = (Interval(centre_value) + Interval(centre_err) + Interval(up_part) + Interval(rp)).hi();
-  lo = (Interval(centre_value) - Interval(centre_err) - Interval(lo_part) - Interval(rp)).lo();
+  pair_range(q, up_part, lo_part, lo, hi);
+}
+
+// Without a cut, the symbols' parts of all pairs at once: their t = coef^T alpha
+// are the columns of one matrix product coef A (A: one column of alpha per pair),
+// instead of a pass over coef per pair. The bounds are bilinear_range's: each
+// t_k is within gamma_P sum_p |alpha_p| |a_pk| of the exact value in any order
+// of summation (FMAs included), which is what t_err bounds, so only the
+// rounding of the t_k, not the argument, depends on how the product sums.
+Eigen::MatrixXd QuadForms::rotated_bounds(const Eigen::MatrixXd& V) const {
+  const Eigen::Index P = static_cast<Eigen::Index>(entries.size()), cols = V.cols();
+  Eigen::MatrixXd G(cols, cols);
+  auto store = [&](Eigen::Index a, Eigen::Index b, double lo, double hi) {
+    G(a, b) = G(b, a) = a == b ? hi : std::max(std::fabs(lo), std::fabs(hi));
+  };
+  const bool cut = !(cut_h.empty() || K < static_cast<Eigen::Index>(cut_h.size()));
+  if (cut || K == 0 || cols < 2) {
+    for (Eigen::Index a = 0; a < cols; ++a)
+      for (Eigen::Index b = a; b < cols; ++b) {
+        double lo = 0, hi = 0;
+        bilinear_range(V.col(a).data(), V.col(b).data(), lo, hi);
+        store(a, b, lo, hi);
+      }
+    return G;
+  }
+  const Eigen::Index pairs = cols * (cols + 1) / 2;
+  thread_local Eigen::MatrixXd A, T;
+  thread_local std::vector<PairParts> parts;
+  A.resize(P, pairs);
+  parts.resize(static_cast<std::size_t>(pairs));
+  Eigen::Index q = 0;
+  for (Eigen::Index a = 0; a < cols; ++a)
+    for (Eigen::Index b = a; b < cols; ++b, ++q)
+      parts[static_cast<std::size_t>(q)] = pair_parts(*this, V.col(a).data(), V.col(b).data(), A.col(q).data());
+  T.resize(K, pairs);
+  T.noalias() = coef * A;
+  const double gk = gamma_k(static_cast<double>(K + 1));
+  q = 0;
+  for (Eigen::Index a = 0; a < cols; ++a)
+    for (Eigen::Index b = a; b < cols; ++b, ++q) {
+      const PairParts& pq = parts[static_cast<std::size_t>(q)];
+      const double s = affine_detail::abs_sum(T.col(q).data(), K);
+      const double part = up(s * (1 + gk) + pq.t_err);
+      double lo = 0, hi = 0;
+      pair_range(pq, part, part, lo, hi);
+      store(a, b, lo, hi);
+    }
+  return G;
 }
 
 // For every unit v, with T_aa <= G_aa and |T_ab| <= G_ab (a != b):
@@ -419,14 +546,7 @@ double lambda_max_upper_rotated(const QuadForms& F) {
     Q = es.eigenvectors();
   }
   // G: the diagonal's upper bounds, the off-diagonal's magnitudes, of Q^T X Q.
-  Eigen::MatrixXd G(n, n);
-  for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = a; b < n; ++b) {
-      double lo = 0, hi = 0;
-      F.bilinear_range(Q.col(a).data(), Q.col(b).data(), lo, hi);
-      G(a, b) = G(b, a) = a == b ? hi : std::max(std::fabs(lo), std::fabs(hi));
-    }
-  return eigenbasis_upper(Q, G);
+  return eigenbasis_upper(Q, F.rotated_bounds(Q));
 }
 
 }  // namespace asnde

@@ -47,6 +47,11 @@ struct QuadForms {
   double spread = 0;           ///< sum over the entries of their radii (coefficients and remainder)
 
   explicit QuadForms(const Mat<LongAffine>& S);
+  /// The layout of S + sum_q scale[q] D[q] (S at a udot vertex): bit for bit
+  /// QuadForms(T) for T(i) = S(i), then T(i) += scale_into(D[q](i), scale[q]) for
+  /// q = 0, 1, ... (LongAffine's operations, each one's rounding in the
+  /// remainder), made on the upper triangle alone and without T.
+  QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>>& D, const double* scale);
   /// An interval matrix as forms without symbols: centre the midpoints, each
   /// remainder at least the entry's radius (the upper triangle is read).
   explicit QuadForms(const IMat& S);
@@ -69,10 +74,17 @@ struct QuadForms {
   void range(const double* w, double& lo, double& hi) const;
   /// Bounds of a^T S b over the set (restricted by the cut, if any).
   void bilinear_range(const double* a, const double* b, double& lo, double& hi) const;
+  /// For the columns v_a of V: G_aa >= v_a^T X v_a and G_ab >= |v_a^T X v_b| over
+  /// the set, bilinear_range's bounds for every pair (without a cut, from one
+  /// matrix product).
+  Eigen::MatrixXd rotated_bounds(const Eigen::MatrixXd& V) const;
   /// The centre matrix's top eigenvector (the lower bound's and the cut's direction).
   Eigen::VectorXd centre_direction() const;
   /// range() divided by ||w||^2: bounds of the Rayleigh quotient.
   void rayleigh(const double* w, double& lo, double& hi) const;
+
+ private:
+  void finish_norms(double norm);
 };
 
 /// An upper bound of lambda_max over the set for n = 2, by the direction search;

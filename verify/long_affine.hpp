@@ -58,8 +58,12 @@ class LongAffine {
   double linear_radius_from(std::size_t from) const { return abs_sum(a, from); }
   static double abs_sum(const std::vector<double>& v, std::size_t from) {
     if (from >= v.size()) return 0.0;
-    const Eigen::Index k = static_cast<Eigen::Index>(v.size() - from);
-    const double s = affine_detail::abs_sum(v.data() + from, k);
+    return abs_sum(v.data() + from, v.size() - from);
+  }
+  /// The same for the k values at v.
+  static double abs_sum(const double* v, std::size_t k) {
+    if (k == 0) return 0.0;
+    const double s = affine_detail::abs_sum(v, static_cast<Eigen::Index>(k));
     // gamma_k <= 2 k u for k u < 1/2; one more ulp for the product's own rounding.
     return s * (1.0 + 2.0 * static_cast<double>(k + 1) * affine_detail::kU);
   }

@@ -131,13 +131,13 @@ void halve(const Node& b, int levels, const Box& box, double min_width, std::vec
   }
 }
 
-// r's proven bounds over [lo, hi] and the split score: the affine bounder's r
-// alone where it carries its forms (the metric's and gains' bounds are not
-// needed here), bound_box otherwise.
+// r's proven upper bound over [lo, hi] and the split score: the affine
+// bounder's r_upper alone where it carries its forms (r's lower bound and the
+// metric's and gains' bounds are not needed here), bound_box otherwise.
 BoxBounds r_bounds_of(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                       const MaxBoundConfig& cfg, Eigen::VectorXd* score) {
   if (cfg.bounder == Bounder::kAffine && cfg.options.bounder.carry_fresh_symbols && affine_supported(model))
-    return LongBoxForms(model, lo, hi, cfg.options).r_only(score);
+    return LongBoxForms(model, lo, hi, cfg.options).r_upper_only(score);
   return bound_box(model, lo, hi, cfg.bounder, cfg.options, nullptr, score);
 }
 
