@@ -14,6 +14,7 @@
 
 #include "tests/mpfr_big.hpp"
 #include "verify/activation_bounds.hpp"
+#include "verify/affine.hpp"
 
 namespace asnde {
 namespace {
@@ -208,8 +209,9 @@ TEST(ActivationBounds, EnclosuresAndLinearizationsHoldTheExactValues) {
           const Big v = *d - Big(Ls.alpha) * Big(t);
           EXPECT_TRUE(in(v, Interval(Ls.lower, Ls.upper))) << at << ": slope linearization";
         }
-        if (D2 && e.d2_defined)
+        if (D2 && e.d2_defined) {
           EXPECT_TRUE(in(e.d2, *D2)) << at << ": g'' = " << e.d2.approx() << " not in " << to_string(*D2);
+        }
         const Big v = e.g - Big(L.alpha) * Big(t);
         EXPECT_TRUE(in(v, Interval(L.lower, L.upper)))
             << at << ": g - alpha t = " << v.approx() << " not in [" << L.lower << ", " << L.upper << "]";
@@ -218,6 +220,75 @@ TEST(ActivationBounds, EnclosuresAndLinearizationsHoldTheExactValues) {
     }
   }
   EXPECT_GT(checked, 30000);
+}
+
+// The chord's linearization of tanh, sigmoid and softplus (verify/affine.hpp,
+// affine_detail::chord_linearization) and the choice linearize makes, against
+// MPFR at zero tolerance: g(t) - alpha t at X's ends, its centre, 0, at the
+// stationary points g'(t) = alpha and around them, and at random points lies
+// in [lower, upper]. Over [-1, 1] the chord's range for tanh is a quarter of
+// min-range's, and linearize takes it.
+Big btanh(const Big& a) { Big r; mpfr_tanh(r.get(), a.get(), MPFR_RNDN); return r; }
+
+template <class Fns>
+long check_chord(const std::vector<Interval>& boxes, Big (*g)(const Big&), const char* name, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0, 1);
+  long checked = 0;
+  for (const Interval& X : boxes) {
+    affine_detail::Linearization c;
+    const bool has_chord = affine_detail::chord_linearization<Fns>(X, c);
+    const affine_detail::Linearization L = affine_detail::linearize<Fns>(X);
+    std::vector<double> ts = {X.lo(), X.hi(), 0.5 * X.lo() + 0.5 * X.hi(), 0.0};
+    if (has_chord) {
+      for (bool concave : {true, false}) {
+        const double t0 = Fns::stationary(c.alpha, concave);
+        for (double d : {0.0, 1e-9, -1e-9, 1e-4, -1e-4}) ts.push_back(t0 + d * (1 + std::fabs(t0)));
+      }
+    }
+    for (int j = 0; j < 16; ++j) ts.push_back(X.lo() + (X.hi() - X.lo()) * unit(rng));
+    for (double t : ts) {
+      if (!std::isfinite(t) || !X.contains(t)) continue;
+      const Big gt = g(Big(t));
+      const std::string at = std::string(name) + " on [" + std::to_string(X.lo()) + ", " + std::to_string(X.hi()) +
+                             "] at t = " + std::to_string(t);
+      if (has_chord) {
+        const Big v = gt - Big(c.alpha) * Big(t);
+        EXPECT_TRUE(in(v, Interval(c.lower, c.upper)))
+            << at << ": chord " << v.approx() << " not in [" << c.lower << ", " << c.upper << "]";
+      }
+      const Big v = gt - Big(L.alpha) * Big(t);
+      EXPECT_TRUE(in(v, Interval(L.lower, L.upper))) << at << ": linearize";
+      ++checked;
+    }
+  }
+  return checked;
+}
+
+Big exact_tanh(const Big& t) { return btanh(t); }
+Big exact_sigmoid(const Big& t) { return sig(t); }
+Big exact_softplus(const Big& t) { return blog1p(bexp(t)); }
+
+TEST(ActivationBounds, ChordLinearizationsHoldTheExactValues) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> centre(-6, 6), unit(0, 1);
+  const double widths[] = {1e-9, 1e-5, 1e-2, 0.3, 1.5, 6, 20, 80};
+  std::vector<Interval> boxes = {{-1, 1}, {-0.5, 0.5}, {0, 3}, {-3, 0}, {1, 2}, {-2, -1}, {-40, 30}, {-700, 700},
+                                 {-1e-300, 1e-300}, {30, 40}, {-40, -30}, {0.2, 0.2000001}};
+  for (int k = 0; k < 400; ++k) {
+    const double c = centre(rng), w = widths[k % 8];
+    boxes.push_back({c - w / 2 * unit(rng), c + w / 2 * unit(rng)});
+  }
+  long checked = check_chord<affine_detail::TanhFns>(boxes, exact_tanh, "tanh", rng);
+  checked += check_chord<affine_detail::SigmoidFns>(boxes, exact_sigmoid, "sigmoid", rng);
+  checked += check_chord<affine_detail::SoftplusFns>(boxes, exact_softplus, "softplus", rng);
+  EXPECT_GT(checked, 30000);
+
+  affine_detail::Linearization c;
+  ASSERT_TRUE(affine_detail::chord_linearization<affine_detail::TanhFns>(Interval(-1, 1), c));
+  EXPECT_LT(c.upper - c.lower, 2 * 0.0820);  // max of tanh t - tanh(1) t is 0.0818 (t = 0.53)
+  EXPECT_GT(c.upper - c.lower, 2 * 0.0817);
+  const affine_detail::Linearization L = affine_detail::linearize<affine_detail::TanhFns>(Interval(-1, 1));
+  EXPECT_EQ(L.alpha, c.alpha);
 }
 
 // A kink inside X: the slope's enclosure is the whole Clarke hull, and no

@@ -355,8 +355,8 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
     const Box dom = model.domain.joint();
     std::mt19937_64 rng(si);
     std::uniform_real_distribution<double> w(0, 1);
-    for (int rep = 0; rep < 30 && found < 2; ++rep) {
-      const double frac = rep % 3 == 0 ? 0.01 : rep % 3 == 1 ? 0.05 : 0.2;
+    for (int rep = 0; rep < 60 && found < 2; ++rep) {
+      const double frac = rep % 4 == 0 ? 0.01 : rep % 4 == 1 ? 0.05 : rep % 4 == 2 ? 0.2 : 0.1;
       Eigen::VectorXd c(dom.size());
       for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
       const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);

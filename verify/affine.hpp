@@ -458,6 +458,14 @@ struct TanhFns {
     return {T, Interval(1.0) - sqr(T), second(T)};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
+  /// Convex for t <= 0, concave for t >= 0 (chord_linearization).
+  static constexpr bool kInflectsAtZero = true;
+  /// About the t >= 0 (concave) or t <= 0 (convex) with tanh'(t) = s, NaN if none;
+  /// only tightness depends on its accuracy.
+  static double stationary(double s, bool concave) {
+    const double t = std::atanh(std::sqrt(1.0 - s));
+    return concave ? t : -t;
+  }
   /// tanh''' = (1 - T^2)(6 T^2 - 2) over X (the second-order forms' remainder).
   static Interval g3_over_x(const Interval& X) {
     const Interval T2 = sqr(tanh(X));
@@ -475,6 +483,12 @@ struct SigmoidFns {
     return {s, first(s), second(s)};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
+  static constexpr bool kInflectsAtZero = true;
+  /// sigmoid'(t) = s at sigmoid(t) = (1 +- sqrt(1 - 4 s)) / 2.
+  static double stationary(double s, bool concave) {
+    const double r = std::sqrt(1.0 - 4.0 * s), v = concave ? 0.5 * (1 + r) : 0.5 * (1 - r);
+    return std::log(v / (1 - v));
+  }
   /// sigmoid''' = s (1 - s)(1 - 6 s + 6 s^2) over X.
   static Interval third(const Interval& s) {
     return first(s) * (Interval(1.0) - Interval(6.0) * s + Interval(6.0) * sqr(s));
@@ -522,6 +536,10 @@ struct SoftplusFns {
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) {
     return SigmoidFns::first(join(lo.g1, hi.g1));
   }
+  /// Convex everywhere.
+  static constexpr bool kInflectsAtZero = false;
+  /// softplus'(t) = sigmoid(t) = s at t = log(s / (1 - s)).
+  static double stationary(double s, bool) { return std::log(s / (1 - s)); }
   /// softplus''' = sigmoid'' over X.
   static Interval g3_over_x(const Interval& X) { return SigmoidFns::second(sigmoid(X)); }
   static Interval range() { return Interval::entire(); }
@@ -540,6 +558,55 @@ struct SoftplusFns {
 /// g'' = 0. Every enclosure is outward-rounded with the libm error widening
 /// (interval.hpp).
 /// (For a function that is not increasing, Fns::kMonotone false, only the second.)
+/// The chord's linearization of g over the finite X = [l, h] (g monotone, convex
+/// for t <= 0 and concave for t >= 0, or convex): alpha the slope of the chord
+/// (any alpha would be sound), and the range of e(t) = g(t) - alpha t from its
+/// curvature, e'' = g'': on a part of X where e is convex its maximum is at the
+/// part's ends, and its minimum is above the tangent at any point t0 of the part,
+///   e(t) >= e(t0) + e'(t0)(t - t0),
+/// taken at t0 near the stationary point g'(t0) = alpha (where the tangent is
+/// flat, so that the bound is tight to second order in t0's error); where e is
+/// concave, the same with max and min exchanged. Every value is an outward
+/// interval enclosure (the libm error included), so a t0 anywhere in the part is
+/// sound. Around an inflection (X across 0) and on long ranges the remainder is
+/// several times below min-range's and the centred Taylor's: over [-1, 1] for
+/// tanh, 0.082 against 0.34 and 0.38.
+template <class Fns>
+bool chord_linearization(const Interval& X, Linearization& out) {
+  const double l = X.lo(), h = X.hi();
+  if (!(h > l)) return false;
+  const Derivatives L = Fns::eval(Interval(l)), H = Fns::eval(Interval(h));
+  const double alpha = (H.g.mid() - L.g.mid()) / (h - l);
+  if (!(alpha > 0) || !std::isfinite(alpha)) return false;
+  const Interval A(alpha);
+  auto e = [&](double t) { return Fns::eval(Interval(t)).g - A * Interval(t); };
+  // The bound of e over [a, b] by the tangent at t0 in [a, b]: its range there.
+  auto tangent = [&](double a, double b, double t0) {
+    if (!(t0 >= a && t0 <= b)) t0 = t0 < a ? a : b;  // also NaN: an end
+    const Derivatives D = Fns::eval(Interval(t0));
+    return D.g - A * Interval(t0) + (D.g1 - A) * (Interval(a, b) - Interval(t0));
+  };
+  Interval hi_part = join(e(l), e(h)), lo_part = hi_part;  // the ends
+  if (Fns::kInflectsAtZero) {
+    if (h > 0) {  // concave on [max(l, 0), h]: its maximum by the tangent
+      const double a = std::max(l, 0.0);
+      hi_part = join(hi_part, tangent(a, h, Fns::stationary(alpha, true)));
+      lo_part = join(lo_part, e(a));
+    }
+    if (l < 0) {  // convex on [l, min(h, 0)]: its minimum by the tangent
+      const double b = std::min(h, 0.0);
+      lo_part = join(lo_part, tangent(l, b, Fns::stationary(alpha, false)));
+      hi_part = join(hi_part, e(b));
+    }
+  } else {  // convex on X
+    lo_part = join(lo_part, tangent(l, h, Fns::stationary(alpha, false)));
+  }
+  out.alpha = alpha;
+  out.upper = hi_part.hi();
+  out.lower = lo_part.lo();
+  return std::isfinite(out.lower) && std::isfinite(out.upper);
+}
+
 template <class Fns>
 Linearization linearize(const Interval& X) {
   Linearization m;
@@ -569,7 +636,12 @@ Linearization linearize(const Interval& X) {
   t.upper = T.hi();
   const bool taylor = std::isfinite(t.lower) && std::isfinite(t.upper) &&
                       (!Fns::kMonotone || t.upper - t.lower < m.upper - m.lower);
-  return taylor ? t : m;
+  Linearization best = taylor ? t : m;
+  if constexpr (Fns::kMonotone) {
+    Linearization c;
+    if (chord_linearization<Fns>(X, c) && c.upper - c.lower < best.upper - best.lower) best = c;
+  }
+  return best;
 }
 
 /// alpha x + zeta +- delta for the linearization L of g over the range of x.
