@@ -127,79 +127,48 @@ TEST(EigenBounds, AllPairsAtOnceHoldAtSampledMembersAndAgreeWithEachPair) {
 }
 
 TEST(EigenBounds, AllPairsAtOnceNeedTheirProductsRoundingTerm) {
-  // Coefficient columns nearly orthogonal to the top direction's weights alpha
-  // (big entries whose combination cancels): the computed t_k carry errors as
-  // large as themselves. At the vertex eps_k = sign(exact t_k) the quadratic
-  // form's value is sum_k |exact t_k|; in some sets that exceeds the sum of the
-  // computed |t_k| (the bound without the rounding term), and G must hold it.
-  std::mt19937_64 rng(43);
-  std::normal_distribution<double> g(0, 1);
-  const int n = 3, K = 400;
-  int beyond_naive = 0;
-  for (int trial = 0; trial < 8; ++trial) {
-    Eigen::MatrixXd C = Eigen::MatrixXd::Random(n, n);
-    C = (C + C.transpose()).eval();
-    const Eigen::MatrixXd V = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(C).eigenvectors();
-    const Eigen::VectorXd w = V.col(n - 1);
-    // alpha as the bounds compute it (entries (0,0), (0,1), (0,2), (1,1), ...).
-    std::vector<std::pair<int, int>> entries;
-    for (int i = 0; i < n; ++i)
-      for (int j = i; j < n; ++j) entries.emplace_back(i, j);
-    const int P = static_cast<int>(entries.size());
-    Eigen::VectorXd alpha(P);
-    for (int p = 0; p < P; ++p) {
-      const auto [i, j] = entries[static_cast<std::size_t>(p)];
-      alpha[p] = i == j ? w[i] * w[i] : w[i] * w[j] + w[j] * w[i];
-    }
-    Mat<LongAffine> S(n, n);
-    for (int p = 0; p < P; ++p) {
-      const auto [i, j] = entries[static_cast<std::size_t>(p)];
-      S(i, j) = LongAffine(0.0);
-      S(i, j).a.assign(K, 0.0);
-    }
+  // v = (1, 1): alpha = (1, 2, 1) over the entries (0,0), (0,1), (1,1), and
+  // t_k = c_0k + 2 c_1k + c_2k. Each symbol's coefficients are such that the
+  // exact t_k is 1 but a double sum loses it to absorption: (1e16, 0.5, -1e16)
+  // unless its outer terms are added first, (1e16, -0.5e16, 1) unless its first
+  // two are; half the symbols of each kind, so that whatever order the matrix
+  // product sums in, at least a quarter of the t_k come out 0. At eps = 1 the
+  // quadratic form is the number of symbols; the computed sum of |t_k| (the
+  // bound without its rounding term) is below that, and G must hold it.
+  const int K = 64;
+  Mat<LongAffine> S(2, 2);
+  for (int p = 0; p < 3; ++p) {
+    LongAffine x(0.0);
+    x.a.assign(K, 0.0);
     for (int k = 0; k < K; ++k) {
-      Eigen::VectorXd z(P);
-      for (int p = 0; p < P; ++p) z[p] = g(rng);
-      z -= (alpha.dot(z) / alpha.squaredNorm()) * alpha;
-      for (int p = 0; p < P; ++p) {
-        const auto [i, j] = entries[static_cast<std::size_t>(p)];
-        S(i, j).a[static_cast<std::size_t>(k)] = 1e6 * z[p];
-      }
+      const double A[3] = {1e16, 0.5, -1e16}, B[3] = {1e16, -0.5e16, 1.0};
+      x.a[static_cast<std::size_t>(k)] = (k % 2 == 0 ? A : B)[p];
     }
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < i; ++j) S(i, j) = S(j, i);
-    const QuadForms F(S);
-    const Eigen::MatrixXd G = F.rotated_bounds(V);
-    // The exact t_k (long double products of the doubles) and the computed ones.
-    const LMat Vl = V.cast<long double>();
-    long double value = 0, naive = 0;
-    std::vector<long double> eps(K);
-    for (int k = 0; k < K; ++k) {
-      long double t = 0;
-      double tc = 0;
-      for (int p = 0; p < P; ++p) {
-        const auto [i, j] = entries[static_cast<std::size_t>(p)];
-        const long double al = i == j ? Vl(i, n - 1) * Vl(i, n - 1) : 2 * Vl(i, n - 1) * Vl(j, n - 1);
-        t += al * static_cast<long double>(F.coef(k, p));
-        tc += alpha[p] * F.coef(k, p);
-      }
-      eps[static_cast<std::size_t>(k)] = t < 0 ? -1.0L : 1.0L;
-      naive += std::fabs(static_cast<long double>(tc));
-    }
-    // v^T X v at that vertex, X built from the forms in long double.
-    LMat X(n, n);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) {
-        long double v = 0;
-        const LongAffine& s = S(std::min(i, j), std::max(i, j));
-        for (int k = 0; k < K; ++k) v += static_cast<long double>(s.a[static_cast<std::size_t>(k)]) * eps[static_cast<std::size_t>(k)];
-        X(i, j) = v;
-      }
-    value = (Vl.col(n - 1).transpose() * X * Vl.col(n - 1))(0, 0);
-    EXPECT_LE(value, static_cast<long double>(G(n - 1, n - 1))) << trial;
-    if (value > naive * (1 + 1e-12L)) ++beyond_naive;
+    S(p == 2 ? 1 : 0, p == 0 ? 0 : 1) = x;
   }
-  EXPECT_GT(beyond_naive, 0);  // the rounding term is what holds these
+  S(1, 0) = S(0, 1);
+  const QuadForms F(S);
+  Eigen::Matrix2d V;
+  V << 1, 1, 1, -1;
+  const Eigen::MatrixXd G = F.rotated_bounds(V);
+  // The value at eps = 1 (long double: exact here) and the computed |t_k|'s sum
+  // from the same product.
+  LMat X(2, 2);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      long double v = 0;
+      for (double a : S(std::min(i, j), std::max(i, j)).a) v += a;
+      X(i, j) = v;
+    }
+  const long double value = X(0, 0) + 2 * X(0, 1) + X(1, 1);
+  ASSERT_EQ(value, static_cast<long double>(K));
+  Eigen::MatrixXd A(3, 3);
+  A << 1, 1, 1, 2, 0, -2, 1, -1, 1;  // the pairs (0,0), (0,1), (1,1) of V's columns
+  const Eigen::MatrixXd T = F.coef * A;
+  long double naive = 0;
+  for (int k = 0; k < K; ++k) naive += std::fabs(static_cast<long double>(T(k, 0)));
+  EXPECT_LE(naive, 0.75L * value);
+  EXPECT_GE(static_cast<long double>(G(0, 0)), value);
 }
 
 TEST(EigenBounds, ConstantMatrixGivesItsTopEigenvalueToRounding) {
