@@ -545,19 +545,6 @@ struct SoftplusFns {
   static Interval range() { return Interval::entire(); }
 };
 
-/// The better of two sound linearizations of g over the finite interval X = [l, h]:
-///  * min-range (as DeepZ): alpha = a lower bound of g' over X (here g' > 0, least
-///    at an end), so g(t) - alpha t is nondecreasing and lies between its values
-///    at l and h;
-///  * centred Taylor: alpha ~ g'(c) at the centre c, r >= max(h - c, c - l):
-///    g(t) - alpha t = g(c) - alpha c + (g'(c) - alpha)(t - c) + g''(xi) (t - c)^2 / 2
-///    for some xi in X, so it lies in
-///    G(c) - alpha c + (G'(c) - alpha) [-r, r] + G''(X) [0, r^2] / 2.
-/// On a short range where g'' keeps its sign the second is about 4 times narrower
-/// (|g''| r^2 / 4 against |g''| r^2); the first wins on long ranges and around
-/// g'' = 0. Every enclosure is outward-rounded with the libm error widening
-/// (interval.hpp).
-/// (For a function that is not increasing, Fns::kMonotone false, only the second.)
 /// The chord's linearization of g over the finite X = [l, h] (g monotone, convex
 /// for t <= 0 and concave for t >= 0, or convex): alpha the slope of the chord
 /// (any alpha would be sound), and the range of e(t) = g(t) - alpha t from its
@@ -607,6 +594,20 @@ bool chord_linearization(const Interval& X, Linearization& out) {
   return std::isfinite(out.lower) && std::isfinite(out.upper);
 }
 
+/// The best of three sound linearizations of g over the finite interval X = [l, h]:
+///  * min-range (as DeepZ): alpha = a lower bound of g' over X (here g' > 0, least
+///    at an end), so g(t) - alpha t is nondecreasing and lies between its values
+///    at l and h;
+///  * centred Taylor: alpha ~ g'(c) at the centre c, r >= max(h - c, c - l):
+///    g(t) - alpha t = g(c) - alpha c + (g'(c) - alpha)(t - c) + g''(xi) (t - c)^2 / 2
+///    for some xi in X, so it lies in
+///    G(c) - alpha c + (G'(c) - alpha) [-r, r] + G''(X) [0, r^2] / 2.
+/// On a short range where g'' keeps its sign the second is about 4 times narrower
+/// (|g''| r^2 / 4 against |g''| r^2); the first wins on long ranges and around
+/// g'' = 0. Every enclosure is outward-rounded with the libm error widening
+/// (interval.hpp). The third is the chord (chord_linearization above), for
+/// monotone g. The smallest remainder is taken.
+/// (For a function that is not increasing, Fns::kMonotone false, only the second.)
 template <class Fns>
 Linearization linearize(const Interval& X) {
   Linearization m;

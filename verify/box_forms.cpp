@@ -100,10 +100,10 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
     } else {
       V->bounds(ulo, uhi, b.r_lower, b.r_upper);
     }
+  } else if (need == RNeed::kUpper) {
+    if (p.S.rows() > 0) b.r_upper = long_lambda_max_upper(p.S, QuadForms(p.S), d);
   } else {
-    double lower = 0;
-    long_lambda_max_bounds(p.S, d, lower, b.r_upper);
-    if (need != RNeed::kUpper) b.r_lower = lower;
+    long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
   }
   // width x sensitivity: |coefficient| of each input symbol in S, plus the
   // nonlinear part (remainder and fresh symbols) shared among the (x, u)

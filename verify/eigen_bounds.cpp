@@ -26,49 +26,9 @@ Eigen::VectorXd top_eigenvector(const Eigen::MatrixXd& C) {
   return w;
 }
 
-QuadForms::QuadForms(const Mat<LongAffine>& S) : n(S.rows()) {
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = i; j < n; ++j) {
-      entries.emplace_back(i, j);
-      K = std::max<Eigen::Index>(K, static_cast<Eigen::Index>(S(i, j).a.size()));
-      finite = finite && S(i, j).is_finite();
-    }
-  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-  coef.resize(K, P);
-  centre.resize(P);
-  rem.resize(P);
-  absum.resize(P);
-  double norm = 0;
-  for (Eigen::Index p = 0; p < P; ++p) {
-    const LongAffine& s = S(entries[static_cast<std::size_t>(p)].first, entries[static_cast<std::size_t>(p)].second);
-    const Eigen::Index len = static_cast<Eigen::Index>(s.a.size());
-    std::copy(s.a.begin(), s.a.end(), coef.col(p).data());
-    coef.col(p).tail(K - len).setZero();
-    centre[p] = s.c;
-    rem[p] = s.e;
-    absum[p] = up(s.linear_radius() * (1 + gamma_k(static_cast<double>(K + 1))));
-    spread += absum[p] + s.e;
-    const double entry = up(std::fabs(s.c) + absum[p] + s.e);
-    norm += entries[static_cast<std::size_t>(p)].first == entries[static_cast<std::size_t>(p)].second ? entry
-                                                                                                      : 2 * entry;
-  }
-  finish_norms(norm);
-}
-
-// norm_bound from norm >= sum_ab |X_ab| (computed), and for n = 2 deviation_bound.
-void QuadForms::finish_norms(double norm) {
-  const Eigen::Index P = static_cast<Eigen::Index>(entries.size());
-  // ||X||_2 <= ||X||_F <= sum_ab |X_ab| for every X of the set.
-  norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
-  if (n == 2) {
-    // sqrt(((X00 - X11) / 2)^2 + X01^2) <= |X00 - X11| / 2 + |X01| for every X of
-    // the set (entries 0: (0, 0), 1: (0, 1), 2: (1, 1)).
-    const double dev = 0.5 * (std::fabs(centre[0] - centre[2]) + absum[0] + absum[2] + rem[0] + rem[2]) +
-                       std::fabs(centre[1]) + absum[1] + rem[1];
-    deviation_bound = up(dev * (1 + gamma_k(8)));
-  }
-}
-
+// S's layout is the vertex layout with no udot terms (bit for bit: the entries'
+// coefficients copied, their remainders and sums as LongAffine's).
+QuadForms::QuadForms(const Mat<LongAffine>& S) : QuadForms(S, {}, nullptr) {}
 
 QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>>& D, const double* scale)
     : n(S.rows()) {
@@ -119,7 +79,15 @@ QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>
     const double entry = up(std::fabs(c) + absum[p] + e);
     norm += i == j ? entry : 2 * entry;
   }
-  finish_norms(norm);
+  // ||X||_2 <= ||X||_F <= sum_ab |X_ab| for every X of the set.
+  norm_bound = up(norm * (1 + gamma_k(static_cast<double>(P + 1))));
+  if (n == 2) {
+    // sqrt(((X00 - X11) / 2)^2 + X01^2) <= |X00 - X11| / 2 + |X01| for every X of
+    // the set (entries 0: (0, 0), 1: (0, 1), 2: (1, 1)).
+    const double dev = 0.5 * (std::fabs(centre[0] - centre[2]) + absum[0] + absum[2] + rem[0] + rem[2]) +
+                       std::fabs(centre[1]) + absum[1] + rem[1];
+    deviation_bound = up(dev * (1 + gamma_k(8)));
+  }
 }
 
 // max over eps in the cube with h . eps <= tau of t . eps (first h.size()

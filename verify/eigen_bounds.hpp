@@ -82,9 +82,6 @@ struct QuadForms {
   Eigen::VectorXd centre_direction() const;
   /// range() divided by ||w||^2: bounds of the Rayleigh quotient.
   void rayleigh(const double* w, double& lo, double& hi) const;
-
- private:
-  void finish_norms(double norm);
 };
 
 /// An upper bound of lambda_max over the set for n = 2, by the direction search;
