@@ -72,11 +72,18 @@ class Compiler {
     throw InputError(file_, where_, problem, fix);
   }
 
+  // The number of elements of s; kMaxElements + 1 where the product of its
+  // dimensions, zeros counted as 1, exceeds kMaxElements. Counting zeros as 1
+  // keeps every partial product of an accepted shape (strides, outer and inner
+  // sizes, in any order of the axes) below kMaxElements: a zero dimension does
+  // not let the others grow without bound.
   static std::int64_t count(const Shape& s) {
-    std::int64_t n = 1;
+    std::int64_t n = 1, span = 1;
     for (std::int64_t d : s) {
       if (d < 0) return -1;
-      if (d != 0 && n > kMaxElements / d) return kMaxElements + 1;
+      const std::int64_t e = std::max<std::int64_t>(d, 1);
+      if (span > kMaxElements / e) return kMaxElements + 1;
+      span *= e;
       n *= d;
     }
     return n;
@@ -160,9 +167,13 @@ const onnx::AttributeProto* find_attr(const onnx::NodeProto& n, const char* name
     if (a.name() == name) return &a;
   return nullptr;
 }
+// Integer attributes are clamped to +-2^62, as known_ints clamps constant
+// tensors: every use clamps or refuses values that large, and the clamp keeps
+// the offsets and step arithmetic on them (a Slice's b - e + step) in range.
+std::int64_t clamp_int(std::int64_t v) { return std::clamp<std::int64_t>(v, -(std::int64_t{1} << 62), std::int64_t{1} << 62); }
 std::int64_t attr_int(const onnx::NodeProto& n, const char* name, std::int64_t def) {
   const auto* a = find_attr(n, name);
-  return a ? a->i() : def;
+  return a ? clamp_int(a->i()) : def;
 }
 double attr_float(const onnx::NodeProto& n, const char* name, double def) {
   const auto* a = find_attr(n, name);
@@ -171,7 +182,8 @@ double attr_float(const onnx::NodeProto& n, const char* name, double def) {
 bool attr_ints(const onnx::NodeProto& n, const char* name, std::vector<std::int64_t>& out) {
   const auto* a = find_attr(n, name);
   if (!a) return false;
-  out.assign(a->ints().begin(), a->ints().end());
+  out.clear();
+  for (std::int64_t v : a->ints()) out.push_back(clamp_int(v));
   return true;
 }
 
@@ -489,7 +501,10 @@ void Compiler::node(const onnx::NodeProto& n) {
   ++g_.op_counts[op];
   const int opset = g_.opset;
   std::vector<Tensor> outs;
-  auto one = [&](Tensor t) { outs.push_back(std::move(t)); };
+  auto one = [&](Tensor t) {
+    checked_count(t.shape);
+    outs.push_back(std::move(t));
+  };
 
   if (op == "Identity" || op == "Dropout") {
     one(input(n, 0));
@@ -582,8 +597,8 @@ void Compiler::node(const onnx::NodeProto& n) {
         }
         if (d < 0) fail("a Reshape to dimension " + std::to_string(d));
         s.push_back(d);
+        if (known > kMaxElements / std::max<std::int64_t>(d, 1)) fail("a Reshape to a shape too large");
         known *= std::max<std::int64_t>(d, 1);
-        if (known > kMaxElements) fail("a Reshape to a shape too large");
       }
       if (infer >= 0) {
         if (known == 0 || total % known != 0)
@@ -673,6 +688,7 @@ void Compiler::node(const onnx::NodeProto& n) {
       known = known && t.known;
       integer = integer && t.integer;
     }
+    checked_count(s);
     Tensor r;
     r.shape = s;
     r.known = known;
