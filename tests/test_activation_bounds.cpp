@@ -291,6 +291,110 @@ TEST(ActivationBounds, ChordLinearizationsHoldTheExactValues) {
   EXPECT_EQ(L.alpha, c.alpha);
 }
 
+// The slopes tanh' = 1 - tanh^2 and sigmoid' = s (1 - s), which are not
+// monotone, by the piecewise chord: g(t) - alpha t in [lower, upper] at the ends,
+// the inflections and their bands' edges, the stationary points of the chord's
+// e and points around them, and random points, at zero tolerance against MPFR.
+template <class Fns>
+long check_slope_chord(const std::vector<Interval>& boxes, Big (*g)(const Big&), const char* name,
+                       std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0, 1);
+  long checked = 0;
+  for (const Interval& X : boxes) {
+    affine_detail::Linearization c;
+    const bool has_chord = affine_detail::piecewise_chord<Fns>(X, c);
+    const affine_detail::Linearization L = affine_detail::linearize<Fns>(X);
+    std::vector<double> ts = {X.lo(), X.hi(), 0.5 * X.lo() + 0.5 * X.hi(), 0.0};
+    for (double f : Fns::kInflections)
+      for (double d : {0.0, 1e-6, -1e-6, 2e-6, -2e-6, 1e-3, -1e-3}) ts.push_back(f + d);
+    if (has_chord) {
+      double roots[3];
+      const int n = Fns::stationary(c.alpha, roots);
+      for (int i = 0; i < n; ++i)
+        for (double d : {0.0, 1e-9, -1e-9, 1e-4, -1e-4}) ts.push_back(roots[i] + d * (1 + std::fabs(roots[i])));
+    }
+    for (int j = 0; j < 16; ++j) ts.push_back(X.lo() + (X.hi() - X.lo()) * unit(rng));
+    for (double t : ts) {
+      if (!std::isfinite(t) || !X.contains(t)) continue;
+      const Big gt = g(Big(t));
+      const std::string at = std::string(name) + " on [" + std::to_string(X.lo()) + ", " + std::to_string(X.hi()) +
+                             "] at t = " + std::to_string(t);
+      if (has_chord) {
+        const Big v = gt - Big(c.alpha) * Big(t);
+        EXPECT_TRUE(in(v, Interval(c.lower, c.upper)))
+            << at << ": chord " << v.approx() << " not in [" << c.lower << ", " << c.upper << "]";
+      }
+      const Big v = gt - Big(L.alpha) * Big(t);
+      EXPECT_TRUE(in(v, Interval(L.lower, L.upper))) << at << ": linearize";
+      ++checked;
+    }
+  }
+  return checked;
+}
+
+Big exact_tanh_slope(const Big& t) {
+  const Big T = btanh(t);
+  return Big(1.0) - T * T;
+}
+Big exact_sigmoid_slope(const Big& t) {
+  const Big s = sig(t);
+  return s * (Big(1.0) - s);
+}
+
+TEST(ActivationBounds, SlopeChordsHoldTheExactValues) {
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> centre(-4, 4), unit(0, 1);
+  const double widths[] = {1e-9, 1e-5, 1e-2, 0.3, 1.5, 6, 20, 80};
+  std::vector<Interval> boxes = {{-1, 1}, {-3, 3}, {0, 2}, {-2, 0}, {1, 1.5}, {0.6, 0.7}, {1.3, 1.35},
+                                 {-0.6584795, -0.6584785}, {-40, 30}, {-700, 700}, {30, 40}, {0.2, 0.2000001}};
+  for (int k = 0; k < 400; ++k) {
+    const double c = centre(rng), w = widths[k % 8];
+    boxes.push_back({c - w / 2 * unit(rng), c + w / 2 * unit(rng)});
+  }
+  long checked = check_slope_chord<affine_detail::TanhSlopeFns>(boxes, exact_tanh_slope, "tanh'", rng);
+  checked += check_slope_chord<affine_detail::SigmoidSlopeFns>(boxes, exact_sigmoid_slope, "sigmoid'", rng);
+  EXPECT_GT(checked, 20000);
+
+  // The stationary points are where the slope's derivative is alpha.
+  double roots[3];
+  ASSERT_EQ(affine_detail::TanhSlopeFns::stationary(0.3, roots), 2);  // the third has |tanh t| > 1
+  for (double t : {roots[0], roots[1]}) EXPECT_NEAR(-2 * std::tanh(t) / std::cosh(t) / std::cosh(t), 0.3, 1e-12);
+  ASSERT_EQ(affine_detail::SigmoidSlopeFns::stationary(-0.05, roots), 2);
+  for (double t : {roots[0], roots[1]}) {
+    const double s = 1 / (1 + std::exp(-t));
+    EXPECT_NEAR(s * (1 - s) * (1 - 2 * s), -0.05, 1e-12);
+  }
+  // The tangent bound holds for any t0 of a piece where e's curvature has one
+  // sign, not only at the stationary point (where it is flat): random pieces and
+  // random t0, against MPFR.
+  std::uniform_real_distribution<double> wide(-3, 3);
+  int tangents = 0;
+  for (int k = 0; k < 3000; ++k) {
+    double a = wide(rng), b = wide(rng);
+    if (a > b) std::swap(a, b);
+    const Interval P(a, b), G2 = affine_detail::TanhSlopeFns::g2_over_x(P);
+    if (!(G2.lo() >= 0 || G2.hi() <= 0)) continue;
+    const double alpha = 2 * unit(rng) - 1, t0 = a + (b - a) * unit(rng);
+    const Interval T = affine_detail::tangent_over<affine_detail::TanhSlopeFns>(a, b, t0, Interval(alpha));
+    for (int j = 0; j < 4; ++j) {
+      const double t = a + (b - a) * unit(rng);
+      const Big v = exact_tanh_slope(Big(t)) - Big(alpha) * Big(t);
+      if (G2.lo() >= 0) EXPECT_TRUE(in(v, Interval(T.lo(), INFINITY))) << "convex on [" << a << ", " << b << "]";
+      else EXPECT_TRUE(in(v, Interval(-INFINITY, T.hi()))) << "concave on [" << a << ", " << b << "]";
+      ++tangents;
+    }
+  }
+  EXPECT_GT(tangents, 1000);
+
+  // Over [0, 2] tanh' lies within 0.098 of its chord; the centred Taylor
+  // form's remainder there is 1.39. linearize takes the chord.
+  affine_detail::Linearization c;
+  ASSERT_TRUE(affine_detail::piecewise_chord<affine_detail::TanhSlopeFns>(Interval(0, 2), c));
+  EXPECT_LT(c.upper - c.lower, 2 * 0.0976);
+  EXPECT_GT(c.upper - c.lower, 2 * 0.0970);
+  EXPECT_EQ(affine_detail::linearize<affine_detail::TanhSlopeFns>(Interval(0, 2)).alpha, c.alpha);
+}
+
 // A kink inside X: the slope's enclosure is the whole Clarke hull, and no
 // second derivative is claimed where g' jumps.
 TEST(ActivationBounds, KinksGiveTheClarkeHullAndNoSecondDerivative) {

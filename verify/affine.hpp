@@ -32,6 +32,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 #include "models/network.hpp"
@@ -489,16 +490,36 @@ struct SigmoidFns {
     const double r = std::sqrt(1.0 - 4.0 * s), v = concave ? 0.5 * (1 + r) : 0.5 * (1 - r);
     return std::log(v / (1 - v));
   }
-  /// sigmoid''' = s (1 - s)(1 - 6 s + 6 s^2) over X.
-  static Interval third(const Interval& s) {
-    return first(s) * (Interval(1.0) - Interval(6.0) * s + Interval(6.0) * sqr(s));
+  /// 1 - 6 s + 6 s^2 = 6 (s - 1/2)^2 - 1/2, centred so that its enclosure over
+  /// a range of s is the polynomial's range there (its sign where it has one).
+  static Interval curvature_factor(const Interval& s) {
+    return Interval(6.0) * sqr(s - Interval(0.5)) - Interval(0.5);
   }
+  /// sigmoid''' = s (1 - s)(1 - 6 s + 6 s^2) over X.
+  static Interval third(const Interval& s) { return first(s) * curvature_factor(s); }
   static Interval g3_over_x(const Interval& X) { return third(sigmoid(X)); }
   static Interval range() { return Interval(0.0, 1.0); }
 };
+/// The real roots of y^3 + p y + q = 0 for p < 0 (Viete's trigonometric form
+/// where there are three, Cardano's otherwise), into y; returns their number.
+/// Plain double arithmetic: the roots only place tangent points, where any point
+/// is sound.
+inline int depressed_cubic_roots(double p, double q, double y[3]) {
+  const double disc = 4 * p * p * p + 27 * q * q;
+  if (disc <= 0) {
+    const double m = 2 * std::sqrt(-p / 3);
+    const double phi = std::acos(std::clamp(3 * q / (p * m), -1.0, 1.0)) / 3;
+    for (int k = 0; k < 3; ++k) y[k] = m * std::cos(phi - 2.0943951023931957 * k);  // 2 pi / 3
+    return 3;
+  }
+  const double s = std::sqrt(disc / 108);
+  y[0] = std::cbrt(-q / 2 + s) + std::cbrt(-q / 2 - s);
+  return 1;
+}
+
 /// tanh' = 1 - tanh^2 itself, for the slope of a tanh neuron: g = 1 - T^2,
-/// g' = -2 T (1 - T^2), g'' = (1 - T^2)(6 T^2 - 2). Not monotone: linearized by the
-/// centred Taylor form only.
+/// g' = -2 T (1 - T^2), g'' = (1 - T^2)(6 T^2 - 2). Not monotone: convex for
+/// |t| > atanh(1/sqrt(3)), concave inside.
 struct TanhSlopeFns {
   static constexpr bool kMonotone = false;
   static Interval second(const Interval& T) {
@@ -511,13 +532,26 @@ struct TanhSlopeFns {
   }
   static Interval g2_over_x(const Interval& X) { return second(tanh(X)); }
   static Interval range() { return Interval(0.0, 1.0); }
+  /// g'' = 0 at t = +-atanh(1/sqrt(3)) (to double precision; piecewise_chord
+  /// keeps a band around each and checks the sign of g'' on every piece).
+  static constexpr double kInflections[2] = {-0.6584789484624084, 0.6584789484624084};
+  /// The points where g' = alpha: 2 T^3 - 2 T = alpha, T = tanh(t).
+  static int stationary(double alpha, double t[3]) {
+    double T[3];
+    const int n = depressed_cubic_roots(-1.0, -alpha / 2, T);
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+      if (std::fabs(T[i]) < 1) t[m++] = std::atanh(T[i]);
+    return m;
+  }
 };
 /// sigmoid' = s (1 - s) itself, for the slope of a sigmoid neuron: g = s (1 - s),
-/// g' = s (1 - s)(1 - 2 s), g'' = s (1 - s)(1 - 6 s + 6 s^2). Taylor form only.
+/// g' = s (1 - s)(1 - 2 s), g'' = s (1 - s)(1 - 6 s + 6 s^2). Not monotone:
+/// convex for |t| > log((3 + sqrt(3)) / (3 - sqrt(3))), concave inside.
 struct SigmoidSlopeFns {
   static constexpr bool kMonotone = false;
   static Interval second(const Interval& s) {
-    return SigmoidFns::first(s) * (Interval(1.0) - Interval(6.0) * s + Interval(6.0) * sqr(s));
+    return SigmoidFns::first(s) * SigmoidFns::curvature_factor(s);
   }
   static Derivatives eval(const Interval& t) {
     const Interval s = sigmoid(t);
@@ -525,6 +559,16 @@ struct SigmoidSlopeFns {
   }
   static Interval g2_over_x(const Interval& X) { return second(sigmoid(X)); }
   static Interval range() { return Interval(0.0, 0.25); }
+  static constexpr double kInflections[2] = {-1.3169578969248166, 1.3169578969248166};
+  /// The points where g' = alpha: with u = s - 1/2, 2 u^3 - u / 2 = alpha.
+  static int stationary(double alpha, double t[3]) {
+    double u[3];
+    const int n = depressed_cubic_roots(-0.25, -alpha / 2, u);
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+      if (std::fabs(u[i]) < 0.5) t[m++] = std::log((0.5 + u[i]) / (0.5 - u[i]));
+    return m;
+  }
 };
 struct SoftplusFns {
   static constexpr bool kMonotone = true;
@@ -544,6 +588,18 @@ struct SoftplusFns {
   static Interval g3_over_x(const Interval& X) { return SigmoidFns::second(sigmoid(X)); }
   static Interval range() { return Interval::entire(); }
 };
+
+/// The tangent of e(t) = g(t) - alpha t at t0, over [a, b]: an enclosure of
+/// e(t0) + e'(t0)(t - t0) for t in [a, b] (t0 is clamped into [a, b]; a NaN t0
+/// becomes b). Where e is convex on [a, b] its lower end bounds e there from
+/// below, where e is concave its upper end from above, for any t0: the
+/// stationary point only makes it tight.
+template <class Fns>
+Interval tangent_over(double a, double b, double t0, const Interval& A) {
+  if (!(t0 >= a && t0 <= b)) t0 = t0 < a ? a : b;
+  const Derivatives D = Fns::eval(Interval(t0));
+  return D.g - A * Interval(t0) + (D.g1 - A) * (Interval(a, b) - Interval(t0));
+}
 
 /// The chord's linearization of g over the finite X = [l, h] (g monotone, convex
 /// for t <= 0 and concave for t >= 0, or convex): alpha the slope of the chord
@@ -567,12 +623,7 @@ bool chord_linearization(const Interval& X, Linearization& out) {
   if (!(alpha > 0) || !std::isfinite(alpha)) return false;
   const Interval A(alpha);
   auto e = [&](double t) { return Fns::eval(Interval(t)).g - A * Interval(t); };
-  // The bound of e over [a, b] by the tangent at t0 in [a, b]: its range there.
-  auto tangent = [&](double a, double b, double t0) {
-    if (!(t0 >= a && t0 <= b)) t0 = t0 < a ? a : b;  // also NaN: an end
-    const Derivatives D = Fns::eval(Interval(t0));
-    return D.g - A * Interval(t0) + (D.g1 - A) * (Interval(a, b) - Interval(t0));
-  };
+  auto tangent = [&](double a, double b, double t0) { return tangent_over<Fns>(a, b, t0, A); };
   Interval hi_part = join(e(l), e(h)), lo_part = hi_part;  // the ends
   if (Fns::kInflectsAtZero) {
     if (h > 0) {  // concave on [max(l, 0), h]: its maximum by the tangent
@@ -594,6 +645,71 @@ bool chord_linearization(const Interval& X, Linearization& out) {
   return std::isfinite(out.lower) && std::isfinite(out.upper);
 }
 
+/// The chord's linearization of a g that is not monotone (the slope functions):
+/// alpha the chord's slope again, and the range of e(t) = g(t) - alpha t piece by
+/// piece. X is cut at g's inflections (Fns::kInflections), each kept inside a
+/// band of width 2e-6. On a piece where the enclosure of g'' over it has one sign,
+/// e is convex (or concave) there: its maximum (minimum) is at the piece's ends
+/// and its minimum (maximum) lies on the far side of the tangent at any t0 of the
+/// piece, t0 taken at a stationary point g'(t0) = alpha inside it where there is
+/// one (Fns::stationary), at an end otherwise. On a band, or on any piece where
+/// that sign is not proven, e's natural interval extension G(piece) - alpha piece.
+/// Soundness rests on the sign checks and the outward enclosures alone: the
+/// inflections and the stationary points only place the cuts and the tangents.
+/// For tanh' the remainder over [-3, 3] is 0.495 (half sech^2's range there)
+/// where the centred Taylor form's is 13.4; over [0, 2], 0.098 against 1.39.
+template <class Fns>
+bool piecewise_chord(const Interval& X, Linearization& out) {
+  const double l = X.lo(), h = X.hi();
+  if (!(h > l)) return false;
+  const Derivatives L = Fns::eval(Interval(l)), H = Fns::eval(Interval(h));
+  const double alpha = (H.g.mid() - L.g.mid()) / (h - l);
+  if (!std::isfinite(alpha)) return false;
+  const Interval A(alpha);
+  double roots[3];
+  const int nroots = Fns::stationary(alpha, roots);
+  // The cuts: l, each inflection's band inside (l, h), h; and e at each.
+  constexpr double kBand = 1e-6;
+  constexpr std::size_t kMaxCuts = 2 + 2 * std::size(Fns::kInflections);
+  double cuts[kMaxCuts];
+  Interval ecut[kMaxCuts];
+  int ncuts = 0;
+  cuts[ncuts++] = l;
+  for (double c : Fns::kInflections) {
+    const double a = std::max(c - kBand, l), b = std::min(c + kBand, h);
+    if (a > cuts[ncuts - 1] && a < h) cuts[ncuts++] = a;
+    if (b > cuts[ncuts - 1] && b < h) cuts[ncuts++] = b;
+  }
+  cuts[ncuts++] = h;
+  ecut[0] = L.g - A * Interval(l);
+  ecut[ncuts - 1] = H.g - A * Interval(h);
+  for (int k = 1; k + 1 < ncuts; ++k) ecut[k] = Fns::eval(Interval(cuts[k])).g - A * Interval(cuts[k]);
+  Interval range = ecut[0];
+  for (int k = 0; k < ncuts; ++k) range = join(range, ecut[k]);  // e at every cut
+  for (int k = 0; k + 1 < ncuts; ++k) {
+    const double a = cuts[k], b = cuts[k + 1];
+    const Interval P(a, b), G2 = Fns::g2_over_x(P);
+    const int sign = G2.lo() >= 0 ? 1 : G2.hi() <= 0 ? -1 : 0;
+    if (sign == 0) {
+      range = join(range, Fns::eval(P).g - A * P);
+      continue;
+    }
+    // e's maximum (convex) or minimum (concave) is at the piece's ends: joined above.
+    const Interval &ea = ecut[k], &eb = ecut[k + 1];
+    // The tangent's point: a stationary point in the piece, else the end where
+    // e is least (convex) or greatest (concave).
+    double t0 = sign > 0 ? (ea.mid() <= eb.mid() ? a : b) : (ea.mid() >= eb.mid() ? a : b);
+    for (int i = 0; i < nroots; ++i)
+      if (roots[i] >= a && roots[i] <= b) t0 = roots[i];
+    const Interval T = tangent_over<Fns>(a, b, t0, A);
+    range = join(range, Interval(sign > 0 ? T.lo() : T.hi()));
+  }
+  out.alpha = alpha;
+  out.lower = range.lo();
+  out.upper = range.hi();
+  return std::isfinite(out.lower) && std::isfinite(out.upper);
+}
+
 /// The best of three sound linearizations of g over the finite interval X = [l, h]:
 ///  * min-range (as DeepZ): alpha = a lower bound of g' over X (here g' > 0, least
 ///    at an end), so g(t) - alpha t is nondecreasing and lies between its values
@@ -606,8 +722,8 @@ bool chord_linearization(const Interval& X, Linearization& out) {
 /// (|g''| r^2 / 4 against |g''| r^2); the first wins on long ranges and around
 /// g'' = 0. Every enclosure is outward-rounded with the libm error widening
 /// (interval.hpp). The third is the chord (chord_linearization above), for
-/// monotone g. The smallest remainder is taken.
-/// (For a function that is not increasing, Fns::kMonotone false, only the second.)
+/// monotone g, piecewise_chord for the others. The smallest remainder is taken.
+/// (For a function that is not increasing, Fns::kMonotone false, no min-range.)
 template <class Fns>
 Linearization linearize(const Interval& X) {
   Linearization m;
@@ -638,10 +754,11 @@ Linearization linearize(const Interval& X) {
   const bool taylor = std::isfinite(t.lower) && std::isfinite(t.upper) &&
                       (!Fns::kMonotone || t.upper - t.lower < m.upper - m.lower);
   Linearization best = taylor ? t : m;
-  if constexpr (Fns::kMonotone) {
-    Linearization c;
-    if (chord_linearization<Fns>(X, c) && c.upper - c.lower < best.upper - best.lower) best = c;
-  }
+  Linearization ch;
+  bool chord;
+  if constexpr (Fns::kMonotone) chord = chord_linearization<Fns>(X, ch);
+  else chord = piecewise_chord<Fns>(X, ch);
+  if (chord && !(ch.upper - ch.lower >= best.upper - best.lower)) best = ch;
   return best;
 }
 
