@@ -230,21 +230,41 @@ TEST(ActivationBounds, EnclosuresAndLinearizationsHoldTheExactValues) {
 // min-range's, and linearize takes it.
 Big btanh(const Big& a) { Big r; mpfr_tanh(r.get(), a.get(), MPFR_RNDN); return r; }
 
+// The points where a chord's bound is tightest, so most likely to be wrong:
+// for a monotone g the stationary points of e on each side of the inflection,
+// for a slope function its inflections with their bands' edges and the roots
+// of g'(t) = alpha; each with points around it.
+template <class Fns>
+void chord_points(const affine_detail::Linearization& c, std::vector<double>& ts) {
+  auto around = [&](double t0) {
+    for (double d : {0.0, 1e-9, -1e-9, 1e-4, -1e-4}) ts.push_back(t0 + d * (1 + std::fabs(t0)));
+  };
+  if constexpr (Fns::kMonotone) {
+    for (bool concave : {true, false}) around(Fns::stationary(c.alpha, concave));
+  } else {
+    for (double f : Fns::kInflections)
+      for (double d : {0.0, 1e-6, -1e-6, 2e-6, -2e-6, 1e-3, -1e-3}) ts.push_back(f + d);
+    double roots[3];
+    const int n = Fns::stationary(c.alpha, roots);
+    for (int i = 0; i < n; ++i) around(roots[i]);
+  }
+}
+
+// The chord (chord_linearization, or piecewise_chord for a g that is not
+// monotone) and linearize's choice hold g(t) - alpha t at X's ends, its centre,
+// 0, chord_points and random points.
 template <class Fns>
 long check_chord(const std::vector<Interval>& boxes, Big (*g)(const Big&), const char* name, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0, 1);
   long checked = 0;
   for (const Interval& X : boxes) {
     affine_detail::Linearization c;
-    const bool has_chord = affine_detail::chord_linearization<Fns>(X, c);
+    bool has_chord;
+    if constexpr (Fns::kMonotone) has_chord = affine_detail::chord_linearization<Fns>(X, c);
+    else has_chord = affine_detail::piecewise_chord<Fns>(X, c);
     const affine_detail::Linearization L = affine_detail::linearize<Fns>(X);
     std::vector<double> ts = {X.lo(), X.hi(), 0.5 * X.lo() + 0.5 * X.hi(), 0.0};
-    if (has_chord) {
-      for (bool concave : {true, false}) {
-        const double t0 = Fns::stationary(c.alpha, concave);
-        for (double d : {0.0, 1e-9, -1e-9, 1e-4, -1e-4}) ts.push_back(t0 + d * (1 + std::fabs(t0)));
-      }
-    }
+    if (has_chord) chord_points<Fns>(c, ts);
     for (int j = 0; j < 16; ++j) ts.push_back(X.lo() + (X.hi() - X.lo()) * unit(rng));
     for (double t : ts) {
       if (!std::isfinite(t) || !X.contains(t)) continue;
@@ -264,20 +284,28 @@ long check_chord(const std::vector<Interval>& boxes, Big (*g)(const Big&), const
   return checked;
 }
 
+// The ranges the chord tests take: `fixed`, then 400 random ones of centres in
+// [-spread, spread] and widths from 1e-9 to 80.
+std::vector<Interval> chord_ranges(std::vector<Interval> fixed, double spread, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> centre(-spread, spread), unit(0, 1);
+  const double widths[] = {1e-9, 1e-5, 1e-2, 0.3, 1.5, 6, 20, 80};
+  for (int k = 0; k < 400; ++k) {
+    const double c = centre(rng), w = widths[k % 8];
+    fixed.push_back({c - w / 2 * unit(rng), c + w / 2 * unit(rng)});
+  }
+  return fixed;
+}
+
 Big exact_tanh(const Big& t) { return btanh(t); }
 Big exact_sigmoid(const Big& t) { return sig(t); }
 Big exact_softplus(const Big& t) { return blog1p(bexp(t)); }
 
 TEST(ActivationBounds, ChordLinearizationsHoldTheExactValues) {
   std::mt19937_64 rng(17);
-  std::uniform_real_distribution<double> centre(-6, 6), unit(0, 1);
-  const double widths[] = {1e-9, 1e-5, 1e-2, 0.3, 1.5, 6, 20, 80};
-  std::vector<Interval> boxes = {{-1, 1}, {-0.5, 0.5}, {0, 3}, {-3, 0}, {1, 2}, {-2, -1}, {-40, 30}, {-700, 700},
-                                 {-1e-300, 1e-300}, {30, 40}, {-40, -30}, {0.2, 0.2000001}};
-  for (int k = 0; k < 400; ++k) {
-    const double c = centre(rng), w = widths[k % 8];
-    boxes.push_back({c - w / 2 * unit(rng), c + w / 2 * unit(rng)});
-  }
+  const std::vector<Interval> boxes =
+      chord_ranges({{-1, 1}, {-0.5, 0.5}, {0, 3}, {-3, 0}, {1, 2}, {-2, -1}, {-40, 30}, {-700, 700},
+                    {-1e-300, 1e-300}, {30, 40}, {-40, -30}, {0.2, 0.2000001}},
+                   6, rng);
   long checked = check_chord<affine_detail::TanhFns>(boxes, exact_tanh, "tanh", rng);
   checked += check_chord<affine_detail::SigmoidFns>(boxes, exact_sigmoid, "sigmoid", rng);
   checked += check_chord<affine_detail::SoftplusFns>(boxes, exact_softplus, "softplus", rng);
@@ -291,47 +319,6 @@ TEST(ActivationBounds, ChordLinearizationsHoldTheExactValues) {
   EXPECT_EQ(L.alpha, c.alpha);
 }
 
-// The slopes tanh' = 1 - tanh^2 and sigmoid' = s (1 - s), which are not
-// monotone, by the piecewise chord: g(t) - alpha t in [lower, upper] at the ends,
-// the inflections and their bands' edges, the stationary points of the chord's
-// e and points around them, and random points, at zero tolerance against MPFR.
-template <class Fns>
-long check_slope_chord(const std::vector<Interval>& boxes, Big (*g)(const Big&), const char* name,
-                       std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> unit(0, 1);
-  long checked = 0;
-  for (const Interval& X : boxes) {
-    affine_detail::Linearization c;
-    const bool has_chord = affine_detail::piecewise_chord<Fns>(X, c);
-    const affine_detail::Linearization L = affine_detail::linearize<Fns>(X);
-    std::vector<double> ts = {X.lo(), X.hi(), 0.5 * X.lo() + 0.5 * X.hi(), 0.0};
-    for (double f : Fns::kInflections)
-      for (double d : {0.0, 1e-6, -1e-6, 2e-6, -2e-6, 1e-3, -1e-3}) ts.push_back(f + d);
-    if (has_chord) {
-      double roots[3];
-      const int n = Fns::stationary(c.alpha, roots);
-      for (int i = 0; i < n; ++i)
-        for (double d : {0.0, 1e-9, -1e-9, 1e-4, -1e-4}) ts.push_back(roots[i] + d * (1 + std::fabs(roots[i])));
-    }
-    for (int j = 0; j < 16; ++j) ts.push_back(X.lo() + (X.hi() - X.lo()) * unit(rng));
-    for (double t : ts) {
-      if (!std::isfinite(t) || !X.contains(t)) continue;
-      const Big gt = g(Big(t));
-      const std::string at = std::string(name) + " on [" + std::to_string(X.lo()) + ", " + std::to_string(X.hi()) +
-                             "] at t = " + std::to_string(t);
-      if (has_chord) {
-        const Big v = gt - Big(c.alpha) * Big(t);
-        EXPECT_TRUE(in(v, Interval(c.lower, c.upper)))
-            << at << ": chord " << v.approx() << " not in [" << c.lower << ", " << c.upper << "]";
-      }
-      const Big v = gt - Big(L.alpha) * Big(t);
-      EXPECT_TRUE(in(v, Interval(L.lower, L.upper))) << at << ": linearize";
-      ++checked;
-    }
-  }
-  return checked;
-}
-
 Big exact_tanh_slope(const Big& t) {
   const Big T = btanh(t);
   return Big(1.0) - T * T;
@@ -343,16 +330,15 @@ Big exact_sigmoid_slope(const Big& t) {
 
 TEST(ActivationBounds, SlopeChordsHoldTheExactValues) {
   std::mt19937_64 rng(23);
-  std::uniform_real_distribution<double> centre(-4, 4), unit(0, 1);
-  const double widths[] = {1e-9, 1e-5, 1e-2, 0.3, 1.5, 6, 20, 80};
-  std::vector<Interval> boxes = {{-1, 1}, {-3, 3}, {0, 2}, {-2, 0}, {1, 1.5}, {0.6, 0.7}, {1.3, 1.35},
-                                 {-0.6584795, -0.6584785}, {-40, 30}, {-700, 700}, {30, 40}, {0.2, 0.2000001}};
-  for (int k = 0; k < 400; ++k) {
-    const double c = centre(rng), w = widths[k % 8];
-    boxes.push_back({c - w / 2 * unit(rng), c + w / 2 * unit(rng)});
-  }
-  long checked = check_slope_chord<affine_detail::TanhSlopeFns>(boxes, exact_tanh_slope, "tanh'", rng);
-  checked += check_slope_chord<affine_detail::SigmoidSlopeFns>(boxes, exact_sigmoid_slope, "sigmoid'", rng);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const std::vector<Interval> boxes =
+      chord_ranges({{-1, 1}, {-3, 3}, {0, 2}, {-2, 0}, {1, 1.5}, {0.6, 0.7}, {1.3, 1.35}, {-0.6584795, -0.6584785},
+                    {-40, 30}, {-700, 700}, {30, 40}, {0.2, 0.2000001}},
+                   4, rng);
+  // The slopes tanh' = 1 - tanh^2 and sigmoid' = s (1 - s), which are not
+  // monotone, by the piecewise chord.
+  long checked = check_chord<affine_detail::TanhSlopeFns>(boxes, exact_tanh_slope, "tanh'", rng);
+  checked += check_chord<affine_detail::SigmoidSlopeFns>(boxes, exact_sigmoid_slope, "sigmoid'", rng);
   EXPECT_GT(checked, 20000);
 
   // The stationary points are where the slope's derivative is alpha.

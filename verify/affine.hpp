@@ -516,6 +516,18 @@ inline int depressed_cubic_roots(double p, double q, double y[3]) {
   y[0] = std::cbrt(-q / 2 + s) + std::cbrt(-q / 2 - s);
   return 1;
 }
+/// The points t where a slope function's derivative, 2 y^3 + 2 p y in y = y(t)
+/// (|y| < limit), equals alpha: the roots of y^3 + p y - alpha / 2 inside, mapped
+/// back by to_t; into t, returning their number.
+template <class ToT>
+int cubic_stationary(double p, double alpha, double limit, ToT to_t, double t[3]) {
+  double y[3];
+  const int n = depressed_cubic_roots(p, -alpha / 2, y);
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (std::fabs(y[i]) < limit) t[m++] = to_t(y[i]);
+  return m;
+}
 
 /// tanh' = 1 - tanh^2 itself, for the slope of a tanh neuron: g = 1 - T^2,
 /// g' = -2 T (1 - T^2), g'' = (1 - T^2)(6 T^2 - 2). Not monotone: convex for
@@ -537,12 +549,7 @@ struct TanhSlopeFns {
   static constexpr double kInflections[2] = {-0.6584789484624084, 0.6584789484624084};
   /// The points where g' = alpha: 2 T^3 - 2 T = alpha, T = tanh(t).
   static int stationary(double alpha, double t[3]) {
-    double T[3];
-    const int n = depressed_cubic_roots(-1.0, -alpha / 2, T);
-    int m = 0;
-    for (int i = 0; i < n; ++i)
-      if (std::fabs(T[i]) < 1) t[m++] = std::atanh(T[i]);
-    return m;
+    return cubic_stationary(-1.0, alpha, 1.0, [](double T) { return std::atanh(T); }, t);
   }
 };
 /// sigmoid' = s (1 - s) itself, for the slope of a sigmoid neuron: g = s (1 - s),
@@ -562,12 +569,7 @@ struct SigmoidSlopeFns {
   static constexpr double kInflections[2] = {-1.3169578969248166, 1.3169578969248166};
   /// The points where g' = alpha: with u = s - 1/2, 2 u^3 - u / 2 = alpha.
   static int stationary(double alpha, double t[3]) {
-    double u[3];
-    const int n = depressed_cubic_roots(-0.25, -alpha / 2, u);
-    int m = 0;
-    for (int i = 0; i < n; ++i)
-      if (std::fabs(u[i]) < 0.5) t[m++] = std::log((0.5 + u[i]) / (0.5 - u[i]));
-    return m;
+    return cubic_stationary(-0.25, alpha, 0.5, [](double u) { return std::log((0.5 + u) / (0.5 - u)); }, t);
   }
 };
 struct SoftplusFns {
