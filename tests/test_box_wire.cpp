@@ -29,10 +29,10 @@ bool same_bits(const BoxBounds& a, const BoxBounds& b) {
 std::vector<BoxTask> tasks_of(const Model& model) {
   const Box dom = model.domain.joint();
   std::vector<BoxTask> tasks;
-  for (int depth = 0; depth < 6; ++depth) {
+  for (int depth = 0; depth < 8; ++depth) {
     const double f = 0.5 / (1 << depth);
-    for (int corner = 0; corner < 3; ++corner) {
-      const Eigen::VectorXd c = dom.lo + (0.25 + 0.25 * corner) * dom.width();
+    for (int corner = 0; corner < 5; ++corner) {
+      const Eigen::VectorXd c = dom.lo + (0.1 + 0.2 * corner) * dom.width();
       BoxTask t;
       t.lo = (c - f * dom.width()).cwiseMax(dom.lo);
       t.hi = (c + f * dom.width()).cwiseMin(dom.hi);

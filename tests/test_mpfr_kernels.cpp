@@ -3,7 +3,9 @@
 // derivatives the forward passes use) contains the correctly rounded 256-bit
 // value of the function at points sampled in its argument, and each activation
 // on an affine form contains the exact activation at sampled values of its
-// symbol, with the form's value at the symbol evaluated exactly. The kernels
+// symbol, with the form's value at the symbol evaluated exactly; so does a
+// neuron's second-order value and tangent in the network pass (the monomials
+// evaluated at the point, the fresh symbols free). The kernels
 // trust the library's exp, log1p and tanh to kLibmUlps (verify/rounding.hpp);
 // with that widening set to zero the interval kernels' test fails (exp at a
 // point). The activation forms keep holding then: their linearization is
@@ -16,9 +18,12 @@
 #include <random>
 #include <string>
 
+#include "models/network.hpp"
 #include "tests/mpfr_big.hpp"
+#include "verify/affine_bounds.hpp"
 #include "verify/affine.hpp"
 #include "verify/interval.hpp"
+#include "verify/long_affine.hpp"
 
 namespace asnde {
 namespace {
@@ -181,6 +186,150 @@ TEST(MpfrKernels, ActivationFormsContainTheExactActivation) {
       }
     }
     EXPECT_GT(checked, 10000) << act.name;
+  }
+}
+
+}  // namespace
+}  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// A long form's value at the input symbols eps (d of them) and their monomials
+// (2 eps_k^2 - 1 and eps_k eps_l at the layout's rows from `base`), exactly; its
+// other symbols are free, so `allowed` receives their magnitudes plus its
+// remainder, summed exactly.
+Big long_form_at(const LongAffine& f, const std::vector<double>& eps, std::size_t base, Big& allowed) {
+  const Eigen::Index d = static_cast<Eigen::Index>(eps.size());
+  std::vector<double> sym(f.a.size(), 0.0);
+  for (Eigen::Index k = 0; k < d; ++k) sym[static_cast<std::size_t>(k)] = eps[static_cast<std::size_t>(k)];
+  Big r(f.c), t;
+  mpfr_set_d(allowed.get(), f.e, MPFR_RNDN);
+  for (std::size_t j = 0; j < f.a.size(); ++j) {
+    if (f.a[j] == 0) continue;
+    const bool input = j < static_cast<std::size_t>(d);
+    const bool monomial = j >= base && j < base + static_cast<std::size_t>(affine_detail::monomial_count(d));
+    if (!input && !monomial) {
+      mpfr_set_d(t.get(), std::fabs(f.a[j]), MPFR_RNDN);
+      mpfr_add(allowed.get(), allowed.get(), t.get(), MPFR_RNDN);  // exact at 256 bits
+      continue;
+    }
+    mpfr_set_d(t.get(), f.a[j], MPFR_RNDN);
+    if (input) {
+      mpfr_mul_d(t.get(), t.get(), eps[j], MPFR_RNDN);
+    } else {
+      for (Eigen::Index k = 0; k < d; ++k)
+        for (Eigen::Index l = k; l < d; ++l)
+          if (static_cast<std::size_t>(affine_detail::monomial_index(k, l, d)) == j - base) {
+            const double ek = eps[static_cast<std::size_t>(k)], el = eps[static_cast<std::size_t>(l)];
+            mpfr_mul_d(t.get(), t.get(), ek, MPFR_RNDN);
+            if (k == l) {  // 2 eps_k^2 - 1: a (2 e e - 1) = 2 (a e) e - a
+              Big a(f.a[j]);
+              mpfr_mul_d(t.get(), t.get(), 2 * el, MPFR_RNDN);
+              mpfr_sub(t.get(), t.get(), a.get(), MPFR_RNDN);
+            } else {
+              mpfr_mul_d(t.get(), t.get(), el, MPFR_RNDN);
+            }
+          }
+    }
+    mpfr_add(r.get(), r.get(), t.get(), MPFR_RNDN);
+  }
+  return r;
+}
+
+// One neuron of each smooth activation in a second-order pass (monomials kept,
+// the rest in fresh symbols): its value's form and its tangents' (the slope
+// times the weights) contain the exact value and derivative at sampled points
+// of the box, at zero tolerance, with the monomials evaluated at the point and
+// every fresh symbol free. The boxes' pre-activation radii run from 1e-3 to 4,
+// where the economized cubic rest (affine_network.cpp, activation_second) and
+// the slope's own second-order form are what the forms use; points include the
+// ends and the half-way points of the box, where the Chebyshev rest peaks.
+TEST(MpfrKernels, SecondOrderNeuronFormsContainTheExactValueAndSlope) {
+  struct Act {
+    const char* name;
+    Activation a;
+    BigFn value, slope;
+  };
+  const Act acts[] = {
+      {"tanh", Activation::kTanh, big_tanh, big_tanh_derivative},
+      {"sigmoid", Activation::kSigmoid, big_sigmoid, big_sigmoid_derivative},
+      {"softplus", Activation::kSoftplus, big_softplus, big_sigmoid},
+  };
+  BounderOptions bo;
+  bo.second_order = true;
+  bo.fresh_symbols = FreshSymbols::kAll;
+  const ScopedBounderOptions scope(bo);
+  std::mt19937_64 rng(79);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  const double grid[] = {-1, -0.5, 0, 0.5, 1};
+  for (const Act& act : acts) {
+    int checked = 0;
+    for (int t = 0; t < 600; ++t) {
+      Network net;
+      net.inputs = NetworkInputs::kX;
+      net.input_mean = Eigen::VectorXd::Zero(2);
+      net.input_std = Eigen::VectorXd::Ones(2);
+      Layer hidden, out;
+      hidden.weight = Eigen::MatrixXd(1, 2);
+      hidden.weight << u(rng), u(rng);
+      hidden.bias = Eigen::VectorXd::Constant(1, 3 * u(rng));
+      hidden.activation = act.a;
+      out.weight = Eigen::MatrixXd::Ones(1, 1);
+      out.bias = Eigen::VectorXd::Zero(1);
+      net.layers = {hidden, out};
+      net.output_scale = Eigen::VectorXd::Ones(1);
+      net.output_offset = Eigen::VectorXd::Zero(1);
+      const double half = 4 * std::pow(10.0, -3.6 * w(rng));
+      Vec<LongAffine> v(2);
+      double lo[2], hi[2];
+      for (int k = 0; k < 2; ++k) {
+        lo[k] = u(rng);
+        hi[k] = lo[k] + half * (0.2 + w(rng));
+        v[k] = LongAffine(Affine::symbol(lo[k], hi[k], k));
+      }
+      Mat<LongAffine> dv(2, 2);
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) dv(a, b) = LongAffine(a == b ? 1.0 : 0.0);
+      set_long_monomials(LongMonomials{2, 2});
+      set_next_long_symbol(2 + static_cast<std::size_t>(affine_detail::monomial_count(2)));
+      Vec<LongAffine> y;
+      Mat<LongAffine> dy;
+      net.forward<LongAffine>(v, dv, y, dy);
+      set_long_monomials(LongMonomials{});
+      for (int s = 0; s < 45; ++s) {
+        const std::vector<double> eps = s < 25 ? std::vector<double>{grid[s % 5], grid[s / 5]}
+                                               : std::vector<double>{u(rng), u(rng)};
+        // The pre-activation at the point, exactly: b + sum_k w_k (c_k + a_k eps_k).
+        Big p(hidden.bias[0]), term;
+        for (int k = 0; k < 2; ++k) {
+          Big xk(v[k].c);
+          mpfr_set_d(term.get(), v[k].a[static_cast<std::size_t>(k)], MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), eps[static_cast<std::size_t>(k)], MPFR_RNDN);
+          mpfr_add(xk.get(), xk.get(), term.get(), MPFR_RNDN);
+          mpfr_mul_d(xk.get(), xk.get(), hidden.weight(0, k), MPFR_RNDN);
+          mpfr_add(p.get(), p.get(), xk.get(), MPFR_RNDN);
+        }
+        auto check = [&](const LongAffine& form, const Big& exact, const char* what) {
+          Big allowed, diff;
+          const Big at = long_form_at(form, eps, 2, allowed);
+          mpfr_sub(diff.get(), exact.get(), at.get(), MPFR_RNDN);
+          mpfr_abs(diff.get(), diff.get(), MPFR_RNDN);
+          ++checked;
+          ASSERT_LE(mpfr_cmp(diff.get(), allowed.get()), 0)
+              << act.name << " " << what << " on a box of half-width " << half << " at eps (" << eps[0] << ", "
+              << eps[1] << "): off by " << diff.approx() << " > " << allowed.approx();
+        };
+        check(y[0], act.value(p), "value");
+        const Big g1 = act.slope(p);
+        for (int k = 0; k < 2; ++k) {
+          Big dk;
+          mpfr_mul_d(dk.get(), g1.get(), hidden.weight(0, k), MPFR_RNDN);
+          check(dy(0, k), dk, "tangent");
+        }
+      }
+    }
+    EXPECT_GT(checked, 50000) << act.name;
   }
 }
 

@@ -543,6 +543,11 @@ struct TanhSlopeFns {
     return {Interval(1.0) - sqr(T), TanhFns::second(T), second(T)};
   }
   static Interval g2_over_x(const Interval& X) { return second(tanh(X)); }
+  /// g''' = tanh'''' = 8 T (1 - T^2)(2 - 3 T^2) over X (the second-order forms' remainder).
+  static Interval g3_over_x(const Interval& X) {
+    const Interval T = tanh(X), T2 = sqr(T);
+    return Interval(8.0) * T * (Interval(1.0) - T2) * (Interval(2.0) - Interval(3.0) * T2);
+  }
   static Interval range() { return Interval(0.0, 1.0); }
   /// g'' = 0 at t = +-atanh(1/sqrt(3)) (to double precision; piecewise_chord
   /// keeps a band around each and checks the sign of g'' on every piece).
@@ -565,6 +570,12 @@ struct SigmoidSlopeFns {
     return {SigmoidFns::first(s), SigmoidFns::second(s), second(s)};
   }
   static Interval g2_over_x(const Interval& X) { return second(sigmoid(X)); }
+  /// g''' = sigmoid'''' = s (1 - s)(1 - 2 s)(1 - 12 s + 12 s^2) over X, in u = s - 1/2:
+  /// -2 u (1/4 - u^2)(12 u^2 - 2).
+  static Interval g3_over_x(const Interval& X) {
+    const Interval u = sigmoid(X) - Interval(0.5), u2 = sqr(u);
+    return Interval(-2.0) * u * (Interval(0.25) - u2) * (Interval(12.0) * u2 - Interval(2.0));
+  }
   static Interval range() { return Interval(0.0, 0.25); }
   static constexpr double kInflections[2] = {-1.3169578969248166, 1.3169578969248166};
   /// The points where g' = alpha: with u = s - 1/2, 2 u^3 - u / 2 = alpha.

@@ -288,7 +288,14 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
 //   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(xi) delta^3 / 6
 // (gk the k-th derivative, xi in x's range), and
 // delta^2 = L^2 + 2 L (R + E) + (R + E)^2: kept g(c) + g1(c) (L + R) + g2(c) L^2 / 2,
-// the rest bounded. Returns the remainder (inf where not finite).
+// the rest bounded. The cubic term is economized (Chebyshev): for |delta| <= D,
+// delta^3 = (3/4) D^2 delta + f(delta) with |f| <= D^3 / 4 (f is D^3 T_3(delta / D)
+// / 4), so for any number gamma
+//   g3(xi) delta^3 / 6 = gamma D^2 / 8 delta + gamma f / 6 + (g3(xi) - gamma) delta^3 / 6,
+// and with gamma about g3(c) the linear coefficient takes gamma D^2 / 8 and the
+// rest is |gamma| D^3 / 24 + max |g3 - gamma| D^3 / 6 over x's range, about a
+// quarter of max |g3| D^3 / 6 where g3 varies little over it. gamma = 0 (the plain
+// Taylor rest) where that is smaller. Returns the remainder (inf where not finite).
 template <class Fns>
 double activation_second(const Long& x, Eigen::Index d, double* out) {
   const double l = abs_sum(x.a + 1, d), q = abs_sum(x.a + 1 + d, x.D - 1 - d);
@@ -297,12 +304,24 @@ double activation_second(const Long& x, Eigen::Index d, double* out) {
   if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) return std::numeric_limits<double>::infinity();
   const affine_detail::Derivatives F = Fns::eval(Interval(x.a[0]));
   const Interval F3 = Fns::g3_over_x(X);
-  const double a0 = F.g.mid(), a1 = F.g1.mid(), a2 = 0.5 * F.g2.mid();
+  const double R3 = R * R * R;
+  const double g3 = std::max(std::fabs(F3.lo()), std::fabs(F3.hi()));
+  double rest = g3 * R3 / 6;
+  Interval K = F.g1;  // the linear coefficient
+  {
+    const double gamma3 = Fns::g3_over_x(Interval(x.a[0])).mid();
+    const Interval dev = F3 - Interval(gamma3);
+    const double econ = std::fabs(gamma3) * R3 / 24 + std::max(std::fabs(dev.lo()), std::fabs(dev.hi())) * R3 / 6;
+    if (std::isfinite(gamma3) && econ < rest) {
+      rest = econ;
+      K = F.g1 + Interval(gamma3) * sqr(Interval(R)) / Interval(8.0);
+    }
+  }
+  const double a0 = F.g.mid(), a1 = K.mid(), a2 = 0.5 * F.g2.mid();
   const double r0 = std::max((F.g - Interval(a0)).hi(), (Interval(a0) - F.g).hi());
-  const double r1 = std::max((F.g1 - Interval(a1)).hi(), (Interval(a1) - F.g1).hi());
+  const double r1 = std::max((K - Interval(a1)).hi(), (Interval(a1) - K).hi());
   const Interval H2 = Interval(0.5) * F.g2;
   const double r2 = std::max((H2 - Interval(a2)).hi(), (Interval(a2) - H2).hi());
-  const double g3 = std::max(std::fabs(F3.lo()), std::fabs(F3.hi()));
   VMap(out, x.D) = a1 * CMap(x.a, x.D);
   double acc = product_magnitude(a1, l + q);
   double centre = a0;
@@ -310,8 +329,8 @@ double activation_second(const Long& x, Eigen::Index d, double* out) {
   out[0] = centre;
   acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
   const double qe = q + x.e;
-  const double rem = r0 + r1 * (l + q) + std::fabs(a1) * x.e + r2 * (l * l) +
-                     (std::fabs(a2) + r2) * (2 * l * qe + qe * qe) + g3 * (R * R * R) / 6;
+  const double rem = r0 + r1 * (l + q) + (std::fabs(a1) + r1) * x.e + r2 * (l * l) +
+                     (std::fabs(a2) + r2) * (2 * l * qe + qe * qe) + rest;
   // At most 16 roundings in each term of rem; the magnitudes' sums within gamma.
   return up(rem * (1 + gamma(static_cast<double>(x.D + 16))) + 2 * kU * acc);
 }
@@ -552,6 +571,18 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             if (e2 < slope_e) {
               std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
               slope_e = e2;
+            }
+          }
+          if (so) {
+            // The slope's own second-order form (its Taylor expansion in the
+            // pre-activation), against the one from the value, which also
+            // carries the value's fresh symbol (counted with it here).
+            const double e3 = sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, d, w.alt2.data())
+                                 : activation_second<affine_detail::TanhSlopeFns>(pre, d, w.alt2.data());
+            const double own = fresh_values ? std::fabs(slope[Ds + i]) : 0.0;
+            if (e3 < slope_e + own) {
+              std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
+              slope_e = e3;
             }
           }
           {
