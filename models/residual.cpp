@@ -25,10 +25,10 @@ PointDetail ResidualEvaluator::detail(const double* z) const {
 
 template void assemble_residual<double>(const Model&, const EvalOptions&, const Vec<double>&, const Vec<double>&,
                                         const Vec<double>&, ResidualParts<double>&,
-                                        const Eigen::MatrixXd*);
+                                        const Eigen::MatrixXd*, bool);
 template void assemble_residual<Dual>(const Model&, const EvalOptions&, const Vec<Dual>&, const Vec<Dual>&,
                                       const Vec<Dual>&, ResidualParts<Dual>&,
-                                      const Eigen::MatrixXd*);
+                                      const Eigen::MatrixXd*, bool);
 
 PointDetail ResidualEvaluator::detail(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                       const Eigen::VectorXd& udot) const {

@@ -96,9 +96,14 @@ struct ResidualParts {
 /// Q^T T Q and Q^T S Q, congruent to T and S; f, B, M, dM and Mdot stay in the
 /// coordinates. The affine bounder uses it to carry the derivatives along the
 /// centre's eigenvectors (verify/box_forms.cpp).
+///
+/// input_jacobian = false skips the vector field's derivatives along u (open
+/// loop only; a closed loop's A needs them): B then holds the prior's B0 alone.
+/// For bounds of S, which does not read B (the proven max r).
 template <class Scalar>
 void assemble_residual(const Model& model, const EvalOptions& options, const Vec<Scalar>& x, const Vec<Scalar>& u,
-                       const Vec<Scalar>& udot, ResidualParts<Scalar>& out, const Eigen::MatrixXd* frame = nullptr);
+                       const Vec<Scalar>& udot, ResidualParts<Scalar>& out, const Eigen::MatrixXd* frame = nullptr,
+                       bool input_jacobian = true);
 
 /// Everything known about one point.
 struct PointDetail : ResidualParts<double> {

@@ -9,7 +9,8 @@ namespace asnde {
 
 template <class Scalar>
 void assemble_residual(const Model& model, const EvalOptions& options, const Vec<Scalar>& x, const Vec<Scalar>& u,
-                       const Vec<Scalar>& udot, ResidualParts<Scalar>& d, const Eigen::MatrixXd* frame) {
+                       const Vec<Scalar>& udot, ResidualParts<Scalar>& d, const Eigen::MatrixXd* frame,
+                       bool input_jacobian) {
   const int n = model.n, m = model.m;
   const VectorField& vf = model.f;
 
@@ -34,18 +35,25 @@ void assemble_residual(const Model& model, const EvalOptions& options, const Vec
     Vec<Scalar> y;
     Mat<Scalar> J;
     const Vec<Scalar> v = network_input<Scalar>(vf.net, x, ue);
-    if (frame) {
-      // The tangents: Q's columns in the state's block, the input axes after it.
-      Mat<Scalar> dv = Mat<Scalar>::Zero(v.size(), v.size());
-      dv.topLeftCorner(n, n) = Qs;
-      for (Eigen::Index j = n; j < v.size(); ++j) dv(j, j) = Scalar(1.0);
+    // The derivatives along u only where B is wanted (or a closed loop's A needs them).
+    const bool along_u = vf.net.reads_u() && (input_jacobian || model.closed_loop());
+    if (frame || (vf.net.reads_u() && !along_u)) {
+      // The tangents: Q's columns (or the axes) in the state's block, the input
+      // axes after it if wanted.
+      Mat<Scalar> dv = Mat<Scalar>::Zero(v.size(), along_u ? v.size() : n);
+      if (frame)
+        dv.topLeftCorner(n, n) = Qs;
+      else
+        for (int i = 0; i < n; ++i) dv(i, i) = Scalar(1.0);
+      if (along_u)
+        for (Eigen::Index j = n; j < v.size(); ++j) dv(j, j) = Scalar(1.0);
       vf.net.forward<Scalar>(v, dv, y, J);
     } else {
       vf.net.value_and_jacobian<Scalar>(v, y, J);
     }
     d.f += y;
     d.A += J.leftCols(n);
-    if (vf.net.reads_u()) d.B += J.rightCols(m);
+    if (along_u) d.B += J.rightCols(m);
   }
   if (model.closed_loop()) {
     if (frame) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "models/checkpoint.hpp"
+#include "models/error.hpp"
 #include "sampling/point_set.hpp"
 #include "tests/random_model.hpp"
 #include "verify/affine_bounds.hpp"
@@ -139,21 +140,30 @@ TEST(MaxBound, LookAheadOnAWideFourStateBoxIsSoundAndThreadIndependent) {
 }
 
 TEST(MaxBound, TheUpperBoundAloneIsTheBoxBoundsUpperBound) {
-  // What the proven max bounds boxes with (LongBoxForms::r_upper_only) is
-  // exactly bounds()' upper bound of r and split score, on a 2-state model (udot
-  // at the vertices) and a 4-state one (in the frame), and it claims nothing else.
-  for (const char* name : {"duffing-asnde-adaptive", "cartpole-asnde-adaptive"}) {
+  // What the proven max bounds boxes with (LongBoxForms::r_upper_only on forms
+  // made for r alone, without the vector field's derivatives along u) is
+  // bounds()' upper bound of r and split score, on 2-state models (udot at the
+  // vertices; the PMSM's three inputs) and a 4-state one (in the frame), and it
+  // claims nothing else.
+  for (const char* name : {"duffing-asnde-adaptive", "pmsm-asnde-adaptive", "cartpole-asnde-adaptive"}) {
     const Model model = trained(name);
     const Box box = model.domain.joint();
     const Eigen::VectorXd c = box.center(), h = 0.5 * (box.hi - box.lo);
     for (double s : {1.0, 1.0 / 16, 1.0 / 64}) {
       const Eigen::VectorXd lo = c - s * h, hi = c + s * h;
-      const LongBoxForms F(model, lo, hi);
+      const LongBoxForms F(model, lo, hi), Fr(model, lo, hi, {}, LongBoxForms::Use::kROnly);
       Eigen::VectorXd score_all, score_r;
-      const BoxBounds all = F.bounds(&score_all), r = F.r_upper_only(&score_r);
-      EXPECT_EQ(r.r_upper, all.r_upper) << name << " scale " << s;
+      const BoxBounds all = F.bounds(&score_all), r = Fr.r_upper_only(&score_r);
+      // The same bound to rounding: without the derivatives along u the later
+      // passes' fresh symbols are numbered lower, so magnitudes are summed in
+      // another order. On the full forms, exactly.
+      EXPECT_EQ(F.r_upper_only().r_upper, all.r_upper) << name << " scale " << s;
+      EXPECT_NEAR(r.r_upper, all.r_upper, 1e-12 * std::fabs(all.r_upper)) << name << " scale " << s;
       EXPECT_EQ(r.r_lower, -std::numeric_limits<double>::infinity());
-      EXPECT_EQ(score_r, score_all) << name << " scale " << s;
+      ASSERT_EQ(score_r.size(), score_all.size());
+      for (Eigen::Index k = 0; k < score_r.size(); ++k)
+        EXPECT_NEAR(score_r[k], score_all[k], 1e-12 * std::fabs(score_all[k])) << name << " scale " << s;
+      EXPECT_THROW(Fr.bounds(), InternalError);
       EXPECT_EQ(r.metric_eig_min_lower, -std::numeric_limits<double>::infinity());
       EXPECT_EQ(r.metric_eig_max_upper, std::numeric_limits<double>::infinity());
       EXPECT_EQ(r.b_u_upper, std::numeric_limits<double>::infinity());

@@ -23,10 +23,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 template void assemble_residual<Affine>(const Model&, const EvalOptions&, const Vec<Affine>&, const Vec<Affine>&,
                                         const Vec<Affine>&, ResidualParts<Affine>&,
-                                        const Eigen::MatrixXd*);
+                                        const Eigen::MatrixXd*, bool);
 template void assemble_residual<LongAffine>(const Model&, const EvalOptions&, const Vec<LongAffine>&,
                                             const Vec<LongAffine>&, const Vec<LongAffine>&, ResidualParts<LongAffine>&,
-                                            const Eigen::MatrixXd*);
+                                            const Eigen::MatrixXd*, bool);
 
 ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                       EvalOptions options) {
@@ -224,7 +224,7 @@ BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>
 // Long forms: the residual with the networks' fresh symbols carried through.
 
 ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                                               EvalOptions options, const Eigen::MatrixXd* frame) {
+                                               EvalOptions options, const Eigen::MatrixXd* frame, bool input_jacobian) {
   if (!affine_supported(model))
     throw InternalError("long_affine_residual: more coordinates than affine symbols (" +
                         std::to_string(kAffineSymbols) + ")");
@@ -243,7 +243,7 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
   set_next_long_symbol(base + monomials);
   ResidualParts<LongAffine> parts;
   const ScopedBounderOptions scope(options.bounder);
-  assemble_residual<LongAffine>(model, options, x, u, udot, parts, frame);
+  assemble_residual<LongAffine>(model, options, x, u, udot, parts, frame, input_jacobian);
   return parts;
 }
 

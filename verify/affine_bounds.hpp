@@ -79,10 +79,11 @@ BoxBounds affine_box_bounds_from(const Model& model, const ResidualParts<Affine>
 
 
 /// The residual's long forms over the box [lo, hi] (fresh symbols carried); with
-/// a frame Q, A, T and S in it (assemble_residual).
+/// a frame Q, A, T and S in it; without input_jacobian B is the prior's alone
+/// (assemble_residual).
 ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::VectorXd& lo,
                                                const Eigen::VectorXd& hi, EvalOptions options = {},
-                                               const Eigen::MatrixXd* frame = nullptr);
+                                               const Eigen::MatrixXd* frame = nullptr, bool input_jacobian = true);
 /// Bounds of lambda_max over the set of a symmetric matrix of long forms: the
 /// lower bound from the Rayleigh quotient at the centre's top eigenvector; the
 /// upper bound for n <= 2 exact over the symbols' cube up to a small tolerance
@@ -174,7 +175,13 @@ void frame_to_coordinates(BoxBounds& b, double delta);
 /// bound is taken back to S's coordinates.
 class LongBoxForms {
  public:
-  LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {});
+  /// What the forms are made for: everything bounds() gives, or r's bounds
+  /// alone (r_upper_only, sub_box_bounds, the cuts): then the vector field's
+  /// derivatives along u, which only B and the gain b_u read, are not made, and
+  /// bounds() refuses.
+  enum class Use { kAll, kROnly };
+  LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, EvalOptions options = {},
+               Use use = Use::kAll);
   /// The bounds over the box (what long_affine_box_bounds returns).
   BoxBounds bounds(Eigen::VectorXd* split_score = nullptr, UdotPieceRequest pieces = {}) const;
   /// r's upper bound alone, as bounds() gives it, and bounds()' split score;
@@ -231,6 +238,7 @@ class LongBoxForms {
   const Model& model_;
   Eigen::VectorXd lo_, hi_;
   bool vertices_;
+  Use use_;
   /// The frame of p_'s A, T, S and dM_du (BounderOptions::eigen_frame, n > 2):
   /// S's eigenvectors at the box's centre; empty: the coordinates.
   Eigen::MatrixXd frame_;

@@ -243,13 +243,13 @@ Mat<LongAffine> congruent(const Eigen::MatrixXd& Q, const Mat<LongAffine>& D) {
 }  // namespace
 
 LongBoxForms::LongBoxForms(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
-                           EvalOptions options)
-    : model_(model), lo_(lo), hi_(hi), vertices_(udot_at_vertices(model, options)) {
+                           EvalOptions options, Use use)
+    : model_(model), lo_(lo), hi_(hi), vertices_(udot_at_vertices(model, options)), use_(use) {
   EvalOptions without = options;
   if (vertices_) without.drop_dMdu_udot = true;
   if (options.bounder.eigen_frame && model.n > 2 && !model.metric.is_dual())
     frame_ = centre_frame(model, lo, hi, options, frame_delta_);
-  p_ = long_affine_residual(model, lo, hi, without, frame_.size() > 0 ? &frame_ : nullptr);
+  p_ = long_affine_residual(model, lo, hi, without, frame_.size() > 0 ? &frame_ : nullptr, use == Use::kAll);
   monomials_ = long_monomials();
   // S's udot part in the frame too (the udot vertices add it to Q^T S Q).
   if (frame_.size() > 0)
@@ -284,6 +284,7 @@ void LongBoxForms::r_into(BoxBounds& b, Eigen::VectorXd* split_score, UdotPieceR
 }
 
 BoxBounds LongBoxForms::bounds(Eigen::VectorXd* split_score, UdotPieceRequest pieces) const {
+  if (use_ != Use::kAll) throw InternalError("LongBoxForms::bounds: the forms were made for r alone");
   BoxBounds b;
   long_metric_bounds(model_, p_, b);
   r_into(b, split_score, pieces, false);

@@ -137,7 +137,7 @@ void halve(const Node& b, int levels, const Box& box, double min_width, std::vec
 BoxBounds r_bounds_of(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                       const MaxBoundConfig& cfg, Eigen::VectorXd* score) {
   if (cfg.bounder == Bounder::kAffine && cfg.options.bounder.carry_fresh_symbols && affine_supported(model))
-    return LongBoxForms(model, lo, hi, cfg.options).r_upper_only(score);
+    return LongBoxForms(model, lo, hi, cfg.options, LongBoxForms::Use::kROnly).r_upper_only(score);
   return bound_box(model, lo, hi, cfg.bounder, cfg.options, nullptr, score);
 }
 
