@@ -447,8 +447,12 @@ namespace affine_detail {
 // are increasing, so their values over [lo, hi] are the hull of the ends'); g'
 // is unimodal with its maximum at 0 for tanh and sigmoid and increasing for
 // softplus, so its least value over [lo, hi] is at an end.
+//
+// Derivatives also keep the library function's value they were made from
+// (tanh or sigmoid: `base`), so that g3_at gives g''' at the same point
+// without calling the library again (the second-order forms' rest).
 struct Derivatives {
-  Interval g, g1, g2;
+  Interval g, g1, g2, base;
 };
 struct TanhFns {
   static constexpr bool kMonotone = true;
@@ -456,7 +460,7 @@ struct TanhFns {
   static Interval second(const Interval& T) { return Interval(-2.0) * T * (Interval(1.0) - sqr(T)); }
   static Derivatives eval(const Interval& t) {
     const Interval T = tanh(t);
-    return {T, Interval(1.0) - sqr(T), second(T)};
+    return {T, Interval(1.0) - sqr(T), second(T), T};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   /// Convex for t <= 0, concave for t >= 0 (chord_linearization).
@@ -467,11 +471,14 @@ struct TanhFns {
     const double t = std::atanh(std::sqrt(1.0 - s));
     return concave ? t : -t;
   }
-  /// tanh''' = (1 - T^2)(6 T^2 - 2) over X (the second-order forms' remainder).
-  static Interval g3_over_x(const Interval& X) {
-    const Interval T2 = sqr(tanh(X));
+  /// tanh''' = (1 - T^2)(6 T^2 - 2) from T = tanh; over X, and at eval's point
+  /// (the second-order forms' remainder).
+  static Interval g3_of(const Interval& T) {
+    const Interval T2 = sqr(T);
     return (Interval(1.0) - T2) * (Interval(6.0) * T2 - Interval(2.0));
   }
+  static Interval g3_over_x(const Interval& X) { return g3_of(tanh(X)); }
+  static Interval g3_at(const Derivatives& F) { return g3_of(F.base); }
   static Interval range() { return Interval(-1.0, 1.0); }
 };
 struct SigmoidFns {
@@ -481,7 +488,7 @@ struct SigmoidFns {
   static Interval second(const Interval& s) { return first(s) * (Interval(1.0) - Interval(2.0) * s); }
   static Derivatives eval(const Interval& t) {
     const Interval s = sigmoid(t);
-    return {s, first(s), second(s)};
+    return {s, first(s), second(s), s};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   static constexpr bool kInflectsAtZero = true;
@@ -498,6 +505,7 @@ struct SigmoidFns {
   /// sigmoid''' = s (1 - s)(1 - 6 s + 6 s^2) over X.
   static Interval third(const Interval& s) { return first(s) * curvature_factor(s); }
   static Interval g3_over_x(const Interval& X) { return third(sigmoid(X)); }
+  static Interval g3_at(const Derivatives& F) { return third(F.base); }
   static Interval range() { return Interval(0.0, 1.0); }
 };
 /// The real roots of y^3 + p y + q = 0 for p < 0 (Viete's trigonometric form
@@ -540,14 +548,17 @@ struct TanhSlopeFns {
   }
   static Derivatives eval(const Interval& t) {
     const Interval T = tanh(t);
-    return {Interval(1.0) - sqr(T), TanhFns::second(T), second(T)};
+    return {Interval(1.0) - sqr(T), TanhFns::second(T), second(T), T};
   }
   static Interval g2_over_x(const Interval& X) { return second(tanh(X)); }
-  /// g''' = tanh'''' = 8 T (1 - T^2)(2 - 3 T^2) over X (the second-order forms' remainder).
-  static Interval g3_over_x(const Interval& X) {
-    const Interval T = tanh(X), T2 = sqr(T);
+  /// g''' = tanh'''' = 8 T (1 - T^2)(2 - 3 T^2) from T = tanh; over X, and at
+  /// eval's point (the second-order forms' remainder).
+  static Interval g3_of(const Interval& T) {
+    const Interval T2 = sqr(T);
     return Interval(8.0) * T * (Interval(1.0) - T2) * (Interval(2.0) - Interval(3.0) * T2);
   }
+  static Interval g3_over_x(const Interval& X) { return g3_of(tanh(X)); }
+  static Interval g3_at(const Derivatives& F) { return g3_of(F.base); }
   static Interval range() { return Interval(0.0, 1.0); }
   /// g'' = 0 at t = +-atanh(1/sqrt(3)) (to double precision; piecewise_chord
   /// keeps a band around each and checks the sign of g'' on every piece).
@@ -567,15 +578,17 @@ struct SigmoidSlopeFns {
   }
   static Derivatives eval(const Interval& t) {
     const Interval s = sigmoid(t);
-    return {SigmoidFns::first(s), SigmoidFns::second(s), second(s)};
+    return {SigmoidFns::first(s), SigmoidFns::second(s), second(s), s};
   }
   static Interval g2_over_x(const Interval& X) { return second(sigmoid(X)); }
-  /// g''' = sigmoid'''' = s (1 - s)(1 - 2 s)(1 - 12 s + 12 s^2) over X, in u = s - 1/2:
-  /// -2 u (1/4 - u^2)(12 u^2 - 2).
-  static Interval g3_over_x(const Interval& X) {
-    const Interval u = sigmoid(X) - Interval(0.5), u2 = sqr(u);
+  /// g''' = sigmoid'''' = s (1 - s)(1 - 2 s)(1 - 12 s + 12 s^2) from s = sigmoid,
+  /// in u = s - 1/2: -2 u (1/4 - u^2)(12 u^2 - 2); over X, and at eval's point.
+  static Interval g3_of(const Interval& s) {
+    const Interval u = s - Interval(0.5), u2 = sqr(u);
     return Interval(-2.0) * u * (Interval(0.25) - u2) * (Interval(12.0) * u2 - Interval(2.0));
   }
+  static Interval g3_over_x(const Interval& X) { return g3_of(sigmoid(X)); }
+  static Interval g3_at(const Derivatives& F) { return g3_of(F.base); }
   static Interval range() { return Interval(0.0, 0.25); }
   static constexpr double kInflections[2] = {-1.3169578969248166, 1.3169578969248166};
   /// The points where g' = alpha: with u = s - 1/2, 2 u^3 - u / 2 = alpha.
@@ -588,7 +601,7 @@ struct SoftplusFns {
   // softplus' = sigmoid, softplus'' = sigmoid'.
   static Derivatives eval(const Interval& t) {
     const Interval s = sigmoid(t);
-    return {softplus(t), s, SigmoidFns::first(s)};
+    return {softplus(t), s, SigmoidFns::first(s), s};
   }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) {
     return SigmoidFns::first(join(lo.g1, hi.g1));
@@ -599,6 +612,7 @@ struct SoftplusFns {
   static double stationary(double s, bool) { return std::log(s / (1 - s)); }
   /// softplus''' = sigmoid'' over X.
   static Interval g3_over_x(const Interval& X) { return SigmoidFns::second(sigmoid(X)); }
+  static Interval g3_at(const Derivatives& F) { return SigmoidFns::second(F.base); }
   static Interval range() { return Interval::entire(); }
 };
 

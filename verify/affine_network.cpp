@@ -309,7 +309,7 @@ double activation_second(const Long& x, Eigen::Index d, double* out) {
   double rest = g3 * R3 / 6;
   Interval K = F.g1;  // the linear coefficient
   {
-    const double gamma3 = Fns::g3_over_x(Interval(x.a[0])).mid();
+    const double gamma3 = Fns::g3_at(F).mid();
     const Interval dev = F3 - Interval(gamma3);
     const double econ = std::fabs(gamma3) * R3 / 24 + std::max(std::fabs(dev.lo()), std::fabs(dev.hi())) * R3 / 6;
     if (std::isfinite(gamma3) && econ < rest) {
