@@ -25,7 +25,7 @@ namespace asnde::cli {
 namespace {
 struct VerifyArgs {
   std::string checkpoint, out, region = "box", data, bounder = "affine", order = "volume", resume, shard;
-  int cells = 16, dilate = 1, fresh_budget = 2048;
+  int cells = 16, dilate = 1, fresh_budget = 2048, third_order_inputs = BounderOptions{}.third_order_inputs;
   std::string fresh = "all", progress = "auto", domain;
   bool boxes = false, fold = false, first_order = false, coordinate_frame = false;
   VerifyConfig config;
@@ -73,6 +73,10 @@ void add_verify_command(CLI::App& app) {
   sub->add_flag("--first-order", a->first_order,
                 "affine bounder: give every nonlinear error of a network its own symbol (ablation; by default\n"
                 "the second-order terms of the box's (x, u) symbols are kept as monomial symbols: tighter)");
+  sub->add_option("--third-order-inputs", a->third_order_inputs,
+                  "affine bounder: keep the third-order terms of the box's (x, u) symbols as cubic symbols where\n"
+                  "n + m is at most this (0 to 8; default 6; 0: never)")
+      ->check(CLI::Range(0, 8));
   sub->add_flag("--coordinate-frame", a->coordinate_frame,
                 "affine bounder, n > 2: carry the state's derivatives along the coordinate axes (ablation; by\n"
                 "default along the eigenvectors of S at each box's centre, whose forms are tighter)");
@@ -136,6 +140,7 @@ void add_verify_command(CLI::App& app) {
           {"--batch", "batch"},
           {"--fresh-symbols", "fresh_symbols"},   {"--fresh-budget", "fresh_symbol_budget"},
           {"--fold-fresh-symbols", "carry_fresh_symbols"}, {"--first-order", "second_order"},
+          {"--third-order-inputs", "third_order_inputs"},
           {"--coordinate-frame", "eigen_frame"}};
       for (const auto& [opt, name] : settings)
         if (sub->count(opt) > 0) a->config.explicit_settings.push_back(name);
@@ -151,6 +156,7 @@ void add_verify_command(CLI::App& app) {
     b.fresh_symbol_budget = a->fresh_budget;
     b.carry_fresh_symbols = !a->fold;
     b.second_order = !a->first_order;
+    b.third_order_inputs = a->third_order_inputs;
     b.eigen_frame = !a->coordinate_frame;
     if (const std::string bad = b.invalid(); !bad.empty()) throw InputError("--fresh-budget", "", bad);
     if (!a->config.state_file.empty() && a->config.checkpoint_every <= 0) a->config.checkpoint_every = 0;

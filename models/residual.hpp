@@ -42,10 +42,18 @@ struct BounderOptions {
   /// Keep the second-order terms of the box's (x, u) symbols as monomial
   /// symbols (affine_network.cpp). Default: true.
   bool second_order = true;
+  /// Keep their third-order terms too, as cubic symbols, where the box has at
+  /// most this many (x, u) coordinates (n + m), with second_order; 0: never.
+  /// Default 6: cubic_count(n + m) symbols more per form (56 at n + m = 6),
+  /// which pays on the small systems and would not on a 13-coordinate one (455).
+  /// At most 8.
+  int third_order_inputs = 6;
   /// For n > 2: carry the state's derivatives along the eigenvectors of S at
   /// the box's centre instead of along the coordinate axes, and bound S's
   /// eigenvalues in that frame (verify/box_forms.cpp). Default: true.
   bool eigen_frame = true;
+  /// Whether a box of nu (x, u) coordinates gets cubic symbols.
+  bool keeps_cubic(int nu) const { return second_order && nu > 0 && nu <= third_order_inputs; }
   /// Empty when the settings are valid; otherwise what is wrong (in the manner
   /// of Ceres' Solver::Options::IsValid).
   std::string invalid() const {
@@ -54,12 +62,14 @@ struct BounderOptions {
     if (fresh_symbols != FreshSymbols::kNone && fresh_symbols != FreshSymbols::kValues &&
         fresh_symbols != FreshSymbols::kAll)
       return "fresh_symbols must be none, values or all";
+    if (third_order_inputs < 0 || third_order_inputs > 8)
+      return "third_order_inputs must be from 0 to 8, found " + std::to_string(third_order_inputs);
     return {};
   }
   bool operator==(const BounderOptions& o) const {
     return fresh_symbols == o.fresh_symbols && fresh_symbol_budget == o.fresh_symbol_budget &&
            carry_fresh_symbols == o.carry_fresh_symbols && second_order == o.second_order &&
-           eigen_frame == o.eigen_frame;
+           third_order_inputs == o.third_order_inputs && eigen_frame == o.eigen_frame;
   }
 };
 const char* fresh_symbols_name(FreshSymbols f);

@@ -32,7 +32,10 @@ nlohmann::json max_bound_json(const Model& model, const MaxBoundResult& p) {
             {"min_width", c.min_width},
             {"bounder", bounder_name(c.bounder)},
             {"look_ahead", c.look_ahead},
-            {"drop_dMdu_udot", c.options.drop_dMdu_udot}}}};
+            {"drop_dMdu_udot", c.options.drop_dMdu_udot},
+            {"second_order", c.options.bounder.second_order},
+            {"third_order_inputs", c.options.bounder.third_order_inputs},
+            {"eigen_frame", c.options.bounder.eigen_frame}}}};
 }
 
 nlohmann::json worst_case_json(const Model& model, const SearchResult& res, const MaxBoundResult* proof) {

@@ -924,6 +924,152 @@ TEST(LongAffineScalar, RestrictedMonomialsHoldTheirValuesOnTheSubCube) {
   }
 }
 
+
+// The value of every symbol of a layout with cubic symbols: the input symbols
+// eps[0..d) (free values in [-1, 1] where none is given), the monomials and
+// cubic symbols of the first nu of them, the rest the free values given.
+std::vector<long double> layout_values(const std::vector<long double>& free, const LongMonomials& layout) {
+  std::vector<long double> v = free;
+  const Eigen::Index nu = static_cast<Eigen::Index>(layout.nu);
+  auto T = [&](Eigen::Index k, int j) {
+    const long double e = free[static_cast<std::size_t>(k)];
+    return j == 1 ? e : j == 2 ? 2 * e * e - 1 : 4 * e * e * e - 3 * e;
+  };
+  for (Eigen::Index k = 0; k < nu; ++k)
+    for (Eigen::Index l = k; l < nu; ++l)
+      v[layout.base + static_cast<std::size_t>(affine_detail::monomial_index(k, l, nu))] =
+          k == l ? T(k, 2) : T(k, 1) * T(l, 1);
+  for (Eigen::Index k = 0; layout.cubic && k < nu; ++k)
+    for (Eigen::Index l = k; l < nu; ++l)
+      for (Eigen::Index m = l; m < nu; ++m)
+        v[layout.cubic_base() + static_cast<std::size_t>(affine_detail::cubic_index(k, l, m, nu))] =
+            k == l && l == m ? T(k, 3)
+            : k == l         ? T(k, 2) * T(m, 1)
+            : l == m         ? T(k, 1) * T(l, 2)
+                             : T(k, 1) * T(l, 1) * T(m, 1);
+  return v;
+}
+
+// The cubic symbols' index is a bijection of the sorted triples onto
+// [0, cubic_count(d)), in lexicographic order.
+TEST(LongAffineScalar, CubicIndicesNumberTheSortedTriplesInOrder) {
+  for (Eigen::Index d = 1; d <= affine_detail::kMaxCubicInputs; ++d) {
+    Eigen::Index next = 0;
+    for (Eigen::Index k = 0; k < d; ++k)
+      for (Eigen::Index l = k; l < d; ++l)
+        for (Eigen::Index m = l; m < d; ++m) ASSERT_EQ(affine_detail::cubic_index(k, l, m, d), next++) << d;
+    EXPECT_EQ(next, affine_detail::cubic_count(d));
+  }
+  EXPECT_EQ(affine_detail::cubic_count(affine_detail::kMaxCubicInputs), affine_detail::kMaxCubics);
+}
+
+// Products with a layout that keeps cubic symbols: the product of the (x, u)
+// parts goes to monomials, L Q + Q L to cubic symbols and linear terms, and at
+// every point (the monomials and cubic symbols those of the point, the other
+// symbols and both remainders free) the product's form holds x y.
+TEST(LongAffineScalar, ProductsWithCubicSymbolsHoldTheProduct) {
+  std::mt19937_64 rng(83);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  const std::size_t nu = 3, d = 5, base = 5;
+  const LongMonomials layout{base, nu, true};
+  const std::size_t end = base + static_cast<std::size_t>(layout.symbols());
+  set_long_monomials(layout);
+  int with_cubic = 0;
+  for (int t = 0; t < 3000; ++t) {
+    auto random_form = [&](double scale) {
+      LongAffine x(scale * g(rng));
+      x.a.resize(end + 4);
+      // The (x, u) part first, the rest smaller (as a network's outputs on a
+      // small box: then the second-order split of the product is the tighter).
+      // Every third pair has only (x, u) and monomial parts, where the kept
+      // L Q terms are the whole error; every third has positive (x, u) and
+      // fresh parts only, where L R' reaches its bound at eps = 1.
+      const int kind = t % 3;
+      for (std::size_t k = 0; k < x.a.size(); ++k) {
+        const bool monomial = k >= base && k < layout.cubic_base();
+        const bool input = k < nu, fresh = k >= end;
+        double c = (input ? 0.3 : 0.03) * scale * g(rng) * (t % 4 == 0 ? 1e-6 : 1.0);
+        if (kind == 1 && !input && !monomial) c = 0;
+        if (kind == 2) c = input || fresh ? std::fabs(c) : 0.0;
+        x.a[k] = c;
+      }
+      x.e = kind == 0 ? 0.001 * std::fabs(g(rng)) : 0.0;
+      return x;
+    };
+    const LongAffine x = random_form(t % 5 == 0 ? 4.0 : 1.0), y = random_form(1.0);
+    const LongAffine p = x * y;
+    for (std::size_t j = layout.cubic_base(); j < end; ++j)
+      if (p.coef(j) != x.c * y.coef(j) + y.c * x.coef(j)) {
+        ++with_cubic;
+        break;
+      }
+    for (int s = 0; s < 8; ++s) {
+      std::vector<long double> free(end + 4);
+      for (std::size_t k = 0; k < free.size(); ++k) free[k] = s == 0 ? 1.0L : s == 1 ? -1.0L : w(rng);
+      const std::vector<long double> v = layout_values(free, layout);
+      auto at = [&](const LongAffine& f, long double& mag) {
+        long double r = f.c;
+        mag = std::fabs(f.c);
+        for (std::size_t k = 0; k < f.a.size(); ++k) r += f.a[k] * v[k], mag += std::fabs(f.a[k] * v[k]);
+        return r;
+      };
+      long double mx, my, mp;
+      const long double ex = w(rng) * x.e, ey = w(rng) * y.e;
+      const long double vx = at(x, mx) + ex, vy = at(y, my) + ey, vp = at(p, mp);
+      EXPECT_LE(static_cast<double>(std::fabs(vx * vy - vp)), p.e + 1e-15 * static_cast<double>(mp + mx * my))
+          << "t " << t << " s " << s;
+    }
+  }
+  set_long_monomials(LongMonomials{});
+  EXPECT_GT(with_cubic, 1000);  // the cubic terms are kept in many products
+}
+
+// Restriction with cubic symbols: at every eta, the restricted form's
+// monomials and cubic symbols are those of eta, the original's those of
+// eps = mid + half eta, and the values agree within the remainder.
+TEST(LongAffineScalar, RestrictedCubicSymbolsHoldTheirValuesOnTheSubCube) {
+  std::mt19937_64 rng(84);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> w(-1, 1);
+  const std::size_t nu = 3, d = 5, base = 5;
+  const LongMonomials layout{base, nu, true};
+  const std::size_t end = base + static_cast<std::size_t>(layout.symbols());
+  for (int t = 0; t < 2000; ++t) {
+    LongAffine x((t % 3 ? 1.0 : 1e3) * g(rng));
+    x.a.resize(t % 2 ? end : end + 14);
+    for (double& v : x.a) v = g(rng) * (t % 5 == 0 ? 1e-8 : 1.0);
+    x.e = 0.01 * std::fabs(g(rng));
+    std::vector<double> mid(d), half(d);
+    for (std::size_t k = 0; k < d; ++k) {
+      double a = w(rng), b = w(rng);
+      if (a > b) std::swap(a, b);
+      if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
+      if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
+      mid[k] = 0.5 * a + 0.5 * b;
+      half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
+    }
+    const LongAffine r = restricted(x, mid, half, layout);
+    ASSERT_EQ(r.a.size(), x.a.size());
+    for (int s = 0; s < 8; ++s) {
+      std::vector<long double> eta(x.a.size()), eps(x.a.size());
+      for (std::size_t k = 0; k < eta.size(); ++k) {
+        eta[k] = s == 0 ? 1.0L : s == 1 ? -1.0L : static_cast<long double>(w(rng));
+        eps[k] = k < d ? static_cast<long double>(mid[k]) + static_cast<long double>(half[k]) * eta[k] : eta[k];
+      }
+      const std::vector<long double> ve = layout_values(eps, layout), vt = layout_values(eta, layout);
+      long double orig = x.c, rest = r.c, mag = std::fabs(x.c);
+      for (std::size_t k = 0; k < x.a.size(); ++k) {
+        orig += static_cast<long double>(x.a[k]) * ve[k];
+        rest += static_cast<long double>(r.a[k]) * vt[k];
+        mag += std::fabs(static_cast<long double>(x.a[k]) * ve[k]) + std::fabs(static_cast<long double>(r.a[k]) * vt[k]);
+      }
+      EXPECT_LE(std::fabs(static_cast<double>(orig - rest)) + x.e, r.e + 1e-15 * static_cast<double>(mag))
+          << "t " << t << " s " << s;
+    }
+  }
+}
+
 }  // namespace asnde
 
 namespace asnde {

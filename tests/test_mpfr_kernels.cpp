@@ -195,43 +195,79 @@ TEST(MpfrKernels, ActivationFormsContainTheExactActivation) {
 namespace asnde {
 namespace {
 
-// A long form's value at the input symbols eps (d of them) and their monomials
-// (2 eps_k^2 - 1 and eps_k eps_l at the layout's rows from `base`), exactly; its
-// other symbols are free, so `allowed` receives their magnitudes plus its
-// remainder, summed exactly.
-Big long_form_at(const LongAffine& f, const std::vector<double>& eps, std::size_t base, Big& allowed) {
+// A long form's value at the input symbols eps (d of them), their monomials
+// (2 eps_k^2 - 1 and eps_k eps_l at the layout's rows from `base`) and, with
+// `cubic`, their cubic symbols after those (affine_detail::cubic_index: products
+// of T1, T2 = 2 e^2 - 1 and T3 = 4 e^3 - 3 e), exactly; its other symbols are
+// free, so `allowed` receives their magnitudes plus its remainder, summed exactly.
+Big long_form_at(const LongAffine& f, const std::vector<double>& eps, std::size_t base, Big& allowed,
+                 bool cubic = false) {
   const Eigen::Index d = static_cast<Eigen::Index>(eps.size());
-  std::vector<double> sym(f.a.size(), 0.0);
-  for (Eigen::Index k = 0; k < d; ++k) sym[static_cast<std::size_t>(k)] = eps[static_cast<std::size_t>(k)];
+  const std::size_t M = static_cast<std::size_t>(affine_detail::monomial_count(d));
+  const std::size_t C = cubic ? static_cast<std::size_t>(affine_detail::cubic_count(d)) : 0;
+  // T_j(eps_k) for j = 1, 2, 3, exactly.
+  auto cheb = [&](Eigen::Index k, int j) {
+    const double e = eps[static_cast<std::size_t>(k)];
+    Big t(e), e2;
+    if (j == 1) return t;
+    mpfr_mul_d(e2.get(), t.get(), e, MPFR_RNDN);  // e^2
+    if (j == 2) {
+      mpfr_mul_ui(e2.get(), e2.get(), 2, MPFR_RNDN);
+      mpfr_sub_ui(e2.get(), e2.get(), 1, MPFR_RNDN);
+      return e2;
+    }
+    mpfr_mul_d(e2.get(), e2.get(), e, MPFR_RNDN);  // e^3
+    mpfr_mul_ui(e2.get(), e2.get(), 4, MPFR_RNDN);
+    mpfr_mul_ui(t.get(), t.get(), 3, MPFR_RNDN);
+    mpfr_sub(e2.get(), e2.get(), t.get(), MPFR_RNDN);
+    return e2;
+  };
+  // The value of every symbol the layout evaluates.
+  std::vector<Big> value(base + M + C);
+  std::vector<char> known(base + M + C, 0);
+  for (Eigen::Index k = 0; k < d; ++k) value[static_cast<std::size_t>(k)] = cheb(k, 1), known[static_cast<std::size_t>(k)] = 1;
+  for (Eigen::Index k = 0; k < d; ++k)
+    for (Eigen::Index l = k; l < d; ++l) {
+      const std::size_t j = base + static_cast<std::size_t>(affine_detail::monomial_index(k, l, d));
+      if (k == l) {
+        value[j] = cheb(k, 2);
+      } else {
+        value[j] = cheb(k, 1);
+        mpfr_mul(value[j].get(), value[j].get(), cheb(l, 1).get(), MPFR_RNDN);
+      }
+      known[j] = 1;
+    }
+  for (Eigen::Index k = 0; cubic && k < d; ++k)
+    for (Eigen::Index l = k; l < d; ++l)
+      for (Eigen::Index m = l; m < d; ++m) {
+        const std::size_t j = base + M + static_cast<std::size_t>(affine_detail::cubic_index(k, l, m, d));
+        // T3(e_k), T2(e_k) e_m, e_k T2(e_l) or e_k e_l e_m.
+        Big& v = value[j];
+        if (k == l && l == m) {
+          v = cheb(k, 3);
+        } else if (k == l) {
+          v = cheb(k, 2);
+          mpfr_mul(v.get(), v.get(), cheb(m, 1).get(), MPFR_RNDN);
+        } else if (l == m) {
+          v = cheb(k, 1);
+          mpfr_mul(v.get(), v.get(), cheb(l, 2).get(), MPFR_RNDN);
+        } else {
+          v = cheb(k, 1);
+          mpfr_mul(v.get(), v.get(), cheb(l, 1).get(), MPFR_RNDN);
+          mpfr_mul(v.get(), v.get(), cheb(m, 1).get(), MPFR_RNDN);
+        }
+        known[j] = 1;
+      }
   Big r(f.c), t;
   mpfr_set_d(allowed.get(), f.e, MPFR_RNDN);
   for (std::size_t j = 0; j < f.a.size(); ++j) {
     if (f.a[j] == 0) continue;
-    const bool input = j < static_cast<std::size_t>(d);
-    const bool monomial = j >= base && j < base + static_cast<std::size_t>(affine_detail::monomial_count(d));
-    if (!input && !monomial) {
+    if (j >= known.size() || !known[j]) {
       mpfr_set_d(t.get(), std::fabs(f.a[j]), MPFR_RNDN);
       mpfr_add(allowed.get(), allowed.get(), t.get(), MPFR_RNDN);  // exact at 256 bits
       continue;
     }
-    mpfr_set_d(t.get(), f.a[j], MPFR_RNDN);
-    if (input) {
-      mpfr_mul_d(t.get(), t.get(), eps[j], MPFR_RNDN);
-    } else {
-      for (Eigen::Index k = 0; k < d; ++k)
-        for (Eigen::Index l = k; l < d; ++l)
-          if (static_cast<std::size_t>(affine_detail::monomial_index(k, l, d)) == j - base) {
-            const double ek = eps[static_cast<std::size_t>(k)], el = eps[static_cast<std::size_t>(l)];
-            mpfr_mul_d(t.get(), t.get(), ek, MPFR_RNDN);
-            if (k == l) {  // 2 eps_k^2 - 1: a (2 e e - 1) = 2 (a e) e - a
-              Big a(f.a[j]);
-              mpfr_mul_d(t.get(), t.get(), 2 * el, MPFR_RNDN);
-              mpfr_sub(t.get(), t.get(), a.get(), MPFR_RNDN);
-            } else {
-              mpfr_mul_d(t.get(), t.get(), el, MPFR_RNDN);
-            }
-          }
-    }
+    mpfr_mul_d(t.get(), value[j].get(), f.a[j], MPFR_RNDN);
     mpfr_add(r.get(), r.get(), t.get(), MPFR_RNDN);
   }
   return r;
@@ -258,6 +294,7 @@ TEST(MpfrKernels, SecondOrderNeuronFormsContainTheExactValueAndSlope) {
   };
   BounderOptions bo;
   bo.second_order = true;
+  bo.third_order_inputs = 0;  // second order only (ThirdOrderNetworkForms... has the third)
   bo.fresh_symbols = FreshSymbols::kAll;
   const ScopedBounderOptions scope(bo);
   std::mt19937_64 rng(79);
@@ -330,6 +367,148 @@ TEST(MpfrKernels, SecondOrderNeuronFormsContainTheExactValueAndSlope) {
       }
     }
     EXPECT_GT(checked, 50000) << act.name;
+  }
+}
+
+
+// Two hidden layers of each smooth activation in a third-order pass (monomials
+// and cubic symbols kept, the rest in fresh symbols): the output's value form
+// and its tangents contain the exact value and derivative at sampled points of
+// the box, at zero tolerance, with the monomials and cubic symbols evaluated at
+// the point and every fresh symbol free. The second layer's inputs carry
+// monomials, so its neurons' third-order forms keep L Q and L^3 terms, its
+// slopes from the value keep 2 L Q, and the slope x tangent products keep
+// L_s Q_y + Q_s L_y (affine_network.cpp); half-widths from 1e-3 to 4 reach both
+// the third-order forms and the lower-order ones they compete with.
+TEST(MpfrKernels, ThirdOrderNetworkFormsContainTheExactValueAndTangents) {
+  struct Act {
+    const char* name;
+    Activation a;
+    BigFn value, slope;
+  };
+  const Act acts[] = {
+      {"tanh", Activation::kTanh, big_tanh, big_tanh_derivative},
+      {"sigmoid", Activation::kSigmoid, big_sigmoid, big_sigmoid_derivative},
+      {"softplus", Activation::kSoftplus, big_softplus, big_sigmoid},
+  };
+  BounderOptions bo;
+  bo.second_order = true;
+  bo.third_order_inputs = 2;
+  bo.fresh_symbols = FreshSymbols::kAll;
+  const ScopedBounderOptions scope(bo);
+  const LongMonomials layout{2, 2, true};
+  std::mt19937_64 rng(80);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  const double grid[] = {-1, -0.5, 0, 0.5, 1};
+  for (const Act& act : acts) {
+    int checked = 0, with_cubic = 0;
+    for (int t = 0; t < 400; ++t) {
+      Network net;
+      net.inputs = NetworkInputs::kX;
+      net.input_mean = Eigen::VectorXd::Zero(2);
+      net.input_std = Eigen::VectorXd::Ones(2);
+      Layer h1, h2, out;
+      h1.weight = Eigen::MatrixXd(2, 2);
+      h2.weight = Eigen::MatrixXd(2, 2);
+      out.weight = Eigen::MatrixXd(1, 2);
+      for (Eigen::Index i = 0; i < 4; ++i) h1.weight(i) = 1.5 * u(rng), h2.weight(i) = 1.5 * u(rng);
+      out.weight << u(rng), u(rng);
+      h1.bias = Eigen::VectorXd(2);
+      h2.bias = Eigen::VectorXd(2);
+      h1.bias << 2 * u(rng), 2 * u(rng);
+      h2.bias << 2 * u(rng), 2 * u(rng);
+      out.bias = Eigen::VectorXd::Zero(1);
+      h1.activation = h2.activation = act.a;
+      net.layers = {h1, h2, out};
+      net.output_scale = Eigen::VectorXd::Ones(1);
+      net.output_offset = Eigen::VectorXd::Zero(1);
+      const double half = 4 * std::pow(10.0, -3.6 * w(rng));
+      Vec<LongAffine> v(2);
+      for (int k = 0; k < 2; ++k) {
+        const double lo = u(rng), hi = lo + half * (0.2 + w(rng));
+        v[k] = LongAffine(Affine::symbol(lo, hi, k));
+      }
+      Mat<LongAffine> dv(2, 2);
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) dv(a, b) = LongAffine(a == b ? 1.0 : 0.0);
+      set_long_monomials(layout);
+      set_next_long_symbol(2 + static_cast<std::size_t>(layout.symbols()));
+      Vec<LongAffine> y;
+      Mat<LongAffine> dy;
+      net.forward<LongAffine>(v, dv, y, dy);
+      set_long_monomials(LongMonomials{});
+      for (std::size_t j = layout.cubic_base(); j < 2 + static_cast<std::size_t>(layout.symbols()); ++j)
+        if (y[0].coef(j) != 0) {
+          ++with_cubic;
+          break;
+        }
+      for (int s = 0; s < 45; ++s) {
+        const std::vector<double> eps = s < 25 ? std::vector<double>{grid[s % 5], grid[s / 5]}
+                                               : std::vector<double>{u(rng), u(rng)};
+        // The network at the point, exactly, and its derivative by the chain rule.
+        Big x[2], term;
+        for (int k = 0; k < 2; ++k) {
+          x[k] = Big(v[k].c);
+          mpfr_set_d(term.get(), v[k].a[static_cast<std::size_t>(k)], MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), eps[static_cast<std::size_t>(k)], MPFR_RNDN);
+          mpfr_add(x[k].get(), x[k].get(), term.get(), MPFR_RNDN);
+        }
+        Big a1[2], s1[2], a2[2], s2[2];
+        for (int j = 0; j < 2; ++j) {
+          Big z(h1.bias[j]);
+          for (int k = 0; k < 2; ++k) {
+            mpfr_mul_d(term.get(), x[k].get(), h1.weight(j, k), MPFR_RNDN);
+            mpfr_add(z.get(), z.get(), term.get(), MPFR_RNDN);
+          }
+          a1[j] = act.value(z);
+          s1[j] = act.slope(z);
+        }
+        for (int i = 0; i < 2; ++i) {
+          Big z(h2.bias[i]);
+          for (int j = 0; j < 2; ++j) {
+            mpfr_mul_d(term.get(), a1[j].get(), h2.weight(i, j), MPFR_RNDN);
+            mpfr_add(z.get(), z.get(), term.get(), MPFR_RNDN);
+          }
+          a2[i] = act.value(z);
+          s2[i] = act.slope(z);
+        }
+        Big value(0.0);
+        for (int i = 0; i < 2; ++i) {
+          mpfr_mul_d(term.get(), a2[i].get(), out.weight(0, i), MPFR_RNDN);
+          mpfr_add(value.get(), value.get(), term.get(), MPFR_RNDN);
+        }
+        auto check = [&](const LongAffine& form, const Big& exact, const char* what) {
+          Big allowed, diff;
+          const Big at = long_form_at(form, eps, 2, allowed, true);
+          mpfr_sub(diff.get(), exact.get(), at.get(), MPFR_RNDN);
+          mpfr_abs(diff.get(), diff.get(), MPFR_RNDN);
+          ++checked;
+          ASSERT_LE(mpfr_cmp(diff.get(), allowed.get()), 0)
+              << act.name << " " << what << " on a box of half-width " << half << " at eps (" << eps[0] << ", "
+              << eps[1] << "): off by " << diff.approx() << " > " << allowed.approx();
+        };
+        check(y[0], value, "value");
+        for (int k = 0; k < 2; ++k) {
+          // dy/dx_k = sum_i wo_i s2_i sum_j W2_ij s1_j W1_jk
+          Big dk(0.0), inner, t2;
+          for (int i = 0; i < 2; ++i) {
+            mpfr_set_d(inner.get(), 0.0, MPFR_RNDN);
+            for (int j = 0; j < 2; ++j) {
+              mpfr_mul_d(t2.get(), s1[j].get(), h1.weight(j, k), MPFR_RNDN);
+              mpfr_mul_d(t2.get(), t2.get(), h2.weight(i, j), MPFR_RNDN);
+              mpfr_add(inner.get(), inner.get(), t2.get(), MPFR_RNDN);
+            }
+            mpfr_mul(inner.get(), inner.get(), s2[i].get(), MPFR_RNDN);
+            mpfr_mul_d(inner.get(), inner.get(), out.weight(0, i), MPFR_RNDN);
+            mpfr_add(dk.get(), dk.get(), inner.get(), MPFR_RNDN);
+          }
+          check(dy(0, k), dk, "tangent");
+        }
+      }
+    }
+    EXPECT_GT(checked, 50000) << act.name;
+    // The third-order forms are in use: most outputs carry cubic symbols.
+    EXPECT_GT(with_cubic, 200) << act.name;
   }
 }
 

@@ -376,8 +376,9 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
           auto recheck = [&](const nlohmann::json& forms_box) {
             nlohmann::json b = {{"lo", vec(slo)}, {"hi", vec(shi)}, {"verdict", certified ? "certified" : "violated"}};
             if (!forms_box.is_null()) b["forms_box"] = forms_box;
-            // The forms were the default (second-order) bounder's; recheck takes
-            // the order from the settings (absent: first order, as older runs).
+            // The forms were the default bounder's; recheck takes the order and
+            // the frame from the settings (absent: first order and the
+            // coordinates' frame, as older runs).
             // The region is the box itself; a violated box names a point in it.
             nlohmann::json domain = nlohmann::json::array();
             for (Eigen::Index q = 0; q < dom.size(); ++q) domain.push_back({dom.lo[q], dom.hi[q]});
@@ -385,7 +386,10 @@ TEST(Recheck, ConfirmsABoxOnlyItsFormsBoxDecides) {
             nlohmann::json doc = {
                 {"format", "asnde-cert/1"},
                 {"checkpoint", {{"sha256", model.sha256}}},
-                {"settings", {{"second_order", BounderOptions{}.second_order}}},
+                {"settings",
+                 {{"second_order", BounderOptions{}.second_order},
+                  {"third_order_inputs", BounderOptions{}.third_order_inputs},
+                  {"eigen_frame", BounderOptions{}.eigen_frame}}},
                 {"region", {{"kind", "box"}, {"domain", domain}, {"box_cells", {{{"lo", vec(slo)}, {"hi", vec(shi)}}}}}},
                 {"boxes", nlohmann::json::array({b})}};
             if (!certified)

@@ -300,6 +300,106 @@ inline double add_monomials(const double* x, const double* y, Eigen::Index d, do
     }
   return acc;
 }
+
+/// Third-order terms as cubic symbols of the first d input symbols, in the
+/// product basis of Chebyshev polynomials (T1 = eps, T2 = 2 eps^2 - 1,
+/// T3 = 4 eps^3 - 3 eps), so that each lies in [-1, 1]: for k < l < m
+/// eps_k eps_l eps_m, for k < m T2(eps_k) eps_m and eps_k T2(eps_m), and
+/// T3(eps_k). cubic_index numbers the sorted triples k <= l <= m from 0 to
+/// cubic_count(d) - 1 in lexicographic order.
+inline Eigen::Index cubic_count(Eigen::Index d) { return d * (d + 1) * (d + 2) / 6; }
+/// The most (x, u) symbols whose cubic symbols a form keeps (cubic_count(8) = 120).
+constexpr Eigen::Index kMaxCubicInputs = 8;
+constexpr Eigen::Index kMaxCubics = 120;
+inline Eigen::Index cubic_index(Eigen::Index k, Eigen::Index l, Eigen::Index m, Eigen::Index d) {
+  // Triples before k: all of [0, d) less those inside [k, d); then the pairs
+  // (l', m') of [k, d) before l; then m - l.
+  const auto T = [](Eigen::Index s) { return s * (s + 1) * (s + 2) / 6; };
+  const auto P = [](Eigen::Index s) { return s * (s + 1) / 2; };
+  return (T(d) - T(d - k)) + (P(d - k) - P(d - l)) + (m - l);
+}
+inline void sort3(Eigen::Index& k, Eigen::Index& l, Eigen::Index& m) {
+  if (k > l) std::swap(k, l);
+  if (l > m) std::swap(l, m);
+  if (k > l) std::swap(k, l);
+}
+
+/// a (sum_k x_k eps_k)(the monomial part q of a form), over d input symbols, in
+/// the cubic basis plus linear terms: eps_a eps_b eps_c for distinct a, b, c is
+/// a cubic symbol; eps_b^2 eps_c = (eps_c + T2(eps_b) eps_c) / 2;
+/// eps_a T2(eps_b) is a cubic symbol for a != b, and eps_b T2(eps_b) =
+/// (eps_b + T3(eps_b)) / 2. Adds to lin[k] and cubic[cubic_index]. Returns a
+/// bound of the magnitudes of the values computed (the caller's rounding term
+/// is u times it).
+inline double add_linear_times_monomials(const double* x, const double* q, Eigen::Index d, double a, double* lin,
+                                         double* cubic) {
+  double acc = 0;
+  auto put = [&](double& target, double t) {
+    target += t;
+    acc += 3 * std::fabs(t) + std::fabs(target);
+  };
+  for (Eigen::Index i = 0; i < d; ++i) {
+    if (x[i] == 0) continue;
+    const double ax = a * x[i];
+    acc += std::fabs(ax);
+    for (Eigen::Index b = 0; b < d; ++b)
+      for (Eigen::Index c = b; c < d; ++c) {
+        const double y = q[monomial_index(b, c, d)];
+        if (y == 0) continue;
+        const double t = ax * y;
+        if (b < c) {  // eta_bc = eps_b eps_c
+          if (i != b && i != c) {
+            Eigen::Index k = i, l = b, m = c;
+            sort3(k, l, m);
+            put(cubic[cubic_index(k, l, m, d)], t);
+          } else if (i == b) {  // eps_b^2 eps_c
+            put(lin[c], 0.5 * t);
+            put(cubic[cubic_index(b, b, c, d)], 0.5 * t);
+          } else {  // eps_b eps_c^2
+            put(lin[b], 0.5 * t);
+            put(cubic[cubic_index(b, c, c, d)], 0.5 * t);
+          }
+        } else if (i != b) {  // eps_i T2(eps_b)
+          Eigen::Index k = i, l = b, m = b;
+          sort3(k, l, m);
+          put(cubic[cubic_index(k, l, m, d)], t);
+        } else {  // eps_b T2(eps_b)
+          put(lin[b], 0.5 * t);
+          put(cubic[cubic_index(b, b, b, d)], 0.5 * t);
+        }
+      }
+  }
+  return acc;
+}
+
+/// a (sum_k x_k eps_k)^3 over d input symbols, in the cubic basis plus linear
+/// terms: eps_k^3 = (3 eps_k + T3(eps_k)) / 4, 3 eps_k^2 eps_l =
+/// 3 (eps_l + T2(eps_k) eps_l) / 2 (k != l), 6 eps_k eps_l eps_m (k < l < m).
+/// Adds to lin and cubic; returns a bound of the magnitudes computed, each value
+/// within u of it per rounding (at most five roundings per term).
+inline double add_linear_cubed(const double* x, Eigen::Index d, double a, double* lin, double* cubic) {
+  double acc = 0;
+  auto put = [&](double& target, double t) {
+    target += t;
+    acc += 6 * std::fabs(t) + std::fabs(target);
+  };
+  for (Eigen::Index k = 0; k < d; ++k) {
+    if (x[k] == 0) continue;
+    const double x2 = x[k] * x[k], ax2 = a * x2;
+    const double c3 = ax2 * x[k];
+    put(lin[k], 0.75 * c3);
+    put(cubic[cubic_index(k, k, k, d)], 0.25 * c3);
+    for (Eigen::Index l = 0; l < d; ++l) {
+      if (l == k || x[l] == 0) continue;
+      const double t = 1.5 * (ax2 * x[l]);
+      put(lin[l], t);
+      put(cubic[k < l ? cubic_index(k, k, l, d) : cubic_index(l, k, k, d)], t);
+    }
+    for (Eigen::Index l = k + 1; l < d; ++l)
+      for (Eigen::Index m = l + 1; m < d; ++m) put(cubic[cubic_index(k, l, m, d)], 6 * ((a * x[k]) * (x[l] * x[m])));
+  }
+  return acc;
+}
 }  // namespace affine_detail
 
 class Affine {
@@ -614,6 +714,50 @@ struct SoftplusFns {
   static Interval g3_over_x(const Interval& X) { return SigmoidFns::second(sigmoid(X)); }
   static Interval g3_at(const Derivatives& F) { return SigmoidFns::second(F.base); }
   static Interval range() { return Interval::entire(); }
+};
+
+/// The fourth derivative of an activation over X, for the third-order forms'
+/// rest (affine_network.cpp): the fourth derivatives of tanh and sigmoid are
+/// their slopes' third, softplus's is sigmoid's third; the slopes' (the fifth
+/// derivatives of tanh and sigmoid) by their polynomials in tanh and sigmoid.
+template <class Fns>
+struct FourthDerivative {
+  static constexpr bool kHas = false;
+  static Interval over_x(const Interval&) { return Interval::entire(); }
+};
+template <>
+struct FourthDerivative<TanhFns> {
+  static constexpr bool kHas = true;
+  static Interval over_x(const Interval& X) { return TanhSlopeFns::g3_over_x(X); }
+};
+template <>
+struct FourthDerivative<SigmoidFns> {
+  static constexpr bool kHas = true;
+  static Interval over_x(const Interval& X) { return SigmoidSlopeFns::g3_over_x(X); }
+};
+template <>
+struct FourthDerivative<SoftplusFns> {
+  static constexpr bool kHas = true;
+  static Interval over_x(const Interval& X) { return SigmoidFns::g3_over_x(X); }
+};
+
+template <>
+struct FourthDerivative<TanhSlopeFns> {
+  // The fifth derivative of tanh, 8 (1 - T^2)(2 - 15 T^2 + 15 T^4): the slope's fourth.
+  static constexpr bool kHas = true;
+  static Interval over_x(const Interval& X) {
+    const Interval T2 = sqr(tanh(X));
+    return Interval(8.0) * (Interval(1.0) - T2) * (Interval(2.0) - Interval(15.0) * T2 + Interval(15.0) * sqr(T2));
+  }
+};
+template <>
+struct FourthDerivative<SigmoidSlopeFns> {
+  // The fifth derivative of sigmoid, (1/4 - u^2)(120 u^4 - 30 u^2 + 1), u = s - 1/2.
+  static constexpr bool kHas = true;
+  static Interval over_x(const Interval& X) {
+    const Interval u2 = sqr(sigmoid(X) - Interval(0.5));
+    return (Interval(0.25) - u2) * (Interval(120.0) * sqr(u2) - Interval(30.0) * u2 + Interval(1.0));
+  }
 };
 
 /// The tangent of e(t) = g(t) - alpha t at t0, over [a, b]: an enclosure of

@@ -235,12 +235,17 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
   Vec<LongAffine> x(n), u(m), udot(m);
   for (int i = 0; i < n; ++i) x[i] = coordinate(i);
   for (int j = 0; j < m; ++j) u[j] = coordinate(n + j), udot[j] = coordinate(n + m + j);
-  // Symbols: x, u, udot; the monomials of (x, u) (second order); the networks' fresh ones.
+  // Symbols: x, u, udot; the monomials of (x, u) (second order) and their cubic
+  // symbols (third order, for n + m <= third_order_inputs); the networks' fresh ones.
   const std::size_t nu = static_cast<std::size_t>(n + m), base = static_cast<std::size_t>(n + 2 * m);
-  const std::size_t monomials =
-      options.bounder.second_order ? static_cast<std::size_t>(affine_detail::monomial_count(n + m)) : 0;
-  set_long_monomials(monomials > 0 ? LongMonomials{base, nu} : LongMonomials{});
-  set_next_long_symbol(base + monomials);
+  LongMonomials layout;
+  if (options.bounder.second_order) {
+    layout.base = base;
+    layout.nu = nu;
+    layout.cubic = options.bounder.keeps_cubic(n + m);
+  }
+  set_long_monomials(layout);
+  set_next_long_symbol(base + static_cast<std::size_t>(layout.nu > 0 ? layout.symbols() : 0));
   ResidualParts<LongAffine> parts;
   const ScopedBounderOptions scope(options.bounder);
   assemble_residual<LongAffine>(model, options, x, u, udot, parts, frame, input_jacobian);

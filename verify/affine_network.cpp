@@ -277,18 +277,41 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
 }
 
 // ---------------------------------------------------------------------------
-// Second-order forms. Rows 1..d are the input symbols (L), rows d+1..d+Md their
-// monomials (affine_detail::monomial_index), the rest fresh symbols; R is every
-// row after L. The products of the input parts are kept as monomials instead of
-// going to a fresh symbol, so that the curvature of all neurons is carried with
-// its sign and what remains for fresh symbols is of third order.
+// Second- and third-order forms. Rows 1..d are the input symbols (L), rows
+// d+1..d+md their monomials (Q, affine_detail::monomial_index), in a third-order
+// pass rows d+md+1..d+md+mc their cubic symbols (affine_detail::cubic_index),
+// the rest fresh symbols; H is every row after L, and H' every row after Q. The
+// products of the input parts are kept as monomials (L L) and, in a third-order
+// pass, as cubic symbols (L Q, L L L) instead of going to a fresh symbol, so
+// that the curvature of all neurons is carried with its sign and what remains
+// for fresh symbols is of third order (fourth in a third-order pass, but for
+// the products with fresh symbols).
+struct Rows {
+  Eigen::Index d = 0, md = 0, mc = 0;  // input symbols, monomials, cubic symbols (0: not kept)
+  // |H'|: the rows after the monomials of a column of D rows.
+  double after_monomials(const double* a, Eigen::Index D) const {
+    const Eigen::Index from = 1 + d + md;
+    return D > from ? abs_sum(a + from, D - from) : 0.0;
+  }
+  double monomials(const double* a, Eigen::Index D) const {
+    return md > 0 ? abs_sum(a + 1 + d, std::min(md, D - 1 - d)) : 0.0;
+  }
+};
+
+// out += a L_x Q_y as linear and cubic terms where the pass keeps cubic symbols;
+// returns the magnitudes for the rounding term (0 where it does not).
+double add_linear_times_monomials(const Rows& r, const double* x, const double* y, double a, double* out) {
+  if (r.mc == 0) return 0.0;
+  return affine_detail::add_linear_times_monomials(x + 1, y + 1 + r.d, r.d, a, out + 1, out + 1 + r.d + r.md);
+}
 
 // g(x) for the activation Fns by its second-order Taylor expansion at the centre
-// c: with delta = x - c = L + R + E (|delta| <= D),
+// c: with delta = x - c = L + H + E (|delta| <= D),
 //   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(xi) delta^3 / 6
 // (gk the k-th derivative, xi in x's range), and
-// delta^2 = L^2 + 2 L (R + E) + (R + E)^2: kept g(c) + g1(c) (L + R) + g2(c) L^2 / 2,
-// the rest bounded. The cubic term is economized (Chebyshev): for |delta| <= D,
+// delta^2 = L^2 + 2 L Q + 2 L (H' + E) + (H + E)^2: kept g(c) + g1(c) (L + H) +
+// g2(c) (L^2 + 2 L Q) / 2 (L Q only in a third-order pass), the rest bounded.
+// The cubic term is economized (Chebyshev): for |delta| <= D,
 // delta^3 = (3/4) D^2 delta + f(delta) with |f| <= D^3 / 4 (f is D^3 T_3(delta / D)
 // / 4), so for any number gamma
 //   g3(xi) delta^3 / 6 = gamma D^2 / 8 delta + gamma f / 6 + (g3(xi) - gamma) delta^3 / 6,
@@ -297,7 +320,8 @@ double split_product(const Long& s, const double* yS, const double* yO, Eigen::I
 // quarter of max |g3| D^3 / 6 where g3 varies little over it. gamma = 0 (the plain
 // Taylor rest) where that is smaller. Returns the remainder (inf where not finite).
 template <class Fns>
-double activation_second(const Long& x, Eigen::Index d, double* out) {
+double activation_second(const Long& x, const Rows& rows, double* out) {
+  const Eigen::Index d = rows.d;
   const double l = abs_sum(x.a + 1, d), q = abs_sum(x.a + 1 + d, x.D - 1 - d);
   const double R = up(l + q + x.e);
   const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
@@ -326,24 +350,79 @@ double activation_second(const Long& x, Eigen::Index d, double* out) {
   double acc = product_magnitude(a1, l + q);
   double centre = a0;
   acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre);
+  acc += add_linear_times_monomials(rows, x.a, x.a, 2 * a2, out);
   out[0] = centre;
   acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
   const double qe = q + x.e;
-  const double rem = r0 + r1 * (l + q) + (std::fabs(a1) + r1) * x.e + r2 * (l * l) +
-                     (std::fabs(a2) + r2) * (2 * l * qe + qe * qe) + rest;
+  // 2 L (H + E) less the kept 2 L Q.
+  const double lq = rows.mc > 0 ? rows.monomials(x.a, x.D) : 0.0;
+  const double cross = rows.mc > 0 ? 2 * l * (rows.after_monomials(x.a, x.D) + x.e) : 2 * l * qe;
+  const double rem = r0 + r1 * (l + q) + (std::fabs(a1) + r1) * x.e + r2 * (l * l + 2 * l * lq) +
+                     (std::fabs(a2) + r2) * (cross + qe * qe) + rest;
   // At most 16 roundings in each term of rem; the magnitudes' sums within gamma.
   return up(rem * (1 + gamma(static_cast<double>(x.D + 16))) + 2 * kU * acc);
 }
 
+// g(x) for the activation Fns by its third-order Taylor expansion at the centre,
+// in a third-order pass: with delta = L + H + E as above,
+//   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(c) delta^3 / 6 + g4(xi) delta^4 / 24,
+// kept g(c) + g1(c) (L + H) + g2(c) (L^2 + 2 L Q) / 2 + g3(c) L^3 / 6, and bounded
+// the rest: delta^2's 2 L (H' + E) + (H + E)^2, delta^3 - L^3 (at most
+// (l + w)^3 - l^3 for |L| <= l, |H + E| <= w) and max |g4| D^4 / 24 over x's
+// range. Each kept coefficient is an interval's midpoint, its radius times the
+// term's bound in the remainder. Returns the remainder (inf where not finite or
+// where Fns has no fourth derivative).
+template <class Fns>
+double activation_third(const Long& x, const Rows& rows, double* out, double* kept = nullptr) {
+  if (!affine_detail::FourthDerivative<Fns>::kHas || rows.mc == 0) return std::numeric_limits<double>::infinity();
+  const Eigen::Index d = rows.d;
+  const double l = abs_sum(x.a + 1, d), h = abs_sum(x.a + 1 + d, x.D - 1 - d);
+  const double R = up(l + h + x.e);
+  const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
+  if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) return std::numeric_limits<double>::infinity();
+  const affine_detail::Derivatives F = Fns::eval(Interval(x.a[0]));
+  const Interval F4 = affine_detail::FourthDerivative<Fns>::over_x(X);
+  const double g4 = std::max(std::fabs(F4.lo()), std::fabs(F4.hi()));
+  const Interval H2 = Interval(0.5) * F.g2, H3 = Fns::g3_at(F) / Interval(6.0);
+  const double a0 = F.g.mid(), a1 = F.g1.mid(), a2 = H2.mid(), a3 = H3.mid();
+  auto radius = [](const Interval& I, double m) { return std::max((I - Interval(m)).hi(), (Interval(m) - I).hi()); };
+  const double r0 = radius(F.g, a0), r1 = radius(F.g1, a1), r2 = radius(H2, a2), r3 = radius(H3, a3);
+  VMap(out, x.D) = a1 * CMap(x.a, x.D);
+  double acc = product_magnitude(a1, l + h);
+  double centre = a0;
+  acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre);
+  acc += add_linear_times_monomials(rows, x.a, x.a, 2 * a2, out);
+  acc += affine_detail::add_linear_cubed(x.a + 1, d, a3, out + 1, out + 1 + d + rows.md);
+  out[0] = centre;
+  acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
+  const double lq = rows.monomials(x.a, x.D), hp = rows.after_monomials(x.a, x.D);
+  const double w = h + x.e, l3 = l * l * l, lw = l + w;
+  if (kept) *kept = std::fabs(a3) * l3;
+  const double rem = r0 + r1 * (l + h) + (std::fabs(a1) + r1) * x.e +             // linear
+                     r2 * (l * l + 2 * l * lq) + (std::fabs(a2) + r2) * (2 * l * (hp + x.e) + w * w) +  // square
+                     r3 * l3 + (std::fabs(a3) + r3) * (lw * lw * lw - l3) +      // cube
+                     g4 * (R * R) * (R * R) / 24;                                 // fourth order
+  if (!std::isfinite(rem)) return std::numeric_limits<double>::infinity();
+  // At most 16 roundings in each term of rem (the cube's difference: a bound of
+  // 3 l^2 w + 3 l w^2 + w^3 computed as lw^3 - l^3, whose rounding is within
+  // 16 u of lw^3); the magnitudes' sums within gamma.
+  return up((rem + 16 * kU * (lw * lw * lw) * (std::fabs(a3) + r3)) * (1 + gamma(static_cast<double>(x.D + 16))) +
+            2 * kU * acc);
+}
+
 // out = 1 - t^2 (tanh') or t - t^2 (sigmoid') from the value t, with L_t^2 as
-// monomials: t^2 = c^2 + 2 c (L + R) + L^2 + 2 L R + R^2 + [2 (c + L + R) E + E^2],
-// R^2 in [0, r^2] centred. Returns the remainder.
-double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form, double* out) {
+// monomials (and 2 L_t Q_t as cubic symbols in a third-order pass):
+// t^2 = c^2 + 2 c (L + H) + L^2 + 2 L Q + 2 L H' + H^2 + [2 (c + L + H) E + E^2],
+// H^2 in [0, h^2] centred. Returns the remainder.
+double slope_from_value_second(const Long& t, const Rows& rows, bool sigmoid_form, double* out) {
+  const Eigen::Index d = rows.d;
   const Eigen::Index n = t.D - 1;
   const double c = t.a[0];
   const double l = abs_sum(t.a + 1, d), rq = abs_sum(t.a + 1 + d, n - d);
   const double g = gamma(static_cast<double>(n + 2));
   const double ru = (Interval(rq) / Interval(1.0 - g)).hi(), lu = (Interval(l) / Interval(1.0 - g)).hi();
+  // The part of H that multiplies L in the rest: H' where 2 L Q is kept.
+  const double rc = rows.mc > 0 ? (Interval(rows.after_monomials(t.a, t.D)) / Interval(1.0 - g)).hi() : ru;
   const double h = 0.5 * (ru * ru);
   const double quad = std::max(h, ((Interval(ru) * Interval(ru)) - Interval(h)).hi());
   double centre = -(c * c + h);
@@ -358,17 +437,20 @@ double slope_from_value_second(const Long& t, Eigen::Index d, bool sigmoid_form,
   }
   acc += std::fabs(centre);
   acc += affine_detail::add_monomials(t.a + 1, t.a + 1, d, -1.0, out + 1 + d, centre);
+  acc += add_linear_times_monomials(rows, t.a, t.a, -2.0, out);
   out[0] = centre;
   acc += std::fabs(out[0]) + abs_sum(out + 1, n);
-  const double rem = quad + 2 * lu * ru + 2.0 * (std::fabs(c) + lu + ru) * t.e + t.e * t.e;
+  const double rem = quad + 2 * lu * rc + 2.0 * (std::fabs(c) + lu + ru) * t.e + t.e * t.e;
   return up(rem + (sigmoid_form ? t.e : 0.0) + 2 * kU * acc);
 }
 
-// split_product with L_s L_y as monomials: the bilinear rest is
-// L_s (R_y + E_y) + (R_s + E_s)(L_y + R_y + E_y), the last product by
-// polarization. Returns the remainder.
+// split_product with L_s L_y as monomials (and L_s Q_y + Q_s L_y as cubic
+// symbols in a third-order pass): the bilinear rest is
+// L_s (H'_y + E_y) + (H'_s + E_s) L_y + (H_s + E_s)(H_y + E_y), the last product
+// by polarization (H' = H where L Q is not kept). Returns the remainder.
 double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                            Eigen::Index d, double* outS, double* outO) {
+                            const Rows& rows, double* outS, double* outO) {
+  const Eigen::Index d = rows.d;
   const double sc = s.a[0], yc = yS[0];
   const Eigen::Index n = s.D - 1;
   const double ls = abs_sum(s.a + 1, d), rs = abs_sum(s.a + 1 + d, n - d);
@@ -383,25 +465,42 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
   }
   acc += abs_sum(outS + 1, n);
   acc += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre);
+  acc += add_linear_times_monomials(rows, s.a, yS, 1.0, outS);
+  acc += add_linear_times_monomials(rows, yS, s.a, 1.0, outS);
   const affine_detail::Bilinear bl = affine_detail::bilinear_part(
       s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
   centre += bl.mid;
   outS[0] = centre;
   acc += 2 * std::fabs(centre) + std::fabs(bl.mid) + abs_sum(outS + 1, n);
+  const double hs = rows.mc > 0 ? rows.after_monomials(s.a, s.D) : rs;
+  const double hy = rows.mc > 0 ? rows.after_monomials(yS, s.D) : ryS;
   const double g = 1 + gamma(static_cast<double>(n + Do + 4));
-  const double cross = ls * g * (ryS + syO + ye) * g + (rs + s.e) * g * ly * g;
+  const double cross = ls * g * (hy + syO + ye) * g + (hs + s.e) * g * ly * g;
   const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + cross;
   return up(rem * (1 + 8 * kU) + 2 * kU * acc);
 }
 
-// The second-order form of the activation Fns into scratch; it replaces the
-// first-order one in out (remainder rem) where its remainder is smaller.
+// The second-order form of the activation Fns into scratch, and in a
+// third-order pass the third-order one; each replaces the form in out
+// (remainder rem) where its remainder is smaller, the third-order one's counted
+// with half the magnitude of the cube it keeps: the second-order form bounds
+// the cube economized, in a quarter of it, and the kept cube's symbols cancel in
+// part across neurons (half: on the trained PMSM and cart-pole models' boxes
+// of 1/16 of the domain per axis, tighter than 0 or 1; only tightness depends
+// on it).
 template <class Fns>
-void second_order_into(const Long& pre, Eigen::Index d, double* out, double* scratch, double& rem) {
-  const double e2 = activation_second<Fns>(pre, d, scratch);
+void second_order_into(const Long& pre, const Rows& rows, double* out, double* scratch, double& rem) {
+  const double e2 = activation_second<Fns>(pre, rows, scratch);
   if (e2 < rem) {
     std::copy(scratch, scratch + pre.D, out);
     rem = e2;
+  }
+  if (rows.mc == 0) return;
+  double kept = 0;
+  const double e3 = activation_third<Fns>(pre, rows, scratch, &kept);
+  if (e3 + 0.5 * kept < rem) {
+    std::copy(scratch, scratch + pre.D, out);
+    rem = e3;
   }
 }
 
@@ -468,6 +567,7 @@ struct WorkspaceCache {
 
 struct PassShape {
   int d = 0;                        // input symbols in use (rows 1..d)
+  Eigen::Index Md = 0, Mc = 0;      // their monomials (rows d+1..d+Md) and cubic symbols (the next Mc)
   Eigen::Index D0 = 1, Ds = 1, Do = 0;  // rows: input block, shared block end, own rows per tangent group
   Workspace* w = nullptr;           // the workspace holding the pass's forms
 };
@@ -479,10 +579,15 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
   int d = 0;
   for (Eigen::Index i = 0; i < v.size(); ++i) d = std::max(d, active_symbols(v[i]));
   for (Eigen::Index i = 0; i < dv.size(); ++i) d = std::max(d, active_symbols(dv(i)));
-  // Second order: the inputs' monomials follow them (rows d+1..d+Md).
+  // Second order: the inputs' monomials follow them (rows d+1..d+Md); third
+  // order: their cubic symbols follow those (Mc rows), for at most
+  // settings.third_order_inputs input symbols.
   const bool so = settings.second_order;
   const Eigen::Index Md = so ? affine_detail::monomial_count(d) : 0;
-  const Eigen::Index D0 = 1 + d + Md;
+  const bool third = so && d > 0 && d <= settings.third_order_inputs && d <= affine_detail::kMaxCubicInputs;
+  const Eigen::Index Mc = third ? affine_detail::cubic_count(d) : 0;
+  const Eigen::Index D0 = 1 + d + Md + Mc;
+  const Rows rows{d, Md, Mc};
 
   // Row capacities: shared rows (D0 and the activations' fresh symbols), own rows
   // of each tangent group (its products' fresh symbols).
@@ -561,13 +666,13 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
           double rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
                           : activation_long<affine_detail::TanhFns>(pre, out);
           if (so) {
-            if (sg) second_order_into<affine_detail::SigmoidFns>(pre, d, out, w.alt2.data(), rem);
-            else second_order_into<affine_detail::TanhFns>(pre, d, out, w.alt2.data(), rem);
+            if (sg) second_order_into<affine_detail::SigmoidFns>(pre, rows, out, w.alt2.data(), rem);
+            else second_order_into<affine_detail::TanhFns>(pre, rows, out, w.alt2.data(), rem);
           }
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
           if (so) {
-            const double e2 = slope_from_value_second(Long{out, Dsn, out_e}, d, sg, w.alt2.data());
+            const double e2 = slope_from_value_second(Long{out, Dsn, out_e}, rows, sg, w.alt2.data());
             if (e2 < slope_e) {
               std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
               slope_e = e2;
@@ -577,12 +682,24 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             // The slope's own second-order form (its Taylor expansion in the
             // pre-activation), against the one from the value, which also
             // carries the value's fresh symbol (counted with it here).
-            const double e3 = sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, d, w.alt2.data())
-                                 : activation_second<affine_detail::TanhSlopeFns>(pre, d, w.alt2.data());
+            // In a third-order pass, the slope's own third-order form too.
             const double own = fresh_values ? std::fabs(slope[Ds + i]) : 0.0;
+            bool from_value = true;
+            const double e3 = sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data())
+                                 : activation_second<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data());
             if (e3 < slope_e + own) {
               std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
               slope_e = e3;
+              from_value = false;
+            }
+            if (Mc > 0) {
+              double kept = 0;
+              const double e4 = sg ? activation_third<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data(), &kept)
+                                   : activation_third<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data(), &kept);
+              if (e4 + 0.5 * kept < slope_e + (from_value ? own : 0.0)) {
+                std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
+                slope_e = e4;
+              }
             }
           }
           {
@@ -602,10 +719,10 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         case Activation::kSoftplus:
           if (layer.activation_param == 1.0) {
             double rem = activation_long<affine_detail::SoftplusFns>(pre, out);
-            if (so) second_order_into<affine_detail::SoftplusFns>(pre, d, out, w.alt2.data(), rem);
+            if (so) second_order_into<affine_detail::SoftplusFns>(pre, rows, out, w.alt2.data(), rem);
             if (fresh_values) out[Ds + i] = rem; else out_e = rem;
             slope_e = activation_long<affine_detail::SigmoidFns>(pre, slope);
-            if (so) second_order_into<affine_detail::SigmoidFns>(pre, d, slope, w.alt2.data(), slope_e);
+            if (so) second_order_into<affine_detail::SigmoidFns>(pre, rows, slope, w.alt2.data(), slope_e);
             break;
           }
           [[fallthrough]];  // softplus with beta != 1: the generic bounds
@@ -626,7 +743,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         double* oO = dst.O.C.col(i).data();
         double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
         if (so) {
-          const double e2 = split_product_second(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], d,
+          const double e2 = split_product_second(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], rows,
                                                  w.tmpS.data(), oO);
           if (e2 < rem) {
             std::copy(w.tmpS.data(), w.tmpS.data() + Dsn, oS);
@@ -655,6 +772,8 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
   }
   PassShape shape;
   shape.d = d;
+  shape.Md = Md;
+  shape.Mc = Mc;
   shape.D0 = D0;
   shape.Ds = Ds;
   shape.Do = Do;
@@ -738,12 +857,16 @@ void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine
   t_next_long_symbol = base + static_cast<std::size_t>(shared + p * sh.Do);
   // The pass's monomials (of its d input symbols) go to the global monomial
   // symbols (of the layout's nu); without a layout they are folded into the remainder.
+  // The cubic symbols likewise, where the layout keeps them (else folded).
   const LongMonomials& ml = t_long_monomials;
-  const Eigen::Index Md = sh.D0 - 1 - sh.d;
+  const Eigen::Index Md = sh.Md, Mc = sh.Mc;
+  const Eigen::Index nu = static_cast<Eigen::Index>(ml.nu);
   const bool place = Md > 0 && ml.nu >= static_cast<std::size_t>(sh.d) &&
-                     ml.base + affine_detail::monomial_count(static_cast<Eigen::Index>(ml.nu)) <= base;
+                     ml.base + static_cast<std::size_t>(ml.symbols()) <= base;
   if (Md > 0 && !place && ml.nu > 0)
     throw InternalError("Network::forward<LongAffine>: the monomial layout does not hold the pass's inputs");
+  const bool place_cubic = place && Mc > 0 && ml.cubic;
+  const std::size_t cubic_base = ml.base + static_cast<std::size_t>(affine_detail::monomial_count(nu));
   auto shared_part = [&](const double* col, std::size_t len, LongAffine& out) {
     out.c = col[0];
     out.a.assign(len, 0.0);
@@ -763,6 +886,15 @@ void Network::forward<LongAffine>(const Vec<LongAffine>& v, const Mat<LongAffine
         else
           folded += std::fabs(v);
       }
+    for (Eigen::Index k = 0; Mc > 0 && k < sh.d; ++k)
+      for (Eigen::Index l = k; l < sh.d; ++l)
+        for (Eigen::Index m = l; m < sh.d; ++m) {
+          const double v = col[1 + sh.d + Md + affine_detail::cubic_index(k, l, m, sh.d)];
+          if (place_cubic)
+            out.a[cubic_base + static_cast<std::size_t>(affine_detail::cubic_index(k, l, m, nu))] = v;
+          else
+            folded += std::fabs(v);
+        }
     return folded;
   };
   const Eigen::Index out = output_width();

@@ -199,6 +199,92 @@ LongAffine restricted(const LongAffine& x, const std::vector<double>& mid, const
         changed = true;
       }
   }
+  // The cubic symbols likewise: each is a product of T_j(eps_v) over its distinct
+  // coordinates v, and T_j(m + h eta) is exactly, in the Chebyshev polynomials of eta,
+  //   T1: m + h T1,
+  //   T2: (2 m^2 - 1 + h^2) + 4 m h T1 + h^2 T2,
+  //   T3: (4 m^3 - 3 m + 6 m h^2) + (12 m^2 h - 3 h + 3 h^3) T1 + 6 m h^2 T2 + h^3 T3,
+  // so the product expands into the centre, the eta_v, their monomials and the
+  // cubic symbol itself (its only term of degree 3).
+  if (nu == monomials.nu && nu > 0 && monomials.cubic) {
+    const Eigen::Index nn = static_cast<Eigen::Index>(nu);
+    const std::size_t cb = monomials.cubic_base();
+    struct Expansion {
+      double c[4], mag[4];
+    };
+    auto expand = [&](std::size_t v, int j) {
+      const double m = mid[v], h = half[v];
+      Expansion E{};
+      if (j == 1) {
+        E.c[0] = m, E.c[1] = h;
+        E.mag[0] = std::fabs(m), E.mag[1] = std::fabs(h);
+      } else if (j == 2) {
+        E.c[0] = (2 * (m * m) - 1) + h * h, E.c[1] = 4 * (m * h), E.c[2] = h * h;
+        E.mag[0] = 2 * (m * m) + 1 + h * h, E.mag[1] = std::fabs(E.c[1]), E.mag[2] = E.c[2];
+      } else {
+        const double m2 = m * m, h2 = h * h;
+        E.c[0] = (4 * (m2 * m) - 3 * m) + 6 * (m * h2);
+        E.c[1] = (12 * (m2 * h) - 3 * h) + 3 * (h2 * h);
+        E.c[2] = 6 * (m * h2);
+        E.c[3] = h2 * h;
+        E.mag[0] = 4 * std::fabs(m2 * m) + 3 * std::fabs(m) + 6 * std::fabs(m * h2);
+        E.mag[1] = 12 * std::fabs(m2 * h) + 3 * std::fabs(h) + 3 * std::fabs(h2 * h);
+        E.mag[2] = std::fabs(E.c[2]);
+        E.mag[3] = std::fabs(E.c[3]);
+      }
+      return E;
+    };
+    for (Eigen::Index k = 0; k < nn; ++k)
+      for (Eigen::Index l = k; l < nn; ++l)
+        for (Eigen::Index m = l; m < nn; ++m) {
+          const std::size_t i = cb + static_cast<std::size_t>(affine_detail::cubic_index(k, l, m, nn));
+          if (i >= x.a.size() || x.a[i] == 0) continue;
+          // The distinct coordinates and their degrees.
+          std::size_t var[3];
+          int deg[3], nv = 0;
+          for (Eigen::Index t : {k, l, m}) {
+            const std::size_t v = static_cast<std::size_t>(t);
+            if (nv > 0 && var[nv - 1] == v) ++deg[nv - 1];
+            else var[nv] = v, deg[nv] = 1, ++nv;
+          }
+          bool identity = true;
+          for (int q = 0; q < nv; ++q) identity = identity && mid[var[q]] == 0 && half[var[q]] == 1;
+          if (identity) continue;
+          Expansion E[3];
+          for (int q = 0; q < nv; ++q) E[q] = expand(var[q], deg[q]);
+          const double a = x.a[i];
+          // Every combination of degrees j_q <= deg_q.
+          int j[3] = {0, 0, 0};
+          for (;;) {
+            double coef = a, mag = std::fabs(a);
+            int total = 0;
+            for (int q = 0; q < nv; ++q) coef *= E[q].c[j[q]], mag *= E[q].mag[j[q]], total += j[q];
+            double* target = nullptr;
+            if (total == 0) {
+              target = &r.c;
+            } else {
+              // The coordinates of degree > 0, with repetition, sorted (var is).
+              Eigen::Index idx[3];
+              int cnt = 0;
+              for (int q = 0; q < nv; ++q)
+                for (int t = 0; t < j[q]; ++t) idx[cnt++] = static_cast<Eigen::Index>(var[q]);
+              if (total == 1) target = &r.a[static_cast<std::size_t>(idx[0])];
+              else if (total == 2)
+                target = &r.a[monomials.base + static_cast<std::size_t>(affine_detail::monomial_index(idx[0], idx[1], nn))];
+              else
+                target = &r.a[i];
+            }
+            if (total == 3) *target = coef;  // the symbol's own coefficient, replaced
+            else *target += coef;
+            // Up to 12 roundings in the coefficient (expansion, products), one in the sum.
+            acc += 16 * mag + std::fabs(*target);
+            changed = true;
+            int q = 0;
+            while (q < nv && ++j[q] > deg[q]) j[q++] = 0;
+            if (q == nv) break;
+          }
+        }
+  }
   if (changed) r.e = up(x.e + kU * acc);
   return r;
 }

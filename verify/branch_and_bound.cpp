@@ -215,6 +215,7 @@ nlohmann::json result_settings(const VerifyConfig& c) {
           {"fresh_symbol_budget", c.affine.fresh_symbol_budget},
           {"carry_fresh_symbols", c.affine.carry_fresh_symbols},
           {"second_order", c.affine.second_order},
+          {"third_order_inputs", c.affine.third_order_inputs},
           {"eigen_frame", c.affine.eigen_frame}};
 }
 
@@ -268,6 +269,9 @@ void adopt_settings(const nlohmann::json& st, VerifyConfig& c, const std::string
     if (auto v = get("fresh_symbol_budget")) c.affine.fresh_symbol_budget = v->get<int>();
     if (auto v = get("carry_fresh_symbols")) c.affine.carry_fresh_symbols = v->get<bool>();
     if (auto v = get("second_order")) c.affine.second_order = v->get<bool>();
+    // A state from before the cubic symbols: its forms had none.
+    c.affine.third_order_inputs = 0;
+    if (auto v = get("third_order_inputs")) c.affine.third_order_inputs = v->get<int>();
     // A state from before the frame was a setting: its forms were the coordinates'.
     c.affine.eigen_frame = false;
     if (auto v = get("eigen_frame")) c.affine.eigen_frame = v->get<bool>();

@@ -73,7 +73,7 @@ struct CachedForms {
            (hi.array() == h.array()).all() && options.drop_dMdu_udot == o.drop_dMdu_udot &&
            a.fresh_symbols == b.fresh_symbols && a.fresh_symbol_budget == b.fresh_symbol_budget &&
            a.carry_fresh_symbols == b.carry_fresh_symbols && a.second_order == b.second_order &&
-           a.eigen_frame == b.eigen_frame;
+           a.third_order_inputs == b.third_order_inputs && a.eigen_frame == b.eigen_frame;
   }
 };
 struct FormsCache {

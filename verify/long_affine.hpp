@@ -30,11 +30,19 @@
 namespace asnde {
 
 /// Where long forms keep the monomials of the first nu input symbols
-/// (affine_detail::monomial_index, from symbol `base` on); nu = 0: none (the
-/// networks' second-order terms are folded into remainders). Per thread;
+/// (affine_detail::monomial_index, from symbol `base` on) and, with `cubic`,
+/// their cubic symbols after those (affine_detail::cubic_index); nu = 0: none
+/// (the networks' second-order terms are folded into remainders). Per thread;
 /// long_affine_residual sets it before the residual is assembled.
 struct LongMonomials {
   std::size_t base = 0, nu = 0;
+  bool cubic = false;
+  /// How many symbols the layout takes from base on.
+  Eigen::Index symbols() const {
+    const Eigen::Index n = static_cast<Eigen::Index>(nu);
+    return affine_detail::monomial_count(n) + (cubic ? affine_detail::cubic_count(n) : 0);
+  }
+  std::size_t cubic_base() const { return base + static_cast<std::size_t>(affine_detail::monomial_count(static_cast<Eigen::Index>(nu))); }
 };
 void set_long_monomials(LongMonomials layout);
 const LongMonomials& long_monomials();
@@ -155,7 +163,9 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
   // symbols): the product of the (x, u) parts Lx Ly as monomial symbols, and only
   // the rest of the bilinear part, Lx (Ry + ey) + (Rx + ex)(Ly + Ry + ey) (Rx: the
   // coefficients after Lx), bounded; taken where that bound is below the
-  // first-order one.
+  // first-order one. With the layout's cubic symbols, Lx Qy + Qx Ly (Q: the
+  // monomials' coefficients) are kept too, and Rx in the cross terms becomes
+  // R'x, the coefficients after Lx but for the monomials.
   const LongMonomials& ml = long_monomials();
   const std::size_t nu = ml.nu;
   const Eigen::Index M = affine_detail::monomial_count(static_cast<Eigen::Index>(nu));
@@ -167,17 +177,38 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
         x.a.data() + nu, y.a.data() + nu, static_cast<Eigen::Index>(common - nu), x.linear_radius_from(common),
         y.linear_radius_from(common), Rx, Ry, x.e, y.e, len + 2);
     const double g = 1 + 2 * static_cast<double>(len + 4) * kU;
-    const double cross = (Lx * g) * (Ry + y.e) * g + (Rx + x.e) * (Ly * g) * g;
+    // The cubic symbols: both forms must reach past the monomials (then both
+    // hold them all, zeros included, up to the layout's end).
+    const std::size_t qend = ml.base + static_cast<std::size_t>(M);
+    const bool cubic = ml.cubic && nu <= static_cast<std::size_t>(affine_detail::kMaxCubicInputs) &&
+                       x.a.size() >= qend && y.a.size() >= qend;
+    // R' = R less the monomials' part: the coefficients in [nu, base) and after qend.
+    auto rest_of = [&](const LongAffine& f) {
+      return LongAffine::abs_sum(f.a.data() + nu, ml.base - nu) + f.linear_radius_from(qend);
+    };
+    const double Rxc = cubic ? rest_of(x) : Rx, Ryc = cubic ? rest_of(y) : Ry;
+    const double cross = (Lx * g) * (Ryc + y.e) * g + (Rxc + x.e) * (Ly * g) * g;
     const double rad2 = br.rad + cross * (1 + 4 * kU);
     if (rad2 < rad) {
       double mono[affine_detail::kMaxMonomials] = {};
       double shift = 0;
-      double acc2 = affine_detail::add_monomials(x.a.data(), y.a.data(), static_cast<Eigen::Index>(nu), 1.0, mono, shift);
+      const Eigen::Index n = static_cast<Eigen::Index>(nu);
+      double acc2 = affine_detail::add_monomials(x.a.data(), y.a.data(), n, 1.0, mono, shift);
       if (r.a.size() < ml.base + static_cast<std::size_t>(M)) r.a.resize(ml.base + static_cast<std::size_t>(M), 0.0);
       for (Eigen::Index k = 0; k < M; ++k) {
         double& t = r.a[ml.base + static_cast<std::size_t>(k)];
         t += mono[k];
         acc2 += std::fabs(t);
+      }
+      if (cubic) {
+        const Eigen::Index C = affine_detail::cubic_count(n);
+        const std::size_t cb = ml.cubic_base();
+        if (r.a.size() < cb + static_cast<std::size_t>(C)) r.a.resize(cb + static_cast<std::size_t>(C), 0.0);
+        // Into r's own coefficients: r.a[0..nu) already hold x_c y + y_c x.
+        acc2 += affine_detail::add_linear_times_monomials(x.a.data(), y.a.data() + ml.base, n, 1.0, r.a.data(),
+                                                          r.a.data() + cb);
+        acc2 += affine_detail::add_linear_times_monomials(y.a.data(), x.a.data() + ml.base, n, 1.0, r.a.data(),
+                                                          r.a.data() + cb);
       }
       mid = br.mid + shift;
       rad = rad2;

@@ -274,12 +274,18 @@ RecheckResult recheck_certificate(const Model& checkpoint_model, const std::stri
   // second_order, were made by the first-order bounder).
   opts.bounder.second_order = false;
   opts.bounder.eigen_frame = false;  // older certificates: the coordinates' forms
+  opts.bounder.third_order_inputs = 0;  // and no cubic symbols
   double min_width = 1e-6;
   if (const auto st = root.find("settings")) {
     st->expect_object();
     if (const auto v = st->find("drop_dMdu_udot")) opts.drop_dMdu_udot = v->boolean();
     if (const auto v = st->find("second_order")) opts.bounder.second_order = v->boolean();
     if (const auto v = st->find("eigen_frame")) opts.bounder.eigen_frame = v->boolean();
+    if (const auto v = st->find("third_order_inputs")) {
+      const long t = v->integer();
+      if (t < 0 || t > 8) v->fail("expected a count from 0 to 8", kFix);
+      opts.bounder.third_order_inputs = static_cast<int>(t);
+    }
     if (const auto v = st->find("carry_fresh_symbols")) opts.bounder.carry_fresh_symbols = v->boolean();
     if (const auto v = st->find("fresh_symbol_budget")) {
       const long b = v->integer();
