@@ -32,8 +32,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 #include <limits>
+#include <vector>
 
 #include "models/network.hpp"
 #include "verify/activation_bounds.hpp"
@@ -324,50 +326,73 @@ inline void sort3(Eigen::Index& k, Eigen::Index& l, Eigen::Index& m) {
   if (k > l) std::swap(k, l);
 }
 
+/// Where eps_i times the monomial q goes in the cubic basis (see
+/// add_linear_times_monomials): the cubic symbol, and the linear symbol that
+/// takes half of it (-1: none, the cubic symbol takes it all).
+struct LinearTimesMonomial {
+  std::int16_t cubic, linear;
+};
+/// The table for d input symbols (1 <= d <= kMaxCubicInputs), row i, column q:
+/// made once per d, read by every thread.
+inline const LinearTimesMonomial* linear_times_monomial_table(Eigen::Index d) {
+  struct Tables {
+    std::vector<LinearTimesMonomial> t[kMaxCubicInputs + 1];
+    Tables() {
+      for (Eigen::Index n = 1; n <= kMaxCubicInputs; ++n) {
+        const Eigen::Index M = monomial_count(n);
+        t[n].resize(static_cast<std::size_t>(n * M));
+        for (Eigen::Index i = 0; i < n; ++i)
+          for (Eigen::Index b = 0; b < n; ++b)
+            for (Eigen::Index c = b; c < n; ++c) {
+              LinearTimesMonomial& e = t[n][static_cast<std::size_t>(i * M + monomial_index(b, c, n))];
+              Eigen::Index k = i, l = b, m = c;
+              sort3(k, l, m);
+              e.cubic = static_cast<std::int16_t>(cubic_index(k, l, m, n));
+              e.linear = -1;
+              if (b < c && i == b) e.linear = static_cast<std::int16_t>(c);       // eps_b^2 eps_c
+              else if (b < c && i == c) e.linear = static_cast<std::int16_t>(b);  // eps_b eps_c^2
+              else if (b == c && i == b) e.linear = static_cast<std::int16_t>(b); // eps_b T2(eps_b)
+            }
+      }
+    }
+  };
+  static const Tables tables;
+  return tables.t[d].data();
+}
+
 /// a (sum_k x_k eps_k)(the monomial part q of a form), over d input symbols, in
 /// the cubic basis plus linear terms: eps_a eps_b eps_c for distinct a, b, c is
 /// a cubic symbol; eps_b^2 eps_c = (eps_c + T2(eps_b) eps_c) / 2;
 /// eps_a T2(eps_b) is a cubic symbol for a != b, and eps_b T2(eps_b) =
 /// (eps_b + T3(eps_b)) / 2. Adds to lin[k] and cubic[cubic_index]. Returns a
 /// bound of the magnitudes of the values computed (the caller's rounding term
-/// is u times it).
+/// is u times it). d <= kMaxCubicInputs.
 inline double add_linear_times_monomials(const double* x, const double* q, Eigen::Index d, double a, double* lin,
                                          double* cubic) {
+  const LinearTimesMonomial* table = linear_times_monomial_table(d);
+  const Eigen::Index M = monomial_count(d);
   double acc = 0;
-  auto put = [&](double& target, double t) {
-    target += t;
-    acc += 3 * std::fabs(t) + std::fabs(target);
-  };
   for (Eigen::Index i = 0; i < d; ++i) {
     if (x[i] == 0) continue;
     const double ax = a * x[i];
-    acc += std::fabs(ax);
-    for (Eigen::Index b = 0; b < d; ++b)
-      for (Eigen::Index c = b; c < d; ++c) {
-        const double y = q[monomial_index(b, c, d)];
-        if (y == 0) continue;
-        const double t = ax * y;
-        if (b < c) {  // eta_bc = eps_b eps_c
-          if (i != b && i != c) {
-            Eigen::Index k = i, l = b, m = c;
-            sort3(k, l, m);
-            put(cubic[cubic_index(k, l, m, d)], t);
-          } else if (i == b) {  // eps_b^2 eps_c
-            put(lin[c], 0.5 * t);
-            put(cubic[cubic_index(b, b, c, d)], 0.5 * t);
-          } else {  // eps_b eps_c^2
-            put(lin[b], 0.5 * t);
-            put(cubic[cubic_index(b, c, c, d)], 0.5 * t);
-          }
-        } else if (i != b) {  // eps_i T2(eps_b)
-          Eigen::Index k = i, l = b, m = b;
-          sort3(k, l, m);
-          put(cubic[cubic_index(k, l, m, d)], t);
-        } else {  // eps_b T2(eps_b)
-          put(lin[b], 0.5 * t);
-          put(cubic[cubic_index(b, b, b, d)], 0.5 * t);
-        }
+    const LinearTimesMonomial* row = table + i * M;
+    for (Eigen::Index j = 0; j < M; ++j) {
+      if (q[j] == 0) continue;
+      // Two roundings (a x_i, then times q_j); the halving is exact.
+      const double t = ax * q[j];
+      if (row[j].linear < 0) {
+        double& c = cubic[row[j].cubic];
+        c += t;
+        acc += 3 * std::fabs(t) + std::fabs(c);
+      } else {
+        double& c = cubic[row[j].cubic];
+        double& l = lin[row[j].linear];
+        const double h = 0.5 * t;
+        c += h;
+        l += h;
+        acc += 6 * std::fabs(h) + std::fabs(c) + std::fabs(l);
       }
+    }
   }
   return acc;
 }

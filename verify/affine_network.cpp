@@ -318,9 +318,11 @@ double add_linear_times_monomials(const Rows& r, const double* x, const double* 
 // and with gamma about g3(c) the linear coefficient takes gamma D^2 / 8 and the
 // rest is |gamma| D^3 / 24 + max |g3 - gamma| D^3 / 6 over x's range, about a
 // quarter of max |g3| D^3 / 6 where g3 varies little over it. gamma = 0 (the plain
-// Taylor rest) where that is smaller. Returns the remainder (inf where not finite).
+// Taylor rest) where that is smaller. Returns the remainder (inf where not
+// finite); where it would not be below `beat`, writes nothing and returns inf.
 template <class Fns>
-double activation_second(const Long& x, const Rows& rows, double* out) {
+double activation_second(const Long& x, const Rows& rows, double* out,
+                         double beat = std::numeric_limits<double>::infinity()) {
   const Eigen::Index d = rows.d;
   const double l = abs_sum(x.a + 1, d), q = abs_sum(x.a + 1 + d, x.D - 1 - d);
   const double R = up(l + q + x.e);
@@ -346,6 +348,13 @@ double activation_second(const Long& x, const Rows& rows, double* out) {
   const double r1 = std::max((K - Interval(a1)).hi(), (Interval(a1) - K).hi());
   const Interval H2 = Interval(0.5) * F.g2;
   const double r2 = std::max((H2 - Interval(a2)).hi(), (Interval(a2) - H2).hi());
+  const double qe = q + x.e;
+  // 2 L (H + E) less the kept 2 L Q.
+  const double lq = rows.mc > 0 ? rows.monomials(x.a, x.D) : 0.0;
+  const double cross = rows.mc > 0 ? 2 * l * (rows.after_monomials(x.a, x.D) + x.e) : 2 * l * qe;
+  const double rem = r0 + r1 * (l + q) + (std::fabs(a1) + r1) * x.e + r2 * (l * l + 2 * l * lq) +
+                     (std::fabs(a2) + r2) * (cross + qe * qe) + rest;
+  if (!(rem < beat)) return std::numeric_limits<double>::infinity();  // (NaN: inf too)
   VMap(out, x.D) = a1 * CMap(x.a, x.D);
   double acc = product_magnitude(a1, l + q);
   double centre = a0;
@@ -353,12 +362,6 @@ double activation_second(const Long& x, const Rows& rows, double* out) {
   acc += add_linear_times_monomials(rows, x.a, x.a, 2 * a2, out);
   out[0] = centre;
   acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
-  const double qe = q + x.e;
-  // 2 L (H + E) less the kept 2 L Q.
-  const double lq = rows.mc > 0 ? rows.monomials(x.a, x.D) : 0.0;
-  const double cross = rows.mc > 0 ? 2 * l * (rows.after_monomials(x.a, x.D) + x.e) : 2 * l * qe;
-  const double rem = r0 + r1 * (l + q) + (std::fabs(a1) + r1) * x.e + r2 * (l * l + 2 * l * lq) +
-                     (std::fabs(a2) + r2) * (cross + qe * qe) + rest;
   // At most 16 roundings in each term of rem; the magnitudes' sums within gamma.
   return up(rem * (1 + gamma(static_cast<double>(x.D + 16))) + 2 * kU * acc);
 }
@@ -371,9 +374,12 @@ double activation_second(const Long& x, const Rows& rows, double* out) {
 // (l + w)^3 - l^3 for |L| <= l, |H + E| <= w) and max |g4| D^4 / 24 over x's
 // range. Each kept coefficient is an interval's midpoint, its radius times the
 // term's bound in the remainder. Returns the remainder (inf where not finite or
-// where Fns has no fourth derivative).
+// where Fns has no fourth derivative), and the magnitude of the kept cube in
+// kept. A form whose remainder plus half its kept cube is not below `beat` is
+// not written (inf returned): the caller would not take it.
 template <class Fns>
-double activation_third(const Long& x, const Rows& rows, double* out, double* kept = nullptr) {
+double activation_third(const Long& x, const Rows& rows, double* out, double* kept,
+                        double beat = std::numeric_limits<double>::infinity()) {
   if (!affine_detail::FourthDerivative<Fns>::kHas || rows.mc == 0) return std::numeric_limits<double>::infinity();
   const Eigen::Index d = rows.d;
   const double l = abs_sum(x.a + 1, d), h = abs_sum(x.a + 1 + d, x.D - 1 - d);
@@ -387,6 +393,14 @@ double activation_third(const Long& x, const Rows& rows, double* out, double* ke
   const double a0 = F.g.mid(), a1 = F.g1.mid(), a2 = H2.mid(), a3 = H3.mid();
   auto radius = [](const Interval& I, double m) { return std::max((I - Interval(m)).hi(), (Interval(m) - I).hi()); };
   const double r0 = radius(F.g, a0), r1 = radius(F.g1, a1), r2 = radius(H2, a2), r3 = radius(H3, a3);
+  const double lq = rows.monomials(x.a, x.D), hp = rows.after_monomials(x.a, x.D);
+  const double w = h + x.e, l3 = l * l * l, lw = l + w;
+  *kept = std::fabs(a3) * l3;
+  const double rem = r0 + r1 * (l + h) + (std::fabs(a1) + r1) * x.e +             // linear
+                     r2 * (l * l + 2 * l * lq) + (std::fabs(a2) + r2) * (2 * l * (hp + x.e) + w * w) +  // square
+                     r3 * l3 + (std::fabs(a3) + r3) * (lw * lw * lw - l3) +      // cube
+                     g4 * (R * R) * (R * R) / 24;                                 // fourth order
+  if (!std::isfinite(rem) || !(rem + 0.5 * *kept < beat)) return std::numeric_limits<double>::infinity();
   VMap(out, x.D) = a1 * CMap(x.a, x.D);
   double acc = product_magnitude(a1, l + h);
   double centre = a0;
@@ -395,14 +409,6 @@ double activation_third(const Long& x, const Rows& rows, double* out, double* ke
   acc += affine_detail::add_linear_cubed(x.a + 1, d, a3, out + 1, out + 1 + d + rows.md);
   out[0] = centre;
   acc += std::fabs(centre) + abs_sum(out + 1, x.D - 1);
-  const double lq = rows.monomials(x.a, x.D), hp = rows.after_monomials(x.a, x.D);
-  const double w = h + x.e, l3 = l * l * l, lw = l + w;
-  if (kept) *kept = std::fabs(a3) * l3;
-  const double rem = r0 + r1 * (l + h) + (std::fabs(a1) + r1) * x.e +             // linear
-                     r2 * (l * l + 2 * l * lq) + (std::fabs(a2) + r2) * (2 * l * (hp + x.e) + w * w) +  // square
-                     r3 * l3 + (std::fabs(a3) + r3) * (lw * lw * lw - l3) +      // cube
-                     g4 * (R * R) * (R * R) / 24;                                 // fourth order
-  if (!std::isfinite(rem)) return std::numeric_limits<double>::infinity();
   // At most 16 roundings in each term of rem (the cube's difference: a bound of
   // 3 l^2 w + 3 l w^2 + w^3 computed as lw^3 - l^3, whose rounding is within
   // 16 u of lw^3); the magnitudes' sums within gamma.
@@ -447,15 +453,26 @@ double slope_from_value_second(const Long& t, const Rows& rows, bool sigmoid_for
 // split_product with L_s L_y as monomials (and L_s Q_y + Q_s L_y as cubic
 // symbols in a third-order pass): the bilinear rest is
 // L_s (H'_y + E_y) + (H'_s + E_s) L_y + (H_s + E_s)(H_y + E_y), the last product
-// by polarization (H' = H where L Q is not kept). Returns the remainder.
+// by polarization (H' = H where L Q is not kept). Returns the remainder; where
+// it would not be below `beat` (the first-order product's), writes nothing and
+// returns inf.
 double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                            const Rows& rows, double* outS, double* outO) {
+                            const Rows& rows, double* outS, double* outO, double beat) {
   const Eigen::Index d = rows.d;
   const double sc = s.a[0], yc = yS[0];
   const Eigen::Index n = s.D - 1;
   const double ls = abs_sum(s.a + 1, d), rs = abs_sum(s.a + 1 + d, n - d);
   const double ly = abs_sum(yS + 1, d), ryS = abs_sum(yS + 1 + d, n - d);
   const double syO = Do > 0 ? abs_sum(yO, Do) : 0.0;
+  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+      s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
+  const double hs = rows.mc > 0 ? rows.after_monomials(s.a, s.D) : rs;
+  const double hy = rows.mc > 0 ? rows.after_monomials(yS, s.D) : ryS;
+  const double g = 1 + gamma(static_cast<double>(n + Do + 4));
+  const double cross = ls * g * (hy + syO + ye) * g + (hs + s.e) * g * ly * g;
+  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + cross;
+  // The rounding term only adds: a form that cannot beat `beat` is not written.
+  if (!(rem * (1 + 8 * kU) < beat)) return std::numeric_limits<double>::infinity();
   double centre = sc * yc;
   VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
   double acc = std::fabs(centre) + product_magnitude(sc, ly + ryS) + product_magnitude(yc, ls + rs);
@@ -467,16 +484,9 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
   acc += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre);
   acc += add_linear_times_monomials(rows, s.a, yS, 1.0, outS);
   acc += add_linear_times_monomials(rows, yS, s.a, 1.0, outS);
-  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
-      s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
   centre += bl.mid;
   outS[0] = centre;
   acc += 2 * std::fabs(centre) + std::fabs(bl.mid) + abs_sum(outS + 1, n);
-  const double hs = rows.mc > 0 ? rows.after_monomials(s.a, s.D) : rs;
-  const double hy = rows.mc > 0 ? rows.after_monomials(yS, s.D) : ryS;
-  const double g = 1 + gamma(static_cast<double>(n + Do + 4));
-  const double cross = ls * g * (hy + syO + ye) * g + (hs + s.e) * g * ly * g;
-  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + cross;
   return up(rem * (1 + 8 * kU) + 2 * kU * acc);
 }
 
@@ -490,14 +500,14 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
 // on it).
 template <class Fns>
 void second_order_into(const Long& pre, const Rows& rows, double* out, double* scratch, double& rem) {
-  const double e2 = activation_second<Fns>(pre, rows, scratch);
+  const double e2 = activation_second<Fns>(pre, rows, scratch, rem);
   if (e2 < rem) {
     std::copy(scratch, scratch + pre.D, out);
     rem = e2;
   }
   if (rows.mc == 0) return;
   double kept = 0;
-  const double e3 = activation_third<Fns>(pre, rows, scratch, &kept);
+  const double e3 = activation_third<Fns>(pre, rows, scratch, &kept, rem);
   if (e3 + 0.5 * kept < rem) {
     std::copy(scratch, scratch + pre.D, out);
     rem = e3;
@@ -685,8 +695,8 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             // In a third-order pass, the slope's own third-order form too.
             const double own = fresh_values ? std::fabs(slope[Ds + i]) : 0.0;
             bool from_value = true;
-            const double e3 = sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data())
-                                 : activation_second<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data());
+            const double e3 = sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data(), slope_e + own)
+                                 : activation_second<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data(), slope_e + own);
             if (e3 < slope_e + own) {
               std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
               slope_e = e3;
@@ -694,9 +704,10 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             }
             if (Mc > 0) {
               double kept = 0;
-              const double e4 = sg ? activation_third<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data(), &kept)
-                                   : activation_third<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data(), &kept);
-              if (e4 + 0.5 * kept < slope_e + (from_value ? own : 0.0)) {
+              const double beat = slope_e + (from_value ? own : 0.0);
+              const double e4 = sg ? activation_third<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data(), &kept, beat)
+                                   : activation_third<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data(), &kept, beat);
+              if (e4 + 0.5 * kept < beat) {
                 std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
                 slope_e = e4;
               }
@@ -744,7 +755,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
         if (so) {
           const double e2 = split_product_second(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], rows,
-                                                 w.tmpS.data(), oO);
+                                                 w.tmpS.data(), oO, rem);
           if (e2 < rem) {
             std::copy(w.tmpS.data(), w.tmpS.data() + Dsn, oS);
             rem = e2;
