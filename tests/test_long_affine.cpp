@@ -26,6 +26,22 @@ namespace {
 using testing::expect_contains;
 using testing::symbols_at;
 
+// A random sub-cube [a, b] of [-1, 1]^d as eps_k = mid_k + half_k eta_k (half
+// outward): trial t makes coordinate t % 7 a point and leaves t % 11 whole.
+void random_sub_cube(std::mt19937_64& rng, int t, std::size_t d, std::vector<double>& mid, std::vector<double>& half) {
+  std::uniform_real_distribution<double> w(-1, 1);
+  mid.assign(d, 0.0);
+  half.assign(d, 0.0);
+  for (std::size_t k = 0; k < d; ++k) {
+    double a = w(rng), b = w(rng);
+    if (a > b) std::swap(a, b);
+    if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
+    if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
+    mid[k] = 0.5 * a + 0.5 * b;
+    half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
+  }
+}
+
 TEST(LongAffineScalar, OperationsContainTheirRealResults) {
   std::mt19937_64 rng(21);
   std::normal_distribution<double> g(0, 1);
@@ -511,15 +527,8 @@ TEST(LongAffineScalar, RestrictedFormsHoldTheirValuesOnTheSubCube) {
     for (double& v : x.a) v = g(rng) * (t % 5 == 0 ? 1e-8 : 1.0);
     x.e = 0.01 * std::fabs(g(rng));
     const std::size_t d = 6;
-    std::vector<double> mid(d), half(d);
-    for (std::size_t k = 0; k < d; ++k) {
-      double a = w(rng), b = w(rng);
-      if (a > b) std::swap(a, b);
-      if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
-      if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
-      mid[k] = 0.5 * a + 0.5 * b;
-      half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
-    }
+    std::vector<double> mid, half;
+    random_sub_cube(rng, t, d, mid, half);
     const LongAffine r = restricted(x, mid, half);
     ASSERT_EQ(r.a.size(), x.a.size());
     for (int s = 0; s < 8; ++s) {
@@ -885,15 +894,8 @@ TEST(LongAffineScalar, RestrictedMonomialsHoldTheirValuesOnTheSubCube) {
     x.a.resize(t % 2 ? 11 : 30);
     for (double& v : x.a) v = g(rng) * (t % 5 == 0 ? 1e-8 : 1.0);
     x.e = 0.01 * std::fabs(g(rng));
-    std::vector<double> mid(d), half(d);
-    for (std::size_t k = 0; k < d; ++k) {
-      double a = w(rng), b = w(rng);
-      if (a > b) std::swap(a, b);
-      if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
-      if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
-      mid[k] = 0.5 * a + 0.5 * b;
-      half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
-    }
+    std::vector<double> mid, half;
+    random_sub_cube(rng, t, d, mid, half);
     const LongAffine r = restricted(x, mid, half, layout);
     ASSERT_EQ(r.a.size(), x.a.size());
     for (int s = 0; s < 8; ++s) {
@@ -971,7 +973,7 @@ TEST(LongAffineScalar, ProductsWithCubicSymbolsHoldTheProduct) {
   std::mt19937_64 rng(83);
   std::normal_distribution<double> g(0, 1);
   std::uniform_real_distribution<double> w(-1, 1);
-  const std::size_t nu = 3, d = 5, base = 5;
+  const std::size_t nu = 3, base = 5;  // (x, u) symbols 0..2, udot 3..4
   const LongMonomials layout{base, nu, true};
   const std::size_t end = base + static_cast<std::size_t>(layout.symbols());
   set_long_monomials(layout);
@@ -1040,15 +1042,8 @@ TEST(LongAffineScalar, RestrictedCubicSymbolsHoldTheirValuesOnTheSubCube) {
     x.a.resize(t % 2 ? end : end + 14);
     for (double& v : x.a) v = g(rng) * (t % 5 == 0 ? 1e-8 : 1.0);
     x.e = 0.01 * std::fabs(g(rng));
-    std::vector<double> mid(d), half(d);
-    for (std::size_t k = 0; k < d; ++k) {
-      double a = w(rng), b = w(rng);
-      if (a > b) std::swap(a, b);
-      if (static_cast<std::size_t>(t % 7) == k) a = b;           // a point
-      if (static_cast<std::size_t>(t % 11) == k) a = -1, b = 1;  // untouched
-      mid[k] = 0.5 * a + 0.5 * b;
-      half[k] = std::max((Interval(b) - Interval(mid[k])).hi(), (Interval(mid[k]) - Interval(a)).hi());
-    }
+    std::vector<double> mid, half;
+    random_sub_cube(rng, t, d, mid, half);
     const LongAffine r = restricted(x, mid, half, layout);
     ASSERT_EQ(r.a.size(), x.a.size());
     for (int s = 0; s < 8; ++s) {
