@@ -15,8 +15,10 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "models/network.hpp"
 #include "tests/mpfr_big.hpp"
@@ -509,6 +511,110 @@ TEST(MpfrKernels, ThirdOrderNetworkFormsContainTheExactValueAndTangents) {
     EXPECT_GT(checked, 50000) << act.name;
     // The third-order forms are in use: most outputs carry cubic symbols.
     EXPECT_GT(with_cubic, 200) << act.name;
+  }
+}
+
+// The activations' higher derivatives as polynomials in T = tanh or u =
+// sigmoid - 1/2 (affine_detail::kTanh3 .. kSigmoid5) are the chain rule's:
+// d/dx p(T) = p'(T) (1 - T^2) and d/dx p(u) = p'(u) (1/4 - u^2), from tanh' =
+// 1 - T^2 and sigmoid' = 1/4 - u^2, coefficient for coefficient; and each range
+// enclosure over x (g3_over_x, g2_over_x, FourthDerivative::over_x) contains
+// that derivative at sampled points, evaluated in MPFR at MPFR's tanh or
+// sigmoid, at zero tolerance, and is tight: within 2% of the sampled range's
+// width of its ends (the factored forms' interval evaluation, which these
+// replace, is several times wider where the factors move apart).
+std::vector<double> chain_rule(const std::vector<double>& p, double q0) {
+  // p'(y) (q0 - y^2)
+  std::vector<double> r(p.size() + 1, 0.0);
+  for (std::size_t k = 1; k < p.size(); ++k) {
+    r[k - 1] += q0 * static_cast<double>(k) * p[k];
+    r[k + 1] -= static_cast<double>(k) * p[k];
+  }
+  while (r.size() > 1 && r.back() == 0) r.pop_back();
+  return r;
+}
+
+Big big_poly(const std::vector<double>& c, const Big& y) {
+  Big r(0.0);
+  for (std::size_t k = c.size(); k-- > 0;) {
+    mpfr_mul(r.get(), r.get(), y.get(), MPFR_RNDN);
+    mpfr_add_d(r.get(), r.get(), c[k], MPFR_RNDN);
+  }
+  return r;
+}
+
+TEST(MpfrKernels, DerivativeRangesContainTheExactDerivativesTightly) {
+  using namespace affine_detail;
+  // tanh' = 1 - T^2, sigmoid' = 1/4 - u^2; derivatives 2 to 5 by the chain rule.
+  std::vector<std::vector<double>> th{{}, {1, 0, -1}}, sg{{}, {0.25, 0, -1}};
+  for (int k = 2; k <= 5; ++k) {
+    th.push_back(chain_rule(th.back(), 1.0));
+    sg.push_back(chain_rule(sg.back(), 0.25));
+  }
+  auto same = [](const Poly& p, const std::vector<double>& c) {
+    if (static_cast<std::size_t>(p.deg) + 1 != c.size()) return false;
+    for (int k = 0; k <= p.deg; ++k)
+      if (p.c[k] != c[static_cast<std::size_t>(k)]) return false;
+    return true;
+  };
+  EXPECT_TRUE(same(kTanh3, th[3]));
+  EXPECT_TRUE(same(kTanh4, th[4]));
+  EXPECT_TRUE(same(kTanh5, th[5]));
+  EXPECT_TRUE(same(kSigmoid2, sg[2]));
+  EXPECT_TRUE(same(kSigmoid3, sg[3]));
+  EXPECT_TRUE(same(kSigmoid4, sg[4]));
+  EXPECT_TRUE(same(kSigmoid5, sg[5]));
+
+  struct Range {
+    const char* name;
+    std::function<Interval(const Interval&)> enclose;
+    bool tanh;
+    int order;
+  };
+  const Range ranges[] = {
+      {"tanh'''", [](const Interval& x) { return TanhFns::g3_over_x(x); }, true, 3},
+      {"tanh''' (slope's g'')", [](const Interval& x) { return TanhSlopeFns::g2_over_x(x); }, true, 3},
+      {"tanh''''", [](const Interval& x) { return TanhSlopeFns::g3_over_x(x); }, true, 4},
+      {"tanh'''' (fourth)", [](const Interval& x) { return FourthDerivative<TanhFns>::over_x(x); }, true, 4},
+      {"tanh^(5)", [](const Interval& x) { return FourthDerivative<TanhSlopeFns>::over_x(x); }, true, 5},
+      {"sigmoid'' (softplus''')", [](const Interval& x) { return SoftplusFns::g3_over_x(x); }, false, 2},
+      {"sigmoid'''", [](const Interval& x) { return SigmoidFns::g3_over_x(x); }, false, 3},
+      {"sigmoid''' (slope's g'')", [](const Interval& x) { return SigmoidSlopeFns::g2_over_x(x); }, false, 3},
+      {"sigmoid''''", [](const Interval& x) { return SigmoidSlopeFns::g3_over_x(x); }, false, 4},
+      {"sigmoid'''' (fourth)", [](const Interval& x) { return FourthDerivative<SoftplusFns>::over_x(x); }, false, 3},
+      {"sigmoid^(5)", [](const Interval& x) { return FourthDerivative<SigmoidSlopeFns>::over_x(x); }, false, 5},
+  };
+  std::mt19937_64 rng(81);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  for (const Range& r : ranges) {
+    const std::vector<double>& p = (r.tanh ? th : sg)[static_cast<std::size_t>(r.order)];
+    const double scale = r.tanh ? 3.0 : 6.0;
+    int checked = 0, tight = 0;
+    for (int t = 0; t < 300; ++t) {
+      const double c = scale * u(rng), h = scale * std::pow(10.0, -4 * w(rng));
+      const Interval X(c - h, c + h), Y = r.enclose(X);
+      double smin = std::numeric_limits<double>::infinity(), smax = -smin;
+      constexpr int kSamples = 400;
+      for (int s = 0; s <= kSamples; ++s) {
+        const double x = s == kSamples ? X.hi() : X.lo() + (X.hi() - X.lo()) * s / kSamples;
+        const Big y = r.tanh ? big_tanh(Big(x)) : [&] {
+          Big v = big_sigmoid(Big(x));
+          mpfr_sub_d(v.get(), v.get(), 0.5, MPFR_RNDN);
+          return v;
+        }();
+        const Big exact = big_poly(p, y);
+        ++checked;
+        ASSERT_TRUE(exact.ge(Y.lo()) && exact.le(Y.hi()))
+            << r.name << " at " << x << " = " << exact.approx() << " outside [" << Y.lo() << ", " << Y.hi()
+            << "] over [" << X.lo() << ", " << X.hi() << "]";
+        smin = std::min(smin, exact.approx());
+        smax = std::max(smax, exact.approx());
+      }
+      const double slack = 0.02 * (smax - smin) + 1e-12 * (1 + std::fabs(smax));
+      if (smin - Y.lo() <= slack && Y.hi() - smax <= slack) ++tight;
+    }
+    EXPECT_GT(checked, 100000) << r.name;
+    EXPECT_EQ(tight, 300) << r.name;
   }
 }
 

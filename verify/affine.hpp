@@ -565,6 +565,146 @@ inline Affine& operator*=(Affine& x, const Affine& y) { return x = x * y; }
 
 namespace affine_detail {
 
+/// A polynomial c[0] + c[1] y + ... + c[deg] y^deg in y = tanh or y = sigmoid -
+/// 1/2, whose coefficients (small integers and halves) are exact doubles: the
+/// activations' derivatives, for tight enclosures of their ranges.
+struct Poly {
+  int deg = 0;
+  double c[7] = {};
+};
+/// p' in y; (k + 1) c[k + 1] is exact for these coefficients.
+constexpr Poly derivative(const Poly& p) {
+  Poly d;
+  d.deg = p.deg > 0 ? p.deg - 1 : 0;
+  for (int k = 0; k < p.deg; ++k) d.c[k] = (k + 1) * p.c[k + 1];
+  return d;
+}
+inline Interval horner(const Poly& p, const Interval& y) {
+  Interval r(p.c[p.deg]);
+  for (int k = p.deg - 1; k >= 0; --k) r = r * y + Interval(p.c[k]);
+  return r;
+}
+/// p at a point y with |y| <= 1 in plain double arithmetic: Horner's computed
+/// value is within gamma(2 deg) sum_k |c_k| |y|^k <= gamma(2 deg) sum_k |c_k| of
+/// p(y) (Higham, Accuracy and Stability of Numerical Algorithms, section 5.1;
+/// one more u for summing the |c_k|, and an absolute 1e-300 for underflow, at
+/// most deg halves of the smallest subnormal), so that interval, stepped
+/// outward, holds it: a fifth of horner's cost on a point.
+inline Interval horner_at(const Poly& p, double y) {
+  if (!(std::fabs(y) <= 1)) return horner(p, Interval(y));
+  double v = p.c[p.deg], s = std::fabs(p.c[p.deg]);
+  for (int k = p.deg - 1; k >= 0; --k) {
+    v = v * y + p.c[k];
+    s += std::fabs(p.c[k]);
+  }
+  const double err = rounding::gamma(2.0 * p.deg + 1) * s + 1e-300;
+  return Interval::outward(v - err, v + err);
+}
+/// p over [m - h, m + h] inside [-1, 1] for a tiny h: p(y) = p(m) + p'(xi)(y - m)
+/// with |p'(xi)| <= |p'(m)| + h max |p''|, and |p''| <= sum_k k (k - 1) |c_k| on
+/// [-1, 1]; the bound's few roundings are covered by the factor 1 + 1e-12.
+inline Interval near_point(const Poly& p, const Poly& dp, double m, double h) {
+  if (!(std::fabs(m) + h <= 1)) return horner(p, Interval(m - h, m + h));
+  double s2 = 0;
+  for (int k = 2; k <= p.deg; ++k) s2 += k * (k - 1) * std::fabs(p.c[k]);
+  const Interval d = horner_at(dp, m), v = horner_at(p, m);
+  const double slope = std::max(std::fabs(d.lo()), std::fabs(d.hi())) + h * s2;
+  const double e = h * slope * (1 + 1e-12);
+  return Interval::outward(v.lo() - e, v.hi() + e);
+}
+/// An enclosure of p's range over y in [a, b], much tighter than Horner's (or a
+/// factored form's) interval evaluation, which loses the dependency between the
+/// factors: where p' (dp) keeps its sign over a piece, p is monotone there and
+/// its range is the hull of its values at the piece's ends (point evaluations);
+/// otherwise the piece is halved, to `depth` levels, and a piece still holding
+/// a turning point is bounded by the mean-value form p(m) + p'(piece)(piece - m)
+/// intersected with Horner's enclosure. Every evaluation is outward, so each
+/// piece's enclosure holds p there.
+inline Interval poly_range(const Poly& p, const Poly& dp, double a, double b, int depth = 4) {
+  if (!(a <= b)) return Interval::entire();  // NaN ends
+  const Interval Y(a, b), D = horner(dp, Y);
+  if (D.lo() >= 0 || D.hi() <= 0) return join(horner(p, Interval(a)), horner(p, Interval(b)));
+  const double m = 0.5 * (a + b);
+  if (depth == 0 || !(a < m && m < b)) {
+    const Interval mv = horner(p, Interval(m)) + D * (Y - Interval(m)), direct = horner(p, Y);
+    return Interval(std::max(mv.lo(), direct.lo()), std::min(mv.hi(), direct.hi()));
+  }
+  return join(poly_range(p, dp, a, m, depth - 1), poly_range(p, dp, m, b, depth - 1));
+}
+/// The real roots of p' (the turning points of p), each in a small bracket
+/// [lo, hi] over which p' changes sign (checked by outward evaluation at both
+/// ends, so a root lies inside). With as many disjoint brackets as p' has
+/// degree, they hold all its roots; count is -1 where that could not be shown.
+struct TurningPoints {
+  int count = -1;
+  double lo[6] = {}, hi[6] = {};
+};
+/// The turning points of a polynomial whose derivative is dp, found by sign
+/// changes of dp on a grid of [-1, 1]
+/// (offset so that no grid point is a root), refined by bisection. Only the
+/// brackets' checks make them sound; the search only places them.
+inline TurningPoints turning_points(const Poly& dp) {
+  TurningPoints t;
+  if (dp.deg == 0 || dp.deg > 6) return t;
+  auto f = [&](double y) { return horner(dp, Interval(y)).mid(); };
+  constexpr int kGrid = 4096;
+  const double h = 2.0 / kGrid;
+  int count = 0;
+  for (int i = 0; i < kGrid; ++i) {
+    double a = -1 + (i + 0.37) * h, b = a + h;
+    if (f(a) * f(b) >= 0) continue;
+    if (count == dp.deg) return t;  // more sign changes than roots: the grid is wrong
+    for (int k = 0; k < 80; ++k) {
+      const double m = 0.5 * (a + b);
+      (f(a) * f(m) <= 0 ? b : a) = m;
+    }
+    const double r = 0.5 * (a + b);
+    bool ok = false;
+    for (double d = 1e-12; d <= 1e-6 && !ok; d *= 10) {
+      const Interval L = horner(dp, Interval(r - d)), H = horner(dp, Interval(r + d));
+      ok = (L.hi() < 0 && H.lo() > 0) || (L.lo() > 0 && H.hi() < 0);
+      if (ok) t.lo[count] = r - d, t.hi[count] = r + d;
+    }
+    if (!ok || (count > 0 && !(t.hi[count - 1] < t.lo[count]))) return t;
+    ++count;
+  }
+  if (count == dp.deg) t.count = count;
+  return t;
+}
+/// p's range over y in Y (T = tanh(X) or u = sigmoid(X) - 1/2): p's extremes
+/// over [a, b] are at a, b or at turning points inside, each of which lies in
+/// one of the brackets, where p is bounded over the bracket's part in [a, b]
+/// (near_point: the part is tiny and p' vanishes in it, so the bound is tight
+/// to rounding). Where the turning
+/// points are not known, poly_range.
+template <const Poly& P>
+Interval range_of(const Interval& Y) {
+  static constexpr Poly dP = derivative(P);
+  static const TurningPoints tp = turning_points(dP);
+  const double a = Y.lo(), b = Y.hi();
+  if (tp.count < 0 || !(a <= b)) return poly_range(P, dP, a, b);
+  Interval r = join(horner_at(P, a), horner_at(P, b));
+  for (int i = 0; i < tp.count; ++i) {
+    if (!(tp.hi[i] >= a && tp.lo[i] <= b)) continue;
+    const double lo = std::max(tp.lo[i], a), hi = std::min(tp.hi[i], b), m = 0.5 * (lo + hi);
+    r = join(r, near_point(P, dP, m, std::max(m - lo, hi - m)));
+  }
+  return r;
+}
+/// The derivatives of tanh in T = tanh, expanded: tanh'' = 2 T^3 - 2 T,
+/// tanh^(3) = (1 - T^2)(6 T^2 - 2), tanh^(4) = 8 T (1 - T^2)(2 - 3 T^2),
+/// tanh^(5) = 8 (1 - T^2)(2 - 15 T^2 + 15 T^4).
+inline constexpr Poly kTanh3{4, {-2, 0, 8, 0, -6}};
+inline constexpr Poly kTanh4{5, {0, 16, 0, -40, 0, 24}};
+inline constexpr Poly kTanh5{6, {16, 0, -136, 0, 240, 0, -120}};
+/// The derivatives of sigmoid in u = sigmoid - 1/2, expanded: sigmoid'' =
+/// (1/4 - u^2)(-2 u), sigmoid^(3) = (1/4 - u^2)(6 u^2 - 1/2), sigmoid^(4) =
+/// -2 u (1/4 - u^2)(12 u^2 - 2), sigmoid^(5) = (1/4 - u^2)(120 u^4 - 30 u^2 + 1).
+inline constexpr Poly kSigmoid2{3, {0, -0.5, 0, 2}};
+inline constexpr Poly kSigmoid3{4, {-0.125, 0, 2, 0, -6}};
+inline constexpr Poly kSigmoid4{5, {0, 1, 0, -10, 0, 24}};
+inline constexpr Poly kSigmoid5{6, {0.25, 0, -8.5, 0, 60, 0, -120}};
+
 
 // The activations as interval functions. eval(t) gives g, g' and g'' on t from
 // one library call (tanh or sigmoid; softplus adds its own); over_x(at_lo, at_hi)
@@ -575,7 +715,10 @@ namespace affine_detail {
 //
 // Derivatives also keep the library function's value they were made from
 // (tanh or sigmoid: `base`), so that g3_at gives g''' at the same point
-// without calling the library again (the second-order forms' rest).
+// without calling the library again (the second-order forms' rest). base(t)
+// is that function, from_base(t, base(t)) = eval(t), and g3_over_base and
+// FourthDerivative::over_base take its range over an argument's range: a value
+// and a slope of the same neuron share one evaluation (affine_network.cpp).
 struct Derivatives {
   Interval g, g1, g2, base;
 };
@@ -583,10 +726,9 @@ struct TanhFns {
   static constexpr bool kMonotone = true;
   // tanh' = 1 - T^2, tanh'' = -2 T (1 - T^2), T = tanh.
   static Interval second(const Interval& T) { return Interval(-2.0) * T * (Interval(1.0) - sqr(T)); }
-  static Derivatives eval(const Interval& t) {
-    const Interval T = tanh(t);
-    return {T, Interval(1.0) - sqr(T), second(T), T};
-  }
+  static Interval base(const Interval& t) { return tanh(t); }
+  static Derivatives from_base(const Interval&, const Interval& T) { return {T, Interval(1.0) - sqr(T), second(T), T}; }
+  static Derivatives eval(const Interval& t) { return from_base(t, base(t)); }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   /// Convex for t <= 0, concave for t >= 0 (chord_linearization).
   static constexpr bool kInflectsAtZero = true;
@@ -602,7 +744,8 @@ struct TanhFns {
     const Interval T2 = sqr(T);
     return (Interval(1.0) - T2) * (Interval(6.0) * T2 - Interval(2.0));
   }
-  static Interval g3_over_x(const Interval& X) { return g3_of(tanh(X)); }
+  static Interval g3_over_base(const Interval& T) { return range_of<kTanh3>(T); }
+  static Interval g3_over_x(const Interval& X) { return g3_over_base(base(X)); }
   static Interval g3_at(const Derivatives& F) { return g3_of(F.base); }
   static Interval range() { return Interval(-1.0, 1.0); }
 };
@@ -611,10 +754,9 @@ struct SigmoidFns {
   // sigmoid' = s (1 - s) = 1/4 - (s - 1/2)^2, sigmoid'' = s (1 - s) (1 - 2 s).
   static Interval first(const Interval& s) { return Interval(0.25) - sqr(s - Interval(0.5)); }
   static Interval second(const Interval& s) { return first(s) * (Interval(1.0) - Interval(2.0) * s); }
-  static Derivatives eval(const Interval& t) {
-    const Interval s = sigmoid(t);
-    return {s, first(s), second(s), s};
-  }
+  static Interval base(const Interval& t) { return sigmoid(t); }
+  static Derivatives from_base(const Interval&, const Interval& s) { return {s, first(s), second(s), s}; }
+  static Derivatives eval(const Interval& t) { return from_base(t, base(t)); }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) { return second(join(lo.g, hi.g)); }
   static constexpr bool kInflectsAtZero = true;
   /// sigmoid'(t) = s at sigmoid(t) = (1 +- sqrt(1 - 4 s)) / 2.
@@ -629,7 +771,8 @@ struct SigmoidFns {
   }
   /// sigmoid''' = s (1 - s)(1 - 6 s + 6 s^2) over X.
   static Interval third(const Interval& s) { return first(s) * curvature_factor(s); }
-  static Interval g3_over_x(const Interval& X) { return third(sigmoid(X)); }
+  static Interval g3_over_base(const Interval& s) { return range_of<kSigmoid3>(s - Interval(0.5)); }
+  static Interval g3_over_x(const Interval& X) { return g3_over_base(base(X)); }
   static Interval g3_at(const Derivatives& F) { return third(F.base); }
   static Interval range() { return Interval(0.0, 1.0); }
 };
@@ -671,18 +814,20 @@ struct TanhSlopeFns {
     const Interval T2 = sqr(T);
     return (Interval(1.0) - T2) * (Interval(6.0) * T2 - Interval(2.0));
   }
-  static Derivatives eval(const Interval& t) {
-    const Interval T = tanh(t);
+  static Interval base(const Interval& t) { return tanh(t); }
+  static Derivatives from_base(const Interval&, const Interval& T) {
     return {Interval(1.0) - sqr(T), TanhFns::second(T), second(T), T};
   }
-  static Interval g2_over_x(const Interval& X) { return second(tanh(X)); }
+  static Derivatives eval(const Interval& t) { return from_base(t, base(t)); }
+  static Interval g2_over_x(const Interval& X) { return range_of<kTanh3>(tanh(X)); }
   /// g''' = tanh'''' = 8 T (1 - T^2)(2 - 3 T^2) from T = tanh; over X, and at
   /// eval's point (the second-order forms' remainder).
   static Interval g3_of(const Interval& T) {
     const Interval T2 = sqr(T);
     return Interval(8.0) * T * (Interval(1.0) - T2) * (Interval(2.0) - Interval(3.0) * T2);
   }
-  static Interval g3_over_x(const Interval& X) { return g3_of(tanh(X)); }
+  static Interval g3_over_base(const Interval& T) { return range_of<kTanh4>(T); }
+  static Interval g3_over_x(const Interval& X) { return g3_over_base(base(X)); }
   static Interval g3_at(const Derivatives& F) { return g3_of(F.base); }
   static Interval range() { return Interval(0.0, 1.0); }
   /// g'' = 0 at t = +-atanh(1/sqrt(3)) (to double precision; piecewise_chord
@@ -701,18 +846,20 @@ struct SigmoidSlopeFns {
   static Interval second(const Interval& s) {
     return SigmoidFns::first(s) * SigmoidFns::curvature_factor(s);
   }
-  static Derivatives eval(const Interval& t) {
-    const Interval s = sigmoid(t);
+  static Interval base(const Interval& t) { return sigmoid(t); }
+  static Derivatives from_base(const Interval&, const Interval& s) {
     return {SigmoidFns::first(s), SigmoidFns::second(s), second(s), s};
   }
-  static Interval g2_over_x(const Interval& X) { return second(sigmoid(X)); }
+  static Derivatives eval(const Interval& t) { return from_base(t, base(t)); }
+  static Interval g2_over_x(const Interval& X) { return range_of<kSigmoid3>(sigmoid(X) - Interval(0.5)); }
   /// g''' = sigmoid'''' = s (1 - s)(1 - 2 s)(1 - 12 s + 12 s^2) from s = sigmoid,
   /// in u = s - 1/2: -2 u (1/4 - u^2)(12 u^2 - 2); over X, and at eval's point.
   static Interval g3_of(const Interval& s) {
     const Interval u = s - Interval(0.5), u2 = sqr(u);
     return Interval(-2.0) * u * (Interval(0.25) - u2) * (Interval(12.0) * u2 - Interval(2.0));
   }
-  static Interval g3_over_x(const Interval& X) { return g3_of(sigmoid(X)); }
+  static Interval g3_over_base(const Interval& s) { return range_of<kSigmoid4>(s - Interval(0.5)); }
+  static Interval g3_over_x(const Interval& X) { return g3_over_base(base(X)); }
   static Interval g3_at(const Derivatives& F) { return g3_of(F.base); }
   static Interval range() { return Interval(0.0, 0.25); }
   static constexpr double kInflections[2] = {-1.3169578969248166, 1.3169578969248166};
@@ -724,10 +871,9 @@ struct SigmoidSlopeFns {
 struct SoftplusFns {
   static constexpr bool kMonotone = true;
   // softplus' = sigmoid, softplus'' = sigmoid'.
-  static Derivatives eval(const Interval& t) {
-    const Interval s = sigmoid(t);
-    return {softplus(t), s, SigmoidFns::first(s), s};
-  }
+  static Interval base(const Interval& t) { return sigmoid(t); }
+  static Derivatives from_base(const Interval& t, const Interval& s) { return {softplus(t), s, SigmoidFns::first(s), s}; }
+  static Derivatives eval(const Interval& t) { return from_base(t, base(t)); }
   static Interval g2_over(const Derivatives& lo, const Derivatives& hi) {
     return SigmoidFns::first(join(lo.g1, hi.g1));
   }
@@ -736,7 +882,8 @@ struct SoftplusFns {
   /// softplus'(t) = sigmoid(t) = s at t = log(s / (1 - s)).
   static double stationary(double s, bool) { return std::log(s / (1 - s)); }
   /// softplus''' = sigmoid'' over X.
-  static Interval g3_over_x(const Interval& X) { return SigmoidFns::second(sigmoid(X)); }
+  static Interval g3_over_base(const Interval& s) { return range_of<kSigmoid2>(s - Interval(0.5)); }
+  static Interval g3_over_x(const Interval& X) { return g3_over_base(base(X)); }
   static Interval g3_at(const Derivatives& F) { return SigmoidFns::second(F.base); }
   static Interval range() { return Interval::entire(); }
 };
@@ -748,41 +895,41 @@ struct SoftplusFns {
 template <class Fns>
 struct FourthDerivative {
   static constexpr bool kHas = false;
+  static Interval over_base(const Interval&) { return Interval::entire(); }
   static Interval over_x(const Interval&) { return Interval::entire(); }
 };
 template <>
 struct FourthDerivative<TanhFns> {
   static constexpr bool kHas = true;
-  static Interval over_x(const Interval& X) { return TanhSlopeFns::g3_over_x(X); }
+  static Interval over_base(const Interval& T) { return TanhSlopeFns::g3_over_base(T); }
+  static Interval over_x(const Interval& X) { return over_base(tanh(X)); }
 };
 template <>
 struct FourthDerivative<SigmoidFns> {
   static constexpr bool kHas = true;
-  static Interval over_x(const Interval& X) { return SigmoidSlopeFns::g3_over_x(X); }
+  static Interval over_base(const Interval& s) { return SigmoidSlopeFns::g3_over_base(s); }
+  static Interval over_x(const Interval& X) { return over_base(sigmoid(X)); }
 };
 template <>
 struct FourthDerivative<SoftplusFns> {
   static constexpr bool kHas = true;
-  static Interval over_x(const Interval& X) { return SigmoidFns::g3_over_x(X); }
+  static Interval over_base(const Interval& s) { return SigmoidFns::g3_over_base(s); }
+  static Interval over_x(const Interval& X) { return over_base(sigmoid(X)); }
 };
 
 template <>
 struct FourthDerivative<TanhSlopeFns> {
   // The fifth derivative of tanh, 8 (1 - T^2)(2 - 15 T^2 + 15 T^4): the slope's fourth.
   static constexpr bool kHas = true;
-  static Interval over_x(const Interval& X) {
-    const Interval T2 = sqr(tanh(X));
-    return Interval(8.0) * (Interval(1.0) - T2) * (Interval(2.0) - Interval(15.0) * T2 + Interval(15.0) * sqr(T2));
-  }
+  static Interval over_base(const Interval& T) { return range_of<kTanh5>(T); }
+  static Interval over_x(const Interval& X) { return over_base(tanh(X)); }
 };
 template <>
 struct FourthDerivative<SigmoidSlopeFns> {
   // The fifth derivative of sigmoid, (1/4 - u^2)(120 u^4 - 30 u^2 + 1), u = s - 1/2.
   static constexpr bool kHas = true;
-  static Interval over_x(const Interval& X) {
-    const Interval u2 = sqr(sigmoid(X) - Interval(0.5));
-    return (Interval(0.25) - u2) * (Interval(120.0) * sqr(u2) - Interval(30.0) * u2 + Interval(1.0));
-  }
+  static Interval over_base(const Interval& s) { return range_of<kSigmoid5>(s - Interval(0.5)); }
+  static Interval over_x(const Interval& X) { return over_base(sigmoid(X)); }
 };
 
 /// The tangent of e(t) = g(t) - alpha t at t0, over [a, b]: an enclosure of

@@ -305,6 +305,31 @@ double add_linear_times_monomials(const Rows& r, const double* x, const double* 
   return affine_detail::add_linear_times_monomials(x + 1, y + 1 + r.d, r.d, a, out + 1, out + 1 + r.d + r.md);
 }
 
+// What a neuron's Taylor forms share, from its pre-activation x: the input
+// part's and the rest's magnitudes l = |L| and h = |H|, the bound R of
+// |delta| = |x - c|, x's range X = c +- R, and the library function (tanh or
+// sigmoid: Fns::base) at the centre and over X. The value's and the slope's
+// second- and third-order forms take it from one evaluation.
+struct Expansion {
+  double l = 0, h = 0, R = 0;
+  Interval X, base_c, base_X;
+  bool finite = false;  // X finite; the forms are not made otherwise
+};
+template <class Fns>
+Expansion expansion(const Long& x, const Rows& rows) {
+  Expansion ex;
+  ex.l = abs_sum(x.a + 1, rows.d);
+  ex.h = abs_sum(x.a + 1 + rows.d, x.D - 1 - rows.d);
+  ex.R = up(ex.l + ex.h + x.e);
+  ex.X = Interval::outward(x.a[0] - ex.R, x.a[0] + ex.R);
+  ex.finite = std::isfinite(ex.X.lo()) && std::isfinite(ex.X.hi());
+  if (ex.finite) {
+    ex.base_c = Fns::base(Interval(x.a[0]));
+    ex.base_X = Fns::base(ex.X);
+  }
+  return ex;
+}
+
 // g(x) for the activation Fns by its second-order Taylor expansion at the centre
 // c: with delta = x - c = L + H + E (|delta| <= D),
 //   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(xi) delta^3 / 6
@@ -315,27 +340,27 @@ double add_linear_times_monomials(const Rows& r, const double* x, const double* 
 // delta^3 = (3/4) D^2 delta + f(delta) with |f| <= D^3 / 4 (f is D^3 T_3(delta / D)
 // / 4), so for any number gamma
 //   g3(xi) delta^3 / 6 = gamma D^2 / 8 delta + gamma f / 6 + (g3(xi) - gamma) delta^3 / 6,
-// and with gamma about g3(c) the linear coefficient takes gamma D^2 / 8 and the
-// rest is |gamma| D^3 / 24 + max |g3 - gamma| D^3 / 6 over x's range, about a
-// quarter of max |g3| D^3 / 6 where g3 varies little over it. gamma = 0 (the plain
+// and with gamma the midpoint of g3's range over x's range the linear coefficient
+// takes gamma D^2 / 8 and the rest is |gamma| D^3 / 24 + max |g3 - gamma| D^3 / 6
+// (the midpoint minimizes it: the second term falls at 1/6 per unit of gamma
+// where the first grows at 1/24), about a quarter of max |g3| D^3 / 6 where g3
+// varies little over it. gamma = 0 (the plain
 // Taylor rest) where that is smaller. Returns the remainder (inf where not
 // finite); where it would not be below `beat`, writes nothing and returns inf.
 template <class Fns>
-double activation_second(const Long& x, const Rows& rows, double* out,
+double activation_second(const Long& x, const Rows& rows, const Expansion& ex, double* out,
                          double beat = std::numeric_limits<double>::infinity()) {
+  if (!ex.finite) return std::numeric_limits<double>::infinity();
   const Eigen::Index d = rows.d;
-  const double l = abs_sum(x.a + 1, d), q = abs_sum(x.a + 1 + d, x.D - 1 - d);
-  const double R = up(l + q + x.e);
-  const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
-  if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) return std::numeric_limits<double>::infinity();
-  const affine_detail::Derivatives F = Fns::eval(Interval(x.a[0]));
-  const Interval F3 = Fns::g3_over_x(X);
+  const double l = ex.l, q = ex.h, R = ex.R;
+  const affine_detail::Derivatives F = Fns::from_base(Interval(x.a[0]), ex.base_c);
+  const Interval F3 = Fns::g3_over_base(ex.base_X);
   const double R3 = R * R * R;
   const double g3 = std::max(std::fabs(F3.lo()), std::fabs(F3.hi()));
   double rest = g3 * R3 / 6;
   Interval K = F.g1;  // the linear coefficient
   {
-    const double gamma3 = Fns::g3_at(F).mid();
+    const double gamma3 = F3.mid();
     const Interval dev = F3 - Interval(gamma3);
     const double econ = std::fabs(gamma3) * R3 / 24 + std::max(std::fabs(dev.lo()), std::fabs(dev.hi())) * R3 / 6;
     if (std::isfinite(gamma3) && econ < rest) {
@@ -352,12 +377,15 @@ double activation_second(const Long& x, const Rows& rows, double* out,
   // 2 L (H + E) less the kept 2 L Q.
   const double lq = rows.mc > 0 ? rows.monomials(x.a, x.D) : 0.0;
   const double cross = rows.mc > 0 ? 2 * l * (rows.after_monomials(x.a, x.D) + x.e) : 2 * l * qe;
+  // (H + E)^2 lies in [0, qe^2]: a2 qe^2 / 2 joins the centre, and the rest is
+  // |a2| qe^2 / 2 (and r2 qe^2 for a2's own radius).
+  const double sq = a2 * (qe * qe) * 0.5;
   const double rem = r0 + r1 * (l + q) + (std::fabs(a1) + r1) * x.e + r2 * (l * l + 2 * l * lq) +
-                     (std::fabs(a2) + r2) * (cross + qe * qe) + rest;
+                     (std::fabs(a2) + r2) * cross + (0.5 * std::fabs(a2) + r2) * (qe * qe) + rest;
   if (!(rem < beat)) return std::numeric_limits<double>::infinity();  // (NaN: inf too)
   VMap(out, x.D) = a1 * CMap(x.a, x.D);
-  double acc = product_magnitude(a1, l + q);
-  double centre = a0;
+  double acc = product_magnitude(a1, l + q) + 2 * std::fabs(sq);  // sq's two roundings
+  double centre = a0 + sq;
   acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre);
   acc += add_linear_times_monomials(rows, x.a, x.a, 2 * a2, out);
   out[0] = centre;
@@ -371,39 +399,74 @@ double activation_second(const Long& x, const Rows& rows, double* out,
 //   g(x) = g(c) + g1(c) delta + g2(c) delta^2 / 2 + g3(c) delta^3 / 6 + g4(xi) delta^4 / 24,
 // kept g(c) + g1(c) (L + H) + g2(c) (L^2 + 2 L Q) / 2 + g3(c) L^3 / 6, and bounded
 // the rest: delta^2's 2 L (H' + E) + (H + E)^2, delta^3 - L^3 (at most
-// (l + w)^3 - l^3 for |L| <= l, |H + E| <= w) and max |g4| D^4 / 24 over x's
-// range. Each kept coefficient is an interval's midpoint, its radius times the
+// (l + w)^3 - l^3 for |L| <= l, |H + E| <= w) and g4(xi) D^4 / 24, one-sided
+// and economized (below). Each kept coefficient is an interval's midpoint, its radius times the
 // term's bound in the remainder. Returns the remainder (inf where not finite or
 // where Fns has no fourth derivative), and the magnitude of the kept cube in
 // kept. A form whose remainder plus half its kept cube is not below `beat` is
 // not written (inf returned): the caller would not take it.
 template <class Fns>
-double activation_third(const Long& x, const Rows& rows, double* out, double* kept,
+double activation_third(const Long& x, const Rows& rows, const Expansion& ex, double* out, double* kept,
                         double beat = std::numeric_limits<double>::infinity()) {
-  if (!affine_detail::FourthDerivative<Fns>::kHas || rows.mc == 0) return std::numeric_limits<double>::infinity();
+  if (!affine_detail::FourthDerivative<Fns>::kHas || rows.mc == 0 || !ex.finite)
+    return std::numeric_limits<double>::infinity();
   const Eigen::Index d = rows.d;
-  const double l = abs_sum(x.a + 1, d), h = abs_sum(x.a + 1 + d, x.D - 1 - d);
-  const double R = up(l + h + x.e);
-  const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
-  if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) return std::numeric_limits<double>::infinity();
-  const affine_detail::Derivatives F = Fns::eval(Interval(x.a[0]));
-  const Interval F4 = affine_detail::FourthDerivative<Fns>::over_x(X);
-  const double g4 = std::max(std::fabs(F4.lo()), std::fabs(F4.hi()));
-  const Interval H2 = Interval(0.5) * F.g2, H3 = Fns::g3_at(F) / Interval(6.0);
-  const double a0 = F.g.mid(), a1 = F.g1.mid(), a2 = H2.mid(), a3 = H3.mid();
+  const double l = ex.l, h = ex.h, R = ex.R;
+  const affine_detail::Derivatives F = Fns::from_base(Interval(x.a[0]), ex.base_c);
+  const Interval F4 = affine_detail::FourthDerivative<Fns>::over_base(ex.base_X);
+  const Interval H3 = Fns::g3_at(F) / Interval(6.0);
+  const double a0 = F.g.mid(), a1 = F.g1.mid(), a3 = H3.mid();
   auto radius = [](const Interval& I, double m) { return std::max((I - Interval(m)).hi(), (Interval(m) - I).hi()); };
-  const double r0 = radius(F.g, a0), r1 = radius(F.g1, a1), r2 = radius(H2, a2), r3 = radius(H3, a3);
+  const double r0 = radius(F.g, a0), r1 = radius(F.g1, a1), r3 = radius(H3, a3);
   const double lq = rows.monomials(x.a, x.D), hp = rows.after_monomials(x.a, x.D);
   const double w = h + x.e, l3 = l * l * l, lw = l + w;
   *kept = std::fabs(a3) * l3;
-  const double rem = r0 + r1 * (l + h) + (std::fabs(a1) + r1) * x.e +             // linear
-                     r2 * (l * l + 2 * l * lq) + (std::fabs(a2) + r2) * (2 * l * (hp + x.e) + w * w) +  // square
-                     r3 * l3 + (std::fabs(a3) + r3) * (lw * lw * lw - l3) +      // cube
-                     g4 * (R * R) * (R * R) / 24;                                 // fourth order
+  const double rest = r0 + r1 * (l + h) + (std::fabs(a1) + r1) * x.e +  // linear
+                      r3 * l3 + (std::fabs(a3) + r3) * (lw * lw * lw - l3);  // cube
+  // delta^2's rest: 2 L (H' + E), and (H + E)^2 in [0, w^2], whose midpoint
+  // times the coefficient joins the centre.
+  const double sq_kept = l * l + 2 * l * lq, sq_cross = 2 * l * (hp + x.e), w2 = w * w;
+  // The fourth-order term g4(xi) delta^4 / 24, delta^4 in [0, R^4]: for any
+  // number gamma, with delta^4 = R^2 delta^2 - R^4 / 8 + R^4 T_4(delta / R) / 8
+  // (Chebyshev, |T_4| <= 1),
+  //   g4(xi) delta^4 / 24 = gamma R^2 delta^2 / 24 - gamma R^4 / 192
+  //                         + gamma R^4 T_4 / 192 + (g4(xi) - gamma) delta^4 / 24:
+  // the first joins delta^2's coefficient g2 / 2, the second the centre, the
+  // third is at most |gamma| R^4 / 192, and the last, a number of F4 - gamma
+  // times one of [0, R^4], lies in [min(0, F4 - gamma), max(0, F4 - gamma)] R^4 / 24,
+  // whose midpoint joins the centre. gamma = 0 keeps the plain Taylor rest, one-
+  // sided; gamma = the end of F4 nearest 0 halves its width or better where g4
+  // keeps its sign. The smaller remainder is taken.
+  const Interval R2 = sqr(Interval(R)), R4 = sqr(R2);
+  struct Fourth {
+    Interval H2;         // delta^2's coefficient
+    double a2, m4, rem;  // its midpoint, the centre's share (with a2 w^2 / 2), the remainder
+  };
+  auto fourth = [&](double g) {
+    Fourth q;
+    q.H2 = Interval(0.5) * F.g2 + Interval(g) * R2 / Interval(24.0);
+    q.a2 = q.H2.mid();
+    const Interval dev = F4 - Interval(g);
+    const Interval C = Interval(std::min(0.0, dev.lo()), std::max(0.0, dev.hi())) * Interval(R4.hi()) / Interval(24.0) -
+                       Interval(g) * R4 / Interval(192.0);
+    const double r2 = radius(q.H2, q.a2), sq = q.a2 * w2 * 0.5;
+    q.m4 = C.mid() + sq;
+    q.rem = rest + r2 * sq_kept + (std::fabs(q.a2) + r2) * sq_cross + (0.5 * std::fabs(q.a2) + r2) * w2 +
+            radius(C, C.mid()) + (Interval(std::fabs(g)) * Interval(R4.hi()) / Interval(192.0)).hi() +
+            4 * kU * (std::fabs(C.mid()) + std::fabs(sq));  // sq's roundings and the sum's
+    return q;
+  };
+  Fourth q = fourth(0.0);
+  const double g4 = F4.lo() > 0 ? F4.lo() : F4.hi() < 0 ? F4.hi() : 0.0;
+  if (g4 != 0) {
+    const Fourth e = fourth(g4);
+    if (e.rem < q.rem) q = e;
+  }
+  const double rem = q.rem, a2 = q.a2;
   if (!std::isfinite(rem) || !(rem + 0.5 * *kept < beat)) return std::numeric_limits<double>::infinity();
   VMap(out, x.D) = a1 * CMap(x.a, x.D);
-  double acc = product_magnitude(a1, l + h);
-  double centre = a0;
+  double acc = product_magnitude(a1, l + h) + std::fabs(q.m4);
+  double centre = a0 + q.m4;
   acc += affine_detail::add_monomials(x.a + 1, x.a + 1, d, a2, out + 1 + d, centre);
   acc += add_linear_times_monomials(rows, x.a, x.a, 2 * a2, out);
   acc += affine_detail::add_linear_cubed(x.a + 1, d, a3, out + 1, out + 1 + d + rows.md);
@@ -499,15 +562,16 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
 // of 1/16 of the domain per axis, tighter than 0 or 1; only tightness depends
 // on it).
 template <class Fns>
-void second_order_into(const Long& pre, const Rows& rows, double* out, double* scratch, double& rem) {
-  const double e2 = activation_second<Fns>(pre, rows, scratch, rem);
+void second_order_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch,
+                       double& rem) {
+  const double e2 = activation_second<Fns>(pre, rows, ex, scratch, rem);
   if (e2 < rem) {
     std::copy(scratch, scratch + pre.D, out);
     rem = e2;
   }
   if (rows.mc == 0) return;
   double kept = 0;
-  const double e3 = activation_third<Fns>(pre, rows, scratch, &kept, rem);
+  const double e3 = activation_third<Fns>(pre, rows, ex, scratch, &kept, rem);
   if (e3 + 0.5 * kept < rem) {
     std::copy(scratch, scratch + pre.D, out);
     rem = e3;
@@ -675,9 +739,12 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
           const bool sg = layer.activation == Activation::kSigmoid;
           double rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
                           : activation_long<affine_detail::TanhFns>(pre, out);
+          // tanh or sigmoid at the centre and over the range, for all four Taylor forms.
+          Expansion ex;
           if (so) {
-            if (sg) second_order_into<affine_detail::SigmoidFns>(pre, rows, out, w.alt2.data(), rem);
-            else second_order_into<affine_detail::TanhFns>(pre, rows, out, w.alt2.data(), rem);
+            ex = sg ? expansion<affine_detail::SigmoidFns>(pre, rows) : expansion<affine_detail::TanhFns>(pre, rows);
+            if (sg) second_order_into<affine_detail::SigmoidFns>(pre, rows, ex, out, w.alt2.data(), rem);
+            else second_order_into<affine_detail::TanhFns>(pre, rows, ex, out, w.alt2.data(), rem);
           }
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
@@ -695,8 +762,9 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             // In a third-order pass, the slope's own third-order form too.
             const double own = fresh_values ? std::fabs(slope[Ds + i]) : 0.0;
             bool from_value = true;
-            const double e3 = sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data(), slope_e + own)
-                                 : activation_second<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data(), slope_e + own);
+            const double e3 =
+                sg ? activation_second<affine_detail::SigmoidSlopeFns>(pre, rows, ex, w.alt2.data(), slope_e + own)
+                   : activation_second<affine_detail::TanhSlopeFns>(pre, rows, ex, w.alt2.data(), slope_e + own);
             if (e3 < slope_e + own) {
               std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
               slope_e = e3;
@@ -705,8 +773,9 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             if (Mc > 0) {
               double kept = 0;
               const double beat = slope_e + (from_value ? own : 0.0);
-              const double e4 = sg ? activation_third<affine_detail::SigmoidSlopeFns>(pre, rows, w.alt2.data(), &kept, beat)
-                                   : activation_third<affine_detail::TanhSlopeFns>(pre, rows, w.alt2.data(), &kept, beat);
+              const double e4 =
+                  sg ? activation_third<affine_detail::SigmoidSlopeFns>(pre, rows, ex, w.alt2.data(), &kept, beat)
+                     : activation_third<affine_detail::TanhSlopeFns>(pre, rows, ex, w.alt2.data(), &kept, beat);
               if (e4 + 0.5 * kept < beat) {
                 std::copy(w.alt2.data(), w.alt2.data() + Dsn, slope);
                 slope_e = e4;
@@ -730,10 +799,12 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         case Activation::kSoftplus:
           if (layer.activation_param == 1.0) {
             double rem = activation_long<affine_detail::SoftplusFns>(pre, out);
-            if (so) second_order_into<affine_detail::SoftplusFns>(pre, rows, out, w.alt2.data(), rem);
+            // sigmoid at the centre and over the range, for the value's and the slope's forms.
+            const Expansion ex = so ? expansion<affine_detail::SoftplusFns>(pre, rows) : Expansion{};
+            if (so) second_order_into<affine_detail::SoftplusFns>(pre, rows, ex, out, w.alt2.data(), rem);
             if (fresh_values) out[Ds + i] = rem; else out_e = rem;
             slope_e = activation_long<affine_detail::SigmoidFns>(pre, slope);
-            if (so) second_order_into<affine_detail::SigmoidFns>(pre, rows, slope, w.alt2.data(), slope_e);
+            if (so) second_order_into<affine_detail::SigmoidFns>(pre, rows, ex, slope, w.alt2.data(), slope_e);
             break;
           }
           [[fallthrough]];  // softplus with beta != 1: the generic bounds
