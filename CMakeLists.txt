@@ -140,6 +140,7 @@ add_library(asnde_verify STATIC
   verify/udot_vertices.cpp
   verify/eigen_bounds.cpp
   verify/affine_network.cpp
+  verify/neuron_forms.cpp
   verify/long_products.cpp
   verify/box_bounds.cpp
   verify/branch_and_bound.cpp

@@ -5,7 +5,10 @@
 // on an affine form contains the exact activation at sampled values of its
 // symbol, with the form's value at the symbol evaluated exactly; so does a
 // neuron's second-order value and tangent in the network pass (the monomials
-// evaluated at the point, the fresh symbols free). The kernels
+// evaluated at the point, the fresh symbols free), and so does each of one
+// neuron's Taylor forms called directly with every symbol evaluated
+// (verify/neuron_forms.hpp); the activations' derivative ranges hold the
+// exact derivatives and are tight. The kernels
 // trust the library's exp, log1p and tanh to kLibmUlps (verify/rounding.hpp);
 // with that widening set to zero the interval kernels' test fails (exp at a
 // point). The activation forms keep holding then: their linearization is
@@ -18,6 +21,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "models/network.hpp"
@@ -26,6 +30,7 @@
 #include "verify/affine.hpp"
 #include "verify/interval.hpp"
 #include "verify/long_affine.hpp"
+#include "verify/neuron_forms.hpp"
 
 namespace asnde {
 namespace {
@@ -74,6 +79,40 @@ Big big_sigmoid_derivative(const Big& x) {  // s (1 - s)
   mpfr_ui_sub(r.get(), 1, s.get(), MPFR_RNDN);
   mpfr_mul(r.get(), r.get(), s.get(), MPFR_RNDN);
   return r;
+}
+
+// The smooth activations of the network-pass tests, with their exact value and slope.
+struct SmoothAct {
+  const char* name;
+  Activation a;
+  BigFn value, slope;
+};
+const SmoothAct kSmoothActs[] = {
+    {"tanh", Activation::kTanh, big_tanh, big_tanh_derivative},
+    {"sigmoid", Activation::kSigmoid, big_sigmoid, big_sigmoid_derivative},
+    {"softplus", Activation::kSoftplus, big_softplus, big_sigmoid},
+};
+
+// The bounder's settings of the network-pass tests: second order, every
+// fresh symbol, cubic symbols up to third_order_inputs inputs.
+BounderOptions second_order_options(int third_order_inputs) {
+  BounderOptions bo;
+  bo.second_order = true;
+  bo.third_order_inputs = third_order_inputs;
+  bo.fresh_symbols = FreshSymbols::kAll;
+  return bo;
+}
+
+// A network on two inputs, unnormalized, with one output unscaled.
+Network two_input_network(std::vector<Layer> layers) {
+  Network net;
+  net.inputs = NetworkInputs::kX;
+  net.input_mean = Eigen::VectorXd::Zero(2);
+  net.input_std = Eigen::VectorXd::Ones(2);
+  net.layers = std::move(layers);
+  net.output_scale = Eigen::VectorXd::Ones(1);
+  net.output_offset = Eigen::VectorXd::Zero(1);
+  return net;
 }
 
 // Random intervals over many scales, including points and wide ones.
@@ -284,31 +323,14 @@ Big long_form_at(const LongAffine& f, const std::vector<double>& eps, std::size_
 // the slope's own second-order form are what the forms use; points include the
 // ends and the half-way points of the box, where the Chebyshev rest peaks.
 TEST(MpfrKernels, SecondOrderNeuronFormsContainTheExactValueAndSlope) {
-  struct Act {
-    const char* name;
-    Activation a;
-    BigFn value, slope;
-  };
-  const Act acts[] = {
-      {"tanh", Activation::kTanh, big_tanh, big_tanh_derivative},
-      {"sigmoid", Activation::kSigmoid, big_sigmoid, big_sigmoid_derivative},
-      {"softplus", Activation::kSoftplus, big_softplus, big_sigmoid},
-  };
-  BounderOptions bo;
-  bo.second_order = true;
-  bo.third_order_inputs = 0;  // second order only (ThirdOrderNetworkForms... has the third)
-  bo.fresh_symbols = FreshSymbols::kAll;
+  const BounderOptions bo = second_order_options(0);  // second order only (ThirdOrderNetworkForms... has the third)
   const ScopedBounderOptions scope(bo);
   std::mt19937_64 rng(79);
   std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
   const double grid[] = {-1, -0.5, 0, 0.5, 1};
-  for (const Act& act : acts) {
+  for (const SmoothAct& act : kSmoothActs) {
     int checked = 0;
     for (int t = 0; t < 600; ++t) {
-      Network net;
-      net.inputs = NetworkInputs::kX;
-      net.input_mean = Eigen::VectorXd::Zero(2);
-      net.input_std = Eigen::VectorXd::Ones(2);
       Layer hidden, out;
       hidden.weight = Eigen::MatrixXd(1, 2);
       hidden.weight << u(rng), u(rng);
@@ -316,9 +338,7 @@ TEST(MpfrKernels, SecondOrderNeuronFormsContainTheExactValueAndSlope) {
       hidden.activation = act.a;
       out.weight = Eigen::MatrixXd::Ones(1, 1);
       out.bias = Eigen::VectorXd::Zero(1);
-      net.layers = {hidden, out};
-      net.output_scale = Eigen::VectorXd::Ones(1);
-      net.output_offset = Eigen::VectorXd::Zero(1);
+      const Network net = two_input_network({hidden, out});
       const double half = 4 * std::pow(10.0, -3.6 * w(rng));
       Vec<LongAffine> v(2);
       double lo[2], hi[2];
@@ -383,32 +403,15 @@ TEST(MpfrKernels, SecondOrderNeuronFormsContainTheExactValueAndSlope) {
 // L_s Q_y + Q_s L_y (affine_network.cpp); half-widths from 1e-3 to 4 reach both
 // the third-order forms and the lower-order ones they compete with.
 TEST(MpfrKernels, ThirdOrderNetworkFormsContainTheExactValueAndTangents) {
-  struct Act {
-    const char* name;
-    Activation a;
-    BigFn value, slope;
-  };
-  const Act acts[] = {
-      {"tanh", Activation::kTanh, big_tanh, big_tanh_derivative},
-      {"sigmoid", Activation::kSigmoid, big_sigmoid, big_sigmoid_derivative},
-      {"softplus", Activation::kSoftplus, big_softplus, big_sigmoid},
-  };
-  BounderOptions bo;
-  bo.second_order = true;
-  bo.third_order_inputs = 2;
-  bo.fresh_symbols = FreshSymbols::kAll;
+  const BounderOptions bo = second_order_options(2);
   const ScopedBounderOptions scope(bo);
   const LongMonomials layout{2, 2, true};
   std::mt19937_64 rng(80);
   std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
   const double grid[] = {-1, -0.5, 0, 0.5, 1};
-  for (const Act& act : acts) {
+  for (const SmoothAct& act : kSmoothActs) {
     int checked = 0, with_cubic = 0;
     for (int t = 0; t < 400; ++t) {
-      Network net;
-      net.inputs = NetworkInputs::kX;
-      net.input_mean = Eigen::VectorXd::Zero(2);
-      net.input_std = Eigen::VectorXd::Ones(2);
       Layer h1, h2, out;
       h1.weight = Eigen::MatrixXd(2, 2);
       h2.weight = Eigen::MatrixXd(2, 2);
@@ -421,9 +424,7 @@ TEST(MpfrKernels, ThirdOrderNetworkFormsContainTheExactValueAndTangents) {
       h2.bias << 2 * u(rng), 2 * u(rng);
       out.bias = Eigen::VectorXd::Zero(1);
       h1.activation = h2.activation = act.a;
-      net.layers = {h1, h2, out};
-      net.output_scale = Eigen::VectorXd::Ones(1);
-      net.output_offset = Eigen::VectorXd::Zero(1);
+      const Network net = two_input_network({h1, h2, out});
       const double half = 4 * std::pow(10.0, -3.6 * w(rng));
       Vec<LongAffine> v(2);
       for (int k = 0; k < 2; ++k) {
@@ -511,6 +512,208 @@ TEST(MpfrKernels, ThirdOrderNetworkFormsContainTheExactValueAndTangents) {
     EXPECT_GT(checked, 50000) << act.name;
     // The third-order forms are in use: most outputs carry cubic symbols.
     EXPECT_GT(with_cubic, 200) << act.name;
+  }
+}
+// One hidden layer whose inputs carry monomial parts, x_k = c_k + a_k eps_k +
+// b_k T2(eps_k) + q_k eps_0 eps_1, in a third-order pass: the neurons'
+// pre-activations have a non-input part H = Q with no fresh symbol, so the
+// value's bound at a point is each neuron's own remainder, and at eps_k = 0,
+// where T2 = -1, H is at its largest (H^2 = w^2): the one-sided square's
+// centre and the fourth-order rest are checked where they are tight. The
+// value and tangents contain MPFR's exact ones at zero tolerance.
+TEST(MpfrKernels, ThirdOrderFormsOfInputsWithMonomialsContainTheExactValue) {
+  const BounderOptions bo = second_order_options(2);
+  const ScopedBounderOptions scope(bo);
+  const LongMonomials layout{2, 2, true};
+  const std::size_t width = 2 + static_cast<std::size_t>(layout.symbols());
+  const std::size_t cross = 2 + static_cast<std::size_t>(affine_detail::monomial_index(0, 1, 2));
+  std::mt19937_64 rng(82);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  const double grid[] = {-1, -0.5, 0, 0.5, 1};
+  for (const SmoothAct& act : kSmoothActs) {
+    int checked = 0;
+    for (int t = 0; t < 600; ++t) {
+      Layer h1, out;
+      h1.weight = Eigen::MatrixXd(3, 2);
+      for (Eigen::Index i = 0; i < 6; ++i) h1.weight(i) = 1.5 * u(rng);
+      h1.bias = Eigen::VectorXd(3);
+      h1.bias << 2 * u(rng), 2 * u(rng), 2 * u(rng);
+      h1.activation = act.a;
+      out.weight = Eigen::MatrixXd(1, 3);
+      out.weight << u(rng), u(rng), u(rng);
+      out.bias = Eigen::VectorXd::Zero(1);
+      const Network net = two_input_network({h1, out});
+      const double half = 2 * std::pow(10.0, -3 * w(rng));
+      Vec<LongAffine> v(2);
+      double c[2], a[2], b[2], q[2];
+      for (int k = 0; k < 2; ++k) {
+        // H small against L in half the draws, where the third-order forms win
+        // and the square of H is still above L's cube rest.
+        const double hb = t % 2 ? 0.1 * half : half;
+        c[k] = u(rng), a[k] = half * u(rng), b[k] = hb * u(rng), q[k] = 0.05 * hb * u(rng);
+        v[k] = LongAffine(c[k]);
+        v[k].a.assign(width, 0.0);
+        v[k].a[static_cast<std::size_t>(k)] = a[k];
+        v[k].a[2 + static_cast<std::size_t>(affine_detail::monomial_index(k, k, 2))] = b[k];
+        v[k].a[cross] = q[k];
+      }
+      Mat<LongAffine> dv(2, 2);
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) dv(i, j) = LongAffine(i == j ? 1.0 : 0.0);
+      set_long_monomials(layout);
+      set_next_long_symbol(width);
+      Vec<LongAffine> y;
+      Mat<LongAffine> dy;
+      net.forward<LongAffine>(v, dv, y, dy);
+      set_long_monomials(LongMonomials{});
+      for (int s = 0; s < 40; ++s) {
+        const std::vector<double> eps = s < 25 ? std::vector<double>{grid[s % 5], grid[s / 5]}
+                                               : std::vector<double>{u(rng), u(rng)};
+        Big x[2], term;
+        for (int k = 0; k < 2; ++k) {
+          const double e = eps[static_cast<std::size_t>(k)];
+          x[k] = Big(c[k]);
+          mpfr_set_d(term.get(), e, MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), e, MPFR_RNDN);
+          mpfr_mul_ui(term.get(), term.get(), 2, MPFR_RNDN);
+          mpfr_sub_ui(term.get(), term.get(), 1, MPFR_RNDN);  // T2(e)
+          mpfr_mul_d(term.get(), term.get(), b[k], MPFR_RNDN);
+          mpfr_add(x[k].get(), x[k].get(), term.get(), MPFR_RNDN);
+          mpfr_set_d(term.get(), a[k], MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), e, MPFR_RNDN);
+          mpfr_add(x[k].get(), x[k].get(), term.get(), MPFR_RNDN);
+          mpfr_set_d(term.get(), q[k], MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), eps[0], MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), eps[1], MPFR_RNDN);
+          mpfr_add(x[k].get(), x[k].get(), term.get(), MPFR_RNDN);
+        }
+        Big value(0.0), d[2] = {Big(0.0), Big(0.0)};
+        for (int j = 0; j < 3; ++j) {
+          Big z(h1.bias[j]);
+          for (int k = 0; k < 2; ++k) {
+            mpfr_mul_d(term.get(), x[k].get(), h1.weight(j, k), MPFR_RNDN);
+            mpfr_add(z.get(), z.get(), term.get(), MPFR_RNDN);
+          }
+          mpfr_mul_d(term.get(), act.value(z).get(), out.weight(0, j), MPFR_RNDN);
+          mpfr_add(value.get(), value.get(), term.get(), MPFR_RNDN);
+          const Big g1 = act.slope(z);
+          for (int k = 0; k < 2; ++k) {
+            mpfr_mul_d(term.get(), g1.get(), h1.weight(j, k) * 1.0, MPFR_RNDN);
+            mpfr_mul_d(term.get(), term.get(), out.weight(0, j), MPFR_RNDN);
+            mpfr_add(d[k].get(), d[k].get(), term.get(), MPFR_RNDN);
+          }
+        }
+        auto check = [&](const LongAffine& form, const Big& exact, const char* what) {
+          Big allowed, diff;
+          const Big at = long_form_at(form, eps, 2, allowed, true);
+          mpfr_sub(diff.get(), exact.get(), at.get(), MPFR_RNDN);
+          mpfr_abs(diff.get(), diff.get(), MPFR_RNDN);
+          ++checked;
+          ASSERT_LE(mpfr_cmp(diff.get(), allowed.get()), 0)
+              << act.name << " " << what << " at half " << half << ", eps (" << eps[0] << ", " << eps[1]
+              << "): off by " << diff.approx() << " > " << allowed.approx();
+        };
+        check(y[0], value, "value");
+        for (int k = 0; k < 2; ++k) check(dy(0, k), d[k], "tangent");
+      }
+    }
+    EXPECT_GT(checked, 60000) << act.name;
+  }
+}
+// Each Taylor form of one neuron (verify/neuron_forms.hpp), called directly on
+// a pre-activation with input symbols, monomials, cubic symbols, fresh symbols
+// and a remainder: the output form evaluated at a point, with every symbol at
+// its value (the fresh ones too, as the pass's later layers use them), plus or
+// minus the returned remainder holds MPFR's exact activation (or slope) at
+// the pre-activation's value there, at zero tolerance. With nothing left free
+// the check is as sharp as each rest term: the points include the symbols'
+// extremes (eps_k = 0, where T2 = -1; eta = +-1; the remainder at +-e), and the
+// non-input part ranges from none to the input part's size.
+TEST(MpfrKernels, NeuronTaylorFormsHoldTheExactValueAtEveryPoint) {
+  using namespace neuron_forms;
+  struct Fn {
+    const char* name;
+    BigFn exact;
+    double (*second)(const Long&, const Rows&, const Expansion&, double*, double);
+    double (*third)(const Long&, const Rows&, const Expansion&, double*, double*, double);
+    Expansion (*expand)(const Long&, const Rows&);
+  };
+  using namespace affine_detail;
+  const Fn fns[] = {
+      {"tanh", big_tanh, activation_second<TanhFns>, activation_third<TanhFns>, expansion<TanhFns>},
+      {"sigmoid", big_sigmoid, activation_second<SigmoidFns>, activation_third<SigmoidFns>, expansion<SigmoidFns>},
+      {"softplus", big_softplus, activation_second<SoftplusFns>, activation_third<SoftplusFns>,
+       expansion<SoftplusFns>},
+      {"tanh'", big_tanh_derivative, activation_second<TanhSlopeFns>, activation_third<TanhSlopeFns>,
+       expansion<TanhSlopeFns>},
+      {"sigmoid'", big_sigmoid_derivative, activation_second<SigmoidSlopeFns>, activation_third<SigmoidSlopeFns>,
+       expansion<SigmoidSlopeFns>},
+  };
+  std::mt19937_64 rng(83);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  const double ratios[] = {0.0, 0.03, 0.3, 1.0};
+  for (const Fn& fn : fns) {
+    int checked = 0, forms[2] = {0, 0};
+    for (int t = 0; t < 1500; ++t) {
+      const Eigen::Index d = 1 + t % 3;
+      const Rows rows{d, monomial_count(d), cubic_count(d)};
+      const Eigen::Index F = 2, base = 1 + d + rows.md + rows.mc, D = base + F;
+      const double s = std::pow(10.0, 0.5 - 3.5 * w(rng));
+      const double rq = ratios[t / 3 % 4], rf = ratios[t / 12 % 4], re = 0.5 * ratios[t / 48 % 4];
+      std::vector<double> x(static_cast<std::size_t>(D));
+      x[0] = 3 * u(rng);
+      for (Eigen::Index j = 1; j < D; ++j)
+        x[static_cast<std::size_t>(j)] = s * u(rng) * (j <= d ? 1.0 : j < base ? rq : rf);
+      const Long pre{x.data(), D, s * re * w(rng)};
+      const Expansion ex = fn.expand(pre, rows);
+      std::vector<double> out2(static_cast<std::size_t>(D)), out3(static_cast<std::size_t>(D));
+      double kept = 0;
+      const double e2 = fn.second(pre, rows, ex, out2.data(), std::numeric_limits<double>::infinity());
+      const double e3 = fn.third(pre, rows, ex, out3.data(), &kept, std::numeric_limits<double>::infinity());
+      // A column as a LongAffine over the input symbols, monomials and cubic
+      // symbols (long_form_at evaluates them), the fresh rows added apart.
+      auto value_at = [&](const double* a, double rem, const std::vector<double>& eps, const double* eta,
+                          Big& allowed) {
+        LongAffine f(a[0]);
+        f.a.assign(a + 1, a + base);
+        f.e = rem;
+        Big r = long_form_at(f, eps, static_cast<std::size_t>(d), allowed, true), term;
+        for (Eigen::Index i = 0; i < F; ++i) {
+          mpfr_set_d(term.get(), a[base + i], MPFR_RNDN);
+          mpfr_mul_d(term.get(), term.get(), eta[i], MPFR_RNDN);
+          mpfr_add(r.get(), r.get(), term.get(), MPFR_RNDN);
+        }
+        return r;
+      };
+      for (int p = 0; p < 24; ++p) {
+        std::vector<double> eps(static_cast<std::size_t>(d));
+        for (Eigen::Index k = 0; k < d; ++k) {
+          const int g = (p >> k) % 3;  // -1, 0, 1 first, then random
+          eps[static_cast<std::size_t>(k)] = p < 12 ? g - 1.0 : u(rng);
+        }
+        const double eta[2] = {p % 2 ? 1.0 : -1.0, p % 3 == 0 ? u(rng) : (p % 4 < 2 ? 1.0 : -1.0)};
+        const double E = (p % 3 - 1) * pre.e;
+        Big unused, z = value_at(x.data(), 0.0, eps, eta, unused), exact;
+        mpfr_add_d(z.get(), z.get(), E, MPFR_RNDN);
+        exact = fn.exact(z);
+        const std::pair<const std::vector<double>*, double> results[] = {{&out2, e2}, {&out3, e3}};
+        for (int o = 0; o < 2; ++o) {
+          if (!std::isfinite(results[o].second)) continue;
+          ++forms[o];
+          Big allowed, diff;
+          const Big at = value_at(results[o].first->data(), results[o].second, eps, eta, allowed);
+          mpfr_sub(diff.get(), exact.get(), at.get(), MPFR_RNDN);
+          mpfr_abs(diff.get(), diff.get(), MPFR_RNDN);
+          ++checked;
+          ASSERT_LE(mpfr_cmp(diff.get(), allowed.get()), 0)
+              << fn.name << (o ? " third" : " second") << " order, d = " << d << ", scale " << s << ", ratios "
+              << rq << " " << rf << " " << re << ", point " << p << ": off by " << diff.approx() << " > "
+              << allowed.approx();
+        }
+      }
+    }
+    EXPECT_GT(checked, 60000) << fn.name;
+    EXPECT_GT(forms[1], 30000) << fn.name;  // the third-order forms are made
   }
 }
 
@@ -615,6 +818,28 @@ TEST(MpfrKernels, DerivativeRangesContainTheExactDerivativesTightly) {
     }
     EXPECT_GT(checked, 100000) << r.name;
     EXPECT_EQ(tight, 300) << r.name;
+  }
+
+  // The point evaluations under the ranges: horner_at's rounding bound and
+  // near_point's mean-value bound hold p at zero tolerance (MPFR at the point,
+  // and at sampled points of near_point's interval).
+  const std::pair<const Poly*, const std::vector<double>*> polys[] = {
+      {&kTanh3, &th[3]}, {&kTanh4, &th[4]}, {&kTanh5, &th[5]}, {&kSigmoid2, &sg[2]},
+      {&kSigmoid3, &sg[3]}, {&kSigmoid4, &sg[4]}, {&kSigmoid5, &sg[5]}};
+  for (const auto& [P, c] : polys) {
+    const Poly dP = derivative(*P);
+    for (int t = 0; t < 20000; ++t) {
+      const double y = t % 2 ? u(rng) : u(rng) * std::pow(10.0, -6 * w(rng));
+      const Interval v = horner_at(*P, y);
+      const Big exact = big_poly(*c, Big(y));
+      ASSERT_TRUE(exact.ge(v.lo()) && exact.le(v.hi())) << "horner_at(deg " << P->deg << ", " << y << ")";
+      const double h = std::pow(10.0, -3 - 9 * w(rng)), m = y * (1 - h);
+      const Interval n = near_point(*P, dP, m, h);
+      for (const double z : {m - h, m + h, m + h * u(rng)}) {
+        const Big ez = big_poly(*c, Big(z));
+        ASSERT_TRUE(ez.ge(n.lo()) && ez.le(n.hi())) << "near_point(deg " << P->deg << ", " << m << ", " << h << ")";
+      }
+    }
   }
 }
 
