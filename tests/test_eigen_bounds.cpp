@@ -259,6 +259,110 @@ TEST(EigenBounds, IntervalMatrixBoundsHoldAtVerticesAndAreTightForPoints) {
   }
 }
 
+// The largest lambda_max over the vertices of the first d symbols' cube, the
+// others at +-1 too (every vertex of the whole cube when the set has at most
+// 12 symbols), remainders at every sign: long double, for sets small enough.
+long double vertex_max(const Mat<LongAffine>& S) {
+  const int n = static_cast<int>(S.rows());
+  const std::size_t K = S(0, 0).a.size();
+  long double worst = -1e300L;
+  for (std::size_t mask = 0; mask < (std::size_t{1} << K); ++mask) {
+    LMat X(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = i; j < n; ++j) {
+        long double v = S(i, j).c;
+        for (std::size_t k = 0; k < K; ++k) v += ((mask >> k) & 1 ? 1.0L : -1.0L) * S(i, j).a[k];
+        X(i, j) = X(j, i) = v;
+      }
+    worst = std::max(worst, top_eig(X));
+  }
+  return worst;
+}
+
+TEST(EigenBounds, VertexBoundHoldsAtSampledMembersForEveryN) {
+  // Sets with d input symbols (fewer and more than the vertices enumerated),
+  // hundreds of other symbols, remainders; the bound with every other symbol
+  // kept and with most folded into the remainders. Members at vertices and
+  // inside, long double eigenvalues, zero tolerance.
+  std::mt19937_64 rng(71);
+  std::normal_distribution<double> g(0, 1);
+  for (int n : {3, 4, 6, 10})
+    for (int t = 0; t < 6; ++t) {
+      const int d = t % 2 == 0 ? 4 : 9, K = d + (t < 4 ? 300 : 3);
+      const double scale = t % 3 == 0 ? 0.3 : 0.03;
+      Mat<LongAffine> S = random_set(rng, n, K, 0.0, t % 2 == 0 ? 0.0 : 0.01);
+      for (int i = 0; i < n; ++i)
+        for (int j = i; j < n; ++j) {
+          for (int k = 0; k < K; ++k)
+            S(i, j).a[static_cast<std::size_t>(k)] = (k < d ? scale : 0.1 * scale / std::sqrt(K)) * g(rng);
+          S(j, i) = S(i, j);
+        }
+      const QuadForms F(S);
+      for (int kept : {0, 16, K}) {
+        const double upper = lambda_max_upper_vertices(F, d, 6, std::numeric_limits<double>::infinity(), kept);
+        ASSERT_TRUE(std::isfinite(upper)) << n << " " << t << " " << kept;
+        for (int s = 0; s < 300; ++s) {
+          const long double lm = top_eig(member(rng, S, s % 2 == 0));
+          ASSERT_GE(static_cast<long double>(upper), lm) << "n " << n << " t " << t << " kept " << kept;
+        }
+      }
+    }
+}
+
+TEST(EigenBounds, VertexBoundIsTheVertexMaximumWithoutARest) {
+  // With at most 6 symbols and no remainders the perturbation is X(v)'s
+  // rounding alone: the bound is the largest lambda_max over the cube's
+  // vertices, which is the set's maximum, up to rounding.
+  std::mt19937_64 rng(72);
+  for (int n : {3, 5, 8, 12})
+    for (int K : {1, 3, 6}) {
+      const Mat<LongAffine> S = random_set(rng, n, K, 0.4, 0.0);
+      const long double exact = vertex_max(S);
+      const double upper = lambda_max_upper_vertices(QuadForms(S), K, 6);
+      EXPECT_GE(static_cast<long double>(upper), exact) << n << " " << K;
+      EXPECT_LT(static_cast<long double>(upper) - exact, 1e-12L * (1 + std::fabs(static_cast<double>(exact))))
+          << n << " " << K;
+    }
+}
+
+TEST(EigenBounds, VertexBoundResolvesCouplingsToAFarEigenvalue) {
+  // The shape of the trained cart-pole's boxes in the frame: a top eigenvalue
+  // -0.1 near two others, a far one at -6.4, and five input symbols that move
+  // the couplings to the far direction by about 0.3 each and the near block by
+  // 0.02. The eigenbasis bound takes every coupling at its largest at once;
+  // the vertex bound is the set's maximum (no other symbols, no remainders).
+  std::mt19937_64 rng(73);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 4, K = 5;
+  const double centre[n] = {-6.4, -0.5, -0.2, -0.1};
+  double rotated_loss = 0;
+  for (int t = 0; t < 8; ++t) {
+    Mat<LongAffine> S(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = i; j < n; ++j) {
+        LongAffine x(i == j ? centre[i] : 0.0);
+        x.a.resize(K);
+        for (double& v : x.a) v = (i == 0 && j > 0 ? 0.3 : 0.02) * g(rng);
+        S(i, j) = S(j, i) = x;
+      }
+    const QuadForms F(S);
+    const long double exact = vertex_max(S);
+    const double vertices = lambda_max_upper_vertices(F, K, 6), rotated = lambda_max_upper_rotated(F);
+    EXPECT_GE(static_cast<long double>(vertices), exact) << t;
+    EXPECT_LT(static_cast<long double>(vertices) - exact, 1e-12L) << t;
+    EXPECT_GE(static_cast<long double>(rotated), exact) << t;
+    rotated_loss += (rotated - static_cast<double>(exact)) / 8;
+    // Where a vertex's own top eigenvalue is above stop_above no bound below
+    // it can come out: +inf (the caller keeps its own); below, the same bound.
+    EXPECT_EQ(lambda_max_upper_vertices(F, K, 6, static_cast<double>(exact) - 1e-9),
+              std::numeric_limits<double>::infinity());
+    EXPECT_EQ(lambda_max_upper_vertices(F, K, 6, vertices), vertices);
+    // Fewer symbols enumerated, the others as a perturbation: looser.
+    EXPECT_GT(lambda_max_upper_vertices(F, K, 2), vertices) << t;
+  }
+  EXPECT_GT(rotated_loss, 0.2);  // 0.40 on these sets
+}
+
 TEST(EigenBounds, LinearThreeStateModelIsCertifiedInOneBox) {
   // f = A x + B u, M = P with A^T P + P A = -I, lambda so that
   // S = -I + 2 lambda P has lambda_max exactly -0.01 everywhere (issue 19's case:
@@ -322,7 +426,10 @@ TEST_P(HighDimBounds, BoxBoundsHoldAtSampledPoints) {
       const BoxBounds a = affine_box_bounds(model, lo, hi);
       const BoxBounds l = long_affine_box_bounds(model, lo, hi);
       const ResidualEnclosure e = enclose_residual(model, lo, hi);
+      // r's upper bound alone (the proven max's) always makes the vertex bound.
+      const double v = LongBoxForms(model, lo, hi, {}, LongBoxForms::Use::kROnly).r_upper_only().r_upper;
       ASSERT_TRUE(std::isfinite(l.r_upper)) << n << " " << metric_kind_name(kind);
+      EXPECT_LE(v, l.r_upper + 1e-12 * (1 + std::fabs(l.r_upper))) << n << " " << metric_kind_name(kind);
       for (int s = 0; s < 25; ++s) {
         Eigen::VectorXd z(lo.size());
         for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = lo[i] + w(rng) * (hi[i] - lo[i]);
@@ -332,6 +439,7 @@ TEST_P(HighDimBounds, BoxBoundsHoldAtSampledPoints) {
         testing::expect_bounds_hold_at(d, ps, a, where + " affine");
         testing::expect_bounds_hold_at(d, ps, l, where + " long");
         EXPECT_LE(ps.r, e.r_upper + 1e-12 * (1 + d.S.cwiseAbs().maxCoeff())) << where;
+        EXPECT_LE(ps.r, v + 1e-12 * (1 + d.S.cwiseAbs().maxCoeff())) << where << " vertices";
         EXPECT_GE(ps.r, e.r_lower - 1e-12 * (1 + d.S.cwiseAbs().maxCoeff())) << where;
       }
       // On the smallest box the bounds are close: the rotated bound's loss is

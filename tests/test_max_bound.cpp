@@ -156,9 +156,17 @@ TEST(MaxBound, TheUpperBoundAloneIsTheBoxBoundsUpperBound) {
       const BoxBounds all = F.bounds(&score_all), r = Fr.r_upper_only(&score_r);
       // The same bound to rounding: without the derivatives along u the later
       // passes' fresh symbols are numbered lower, so magnitudes are summed in
-      // another order. On the full forms, exactly.
-      EXPECT_EQ(F.r_upper_only().r_upper, all.r_upper) << name << " scale " << s;
-      EXPECT_NEAR(r.r_upper, all.r_upper, 1e-12 * std::fabs(all.r_upper)) << name << " scale " << s;
+      // another order. On the full forms, exactly for n = 2; for n > 2
+      // bounds() makes the vertex bound only where the eigenbasis bound does
+      // not certify and it could (r_upper alone always makes it), so there
+      // r_upper alone is at most bounds()' one.
+      const double alone = F.r_upper_only().r_upper;
+      if (model.n == 2) {
+        EXPECT_EQ(alone, all.r_upper) << name << " scale " << s;
+      } else {
+        EXPECT_LE(alone, all.r_upper) << name << " scale " << s;
+      }
+      EXPECT_NEAR(r.r_upper, alone, 1e-12 * std::fabs(alone)) << name << " scale " << s;
       EXPECT_EQ(r.r_lower, -std::numeric_limits<double>::infinity());
       ASSERT_EQ(score_r.size(), score_all.size());
       for (Eigen::Index k = 0; k < score_r.size(); ++k)

@@ -274,32 +274,40 @@ Mat<Affine> folded(const Mat<LongAffine>& S, int d) {
 }  // namespace
 
 double long_lambda_max_upper(const std::function<const Mat<LongAffine>&()>& S_of, const QuadForms& Q,
-                             int short_symbols, double stop_above) {
+                             int short_symbols, double stop_above, double vertex_stop_above) {
   if (!Q.finite) return kInf;
   if (Q.n == 1) return S_of()(0, 0).range().hi();
   if (Q.n == 2) return lambda_max_upper_2(Q, stop_above);
-  // n > 2: the centre's eigenbasis (the folded forms' vertices, Gershgorin's
-  // bound at each, only where it fails).
+  // n > 2: the centre's eigenbasis, then, where that does not decide, the
+  // input symbols' vertices, each in its own eigenbasis (the folded forms'
+  // vertices, Gershgorin's bound at each, only where both fail).
   const double rotated = lambda_max_upper_rotated(Q);
-  if (rotated < kInf) return rotated;
+  if (rotated < kInf) {
+    const double stop = std::min(stop_above, vertex_stop_above);
+    if (!(stop > -kInf) || (rotated <= stop && stop < kInf)) return rotated;
+    return std::min(rotated,
+                    lambda_max_upper_vertices(Q, short_symbols, kEigenVertexSymbols, stop, static_cast<int>(Q.K)));
+  }
   double lo_unused = 0, upper = kInf;
   affine_lambda_max_bounds(folded(S_of(), short_symbols), lo_unused, upper);
   return upper;
 }
 
 double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols,
-                             double stop_above) {
-  return long_lambda_max_upper([&]() -> const Mat<LongAffine>& { return S; }, Q, short_symbols, stop_above);
+                             double stop_above, double vertex_stop_above) {
+  return long_lambda_max_upper([&]() -> const Mat<LongAffine>& { return S; }, Q, short_symbols, stop_above,
+                               vertex_stop_above);
 }
 
-void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper) {
+void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper,
+                            double vertex_stop_above) {
   lower = -kInf;
   upper = kInf;
   if (S.rows() == 0) return;
   const QuadForms Q(S);
   if (!Q.finite) return;
   lower = lambda_max_lower_long(Q);
-  upper = long_lambda_max_upper(S, Q, short_symbols);
+  upper = long_lambda_max_upper(S, Q, short_symbols, kInf, vertex_stop_above);
 }
 
 double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols) {

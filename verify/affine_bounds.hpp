@@ -60,6 +60,11 @@ class ScopedBounderOptions {
 
 /// Vertex enumeration is used up to this many active symbols (2^10 vertices).
 constexpr int kMaxVertexSymbols = 10;
+/// For n > 2, the upper bound of lambda_max over long forms enumerates the
+/// vertices of this many of the input symbols, the most influential
+/// (lambda_max_upper_vertices, verify/eigen_bounds.hpp), where the centre's
+/// eigenbasis does not decide.
+constexpr int kEigenVertexSymbols = 6;
 
 /// The residual's forms over the box [lo, hi] of z = (x, u, udot).
 ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
@@ -89,7 +94,10 @@ ResidualParts<LongAffine> long_affine_residual(const Model& model, const Eigen::
 /// upper bound for n <= 2 exact over the symbols' cube up to a small tolerance
 /// (angle refinement), for n > 2 in the centre's eigenbasis (or, where that
 /// fails, from the short forms over the first `short_symbols` symbols).
-void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper);
+/// With vertex_stop_above > -inf, for n > 2 the input symbols' vertices refine
+/// the upper bound while it could come out at or below it (long_lambda_max_upper).
+void long_lambda_max_bounds(const Mat<LongAffine>& S, int short_symbols, double& lower, double& upper,
+                            double vertex_stop_above = -std::numeric_limits<double>::infinity());
 double long_lambda_min_lower(const Mat<LongAffine>& S, int short_symbols);
 /// Everything the branch and bound needs, from the long forms (udot carried as a symbol).
 BoxBounds long_affine_box_bounds_from(const Model& model, const ResidualParts<LongAffine>& parts);

@@ -22,14 +22,18 @@ namespace asnde {
 
 /// The upper bound of lambda_max over the set of S, whose quadratic-form layout Q
 /// is: for n = 2 the direction search (refined only while it could still come out
-/// at or below a finite stop_above), for n > 2 the centre's eigenbasis (the
-/// folded forms' vertices where that fails).
+/// at or below a finite stop_above), for n > 2 the centre's eigenbasis, then the
+/// input symbols' vertices (lambda_max_upper_vertices) only while that could
+/// still come out at or below vertex_stop_above (+inf: always, -inf: never; the
+/// folded forms' vertices where the eigenbasis fails).
 double long_lambda_max_upper(const Mat<LongAffine>& S, const QuadForms& Q, int short_symbols,
-                             double stop_above = std::numeric_limits<double>::infinity());
+                             double stop_above = std::numeric_limits<double>::infinity(),
+                             double vertex_stop_above = -std::numeric_limits<double>::infinity());
 /// The same, with S made by S_of() only where it is needed (n = 1, and n > 2
 /// where the eigenbasis bound fails).
 double long_lambda_max_upper(const std::function<const Mat<LongAffine>&()>& S_of, const QuadForms& Q,
-                             int short_symbols, double stop_above = std::numeric_limits<double>::infinity());
+                             int short_symbols, double stop_above = std::numeric_limits<double>::infinity(),
+                             double vertex_stop_above = -std::numeric_limits<double>::infinity());
 /// The metric's and the gains' bounds (everything but r) from the long forms.
 void long_metric_bounds(const Model& model, const ResidualParts<LongAffine>& p, BoxBounds& b);
 
@@ -50,9 +54,12 @@ inline bool undecided(double lower, double upper) { return !(upper <= 0) && !(lo
 class UdotVertexBounder {
  public:
   // With a finite stop_above, an upper bound is refined only while it could still
-  // come out at or below stop_above.
-  UdotVertexBounder(const ResidualParts<LongAffine>& p, int n, int m, double stop_above = std::numeric_limits<double>::infinity())
-      : p_(p), n_(n), m_(m), stop_above_(stop_above) {}
+  // come out at or below stop_above; the n > 2 vertex bound only while it could
+  // come out at or below vertex_stop_above (long_lambda_max_upper).
+  UdotVertexBounder(const ResidualParts<LongAffine>& p, int n, int m,
+                    double stop_above = std::numeric_limits<double>::infinity(),
+                    double vertex_stop_above = -std::numeric_limits<double>::infinity())
+      : p_(p), n_(n), m_(m), stop_above_(stop_above), vertex_stop_above_(std::min(stop_above, vertex_stop_above)) {}
 
   // r_lower and r_upper over the (x, u) box times the udot box [ulo, uhi].
   void bounds(const std::vector<double>& ulo, const std::vector<double>& uhi, double& lower, double& upper) {
@@ -70,7 +77,7 @@ class UdotVertexBounder {
           if (!x.S) x.S = at(v);
           return *x.S;
         };
-        x.upper = long_lambda_max_upper(S_of, x.Q, n_ + 2 * m_, stop_above_);
+        x.upper = long_lambda_max_upper(S_of, x.Q, n_ + 2 * m_, stop_above_, vertex_stop_above_);
         x.has_upper = true;
       }
       upper = std::max(upper, x.upper);
@@ -173,7 +180,7 @@ class UdotVertexBounder {
 
   const ResidualParts<LongAffine>& p_;
   int n_, m_;
-  double stop_above_;
+  double stop_above_, vertex_stop_above_;
   std::map<std::vector<double>, Vertex> vertices_;
 };
 

@@ -90,7 +90,9 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
   std::optional<UdotVertexBounder> V;
   std::vector<double> ulo, uhi;
   if (vertices) {
-    V.emplace(p, n, m, decide_only ? 0.0 : kInf);
+    // The verdicts need r_upper's sign alone: the n > 2 vertex bound is made only
+    // where it could certify, except for r_upper alone (the proven max).
+    V.emplace(p, n, m, decide_only ? 0.0 : kInf, need == RNeed::kUpper ? kInf : 0.0);
     for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
     if (decide_only) {
       b.r_lower = V->lower(ulo, uhi);
@@ -101,9 +103,9 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
       V->bounds(ulo, uhi, b.r_lower, b.r_upper);
     }
   } else if (need == RNeed::kUpper) {
-    if (p.S.rows() > 0) b.r_upper = long_lambda_max_upper(p.S, QuadForms(p.S), d);
+    if (p.S.rows() > 0) b.r_upper = long_lambda_max_upper(p.S, QuadForms(p.S), d, kInf, kInf);
   } else {
-    long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper);
+    long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper, 0.0);
   }
   // width x sensitivity: |coefficient| of each input symbol in S, plus the
   // nonlinear part (remainder and fresh symbols) shared among the (x, u)

@@ -518,3 +518,138 @@ double lambda_max_upper_rotated(const QuadForms& F) {
 }
 
 }  // namespace asnde
+
+namespace asnde {
+
+// Why the vertices: in the centre's eigenbasis an entry coupling the top
+// eigenvector to a far eigenvalue (a strongly contracting direction, lambda
+// -6 against a top of -0.1) ranges over +-|b| on the box, and the bound above
+// pays |b|^2 / gap for it at every point of the set at once, though where b is
+// largest the top diagonal entry is not. Here the forms' few largest input
+// symbols are enumerated instead: for each fixed value of the others,
+// lambda_max is convex in them, so over their cube it is largest at a vertex;
+// at a vertex v their part X(v) is one matrix whose couplings its own
+// eigenvectors W resolve, and what is left (the other symbols, the remainders,
+// X(v)'s rounding) is bounded along W's columns by rotated_bounds, with the
+// largest of the other symbols kept as symbols (their signs cancel along W)
+// and the rest folded into the entries' remainders. That is
+// eigenbasis_upper's premise, Ostrowski for W's departure from orthogonality
+// included.
+double lambda_max_upper_vertices(const QuadForms& F, Eigen::Index d, int max_symbols, double stop_above,
+                                 int kept_symbols) {
+  const Eigen::Index n = F.n, K = F.K, P = static_cast<Eigen::Index>(F.entries.size());
+  if (n < 2 || !F.finite || !F.cut_h.empty() || max_symbols < 0) return kInf;
+  d = std::min(d, K);
+  // A symbol's weight: how much it moves the entries (an off-diagonal entry
+  // counts twice, as it does in the matrix).
+  auto weight_of = [&](Eigen::Index k) {
+    double w = 0;
+    for (Eigen::Index p = 0; p < P; ++p) {
+      const auto [i, j] = F.entries[static_cast<std::size_t>(p)];
+      w += (i == j ? 1.0 : 2.0) * std::fabs(F.coef(k, p));
+    }
+    return w;
+  };
+  auto heaviest = [&](Eigen::Index from, Eigen::Index to, const std::vector<char>& skip, int most) {
+    std::vector<std::pair<double, Eigen::Index>> w;
+    for (Eigen::Index k = from; k < to; ++k) {
+      if (!skip.empty() && skip[static_cast<std::size_t>(k)]) continue;
+      const double x = weight_of(k);
+      if (x > 0) w.emplace_back(x, k);
+    }
+    const std::size_t keep = std::min(w.size(), static_cast<std::size_t>(std::max(most, 0)));
+    if (keep < w.size())
+      std::partial_sort(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(keep), w.end(),
+                        [](const auto& a, const auto& b) {
+                          return a.first > b.first || (a.first == b.first && a.second < b.second);
+                        });
+    std::vector<Eigen::Index> out;
+    for (std::size_t q = 0; q < keep; ++q) out.push_back(w[q].second);
+    return out;
+  };
+  const std::vector<Eigen::Index> used = heaviest(0, d, {}, max_symbols);
+  // Every vertex's X(v): its midpoint, radius and eigenvectors. X(v)'s midpoint
+  // is the perturbation's centre there and its radius joins the remainder.
+  // X(v) itself is in the set (the perturbation's symbols at 0), so a vertex whose
+  // top eigenvalue exceeds stop_above shows that no bound can come out below it:
+  // the vertices are bounded only when none does, the largest first.
+  const std::size_t count = std::size_t{1} << used.size();
+  struct Vertex {
+    Eigen::VectorXd mid, rad;
+    Eigen::MatrixXd W;
+    double top = 0;
+  };
+  thread_local std::vector<Vertex> vertices;
+  vertices.resize(count);
+  Eigen::MatrixXd Xm(n, n);
+  for (std::size_t mask = 0; mask < count; ++mask) {
+    Vertex& v = vertices[mask];
+    v.mid.resize(P);
+    v.rad.resize(P);
+    for (Eigen::Index p = 0; p < P; ++p) {
+      const auto [i, j] = F.entries[static_cast<std::size_t>(p)];
+      Interval t(F.centre[p]);
+      for (std::size_t b = 0; b < used.size(); ++b) {
+        const double c = F.coef(used[b], p);
+        t += Interval((mask >> b) & 1 ? c : -c);
+      }
+      const double mid = t.mid();
+      v.rad[p] = std::max((Interval(t.hi()) - Interval(mid)).hi(), (Interval(mid) - Interval(t.lo())).hi());
+      v.mid[p] = mid;
+      Xm(i, j) = Xm(j, i) = mid;
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Xm);
+    if (es.info() != Eigen::Success || !es.eigenvectors().allFinite()) return kInf;
+    v.W = es.eigenvectors();
+    v.top = es.eigenvalues()[n - 1];
+    if (stop_above < kInf && v.top > stop_above) return kInf;
+  }
+  std::vector<std::size_t> order(count);
+  for (std::size_t q = 0; q < count; ++q) order[q] = q;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return vertices[a].top > vertices[b].top || (vertices[a].top == vertices[b].top && a < b);
+  });
+  std::vector<char> taken(static_cast<std::size_t>(K), 0);
+  for (Eigen::Index k : used) taken[static_cast<std::size_t>(k)] = 1;
+  const std::vector<Eigen::Index> kept = heaviest(0, K, taken, kept_symbols);
+  for (Eigen::Index k : kept) taken[static_cast<std::size_t>(k)] = 1;
+  // The perturbation's forms: the kept symbols, and per entry the folded rest
+  // (the other symbols' coefficients summed in any order, within gamma_K of the
+  // exact sum, and the remainder).
+  QuadForms R;
+  R.n = n;
+  R.K = static_cast<Eigen::Index>(kept.size());
+  R.entries = F.entries;
+  R.coef.resize(R.K, P);
+  R.centre.resize(P);
+  R.rem.resize(P);
+  R.absum.resize(P);
+  Eigen::VectorXd folded(P);
+  const double gk = gamma_k(static_cast<double>(K + 1)), gr = gamma_k(static_cast<double>(R.K + 1));
+  for (Eigen::Index p = 0; p < P; ++p) {
+    const double* c = F.coef.col(p).data();
+    double s = 0, kept_sum = 0;
+    for (Eigen::Index k = 0; k < K; ++k)
+      if (!taken[static_cast<std::size_t>(k)]) s += std::fabs(c[k]);
+    for (Eigen::Index q = 0; q < R.K; ++q) {
+      R.coef(q, p) = c[kept[static_cast<std::size_t>(q)]];
+      kept_sum += std::fabs(R.coef(q, p));
+    }
+    folded[p] = up(up(s * (1 + gk)) + F.rem[p]);
+    R.absum[p] = up(kept_sum * (1 + gr));
+  }
+  double worst = -kInf;
+  for (std::size_t q : order) {
+    const Vertex& v = vertices[q];
+    for (Eigen::Index p = 0; p < P; ++p) {
+      R.centre[p] = v.mid[p];
+      R.rem[p] = up(folded[p] + v.rad[p]);
+    }
+    worst = std::max(worst, eigenbasis_upper(v.W, R.rotated_bounds(v.W)));
+    if (!(worst < kInf)) return kInf;
+    if (worst > stop_above) return worst;
+  }
+  return worst;
+}
+
+}  // namespace asnde

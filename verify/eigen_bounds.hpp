@@ -46,6 +46,7 @@ struct QuadForms {
   double deviation_bound = 0;  ///< n = 2: >= sqrt(((S00 - S11) / 2)^2 + S01^2) over the set
   double spread = 0;           ///< sum over the entries of their radii (coefficients and remainder)
 
+  QuadForms() = default;
   explicit QuadForms(const Mat<LongAffine>& S);
   /// The layout of S + sum_q scale[q] D[q] (S at a udot vertex): bit for bit
   /// QuadForms(T) for T(i) = S(i), then T(i) += scale_into(D[q](i), scale[q]) for
@@ -97,5 +98,13 @@ double lambda_max_lower_long(const QuadForms& Q);
 double eigenbasis_upper(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& G);
 /// The bound in the centre's eigenbasis over the set (restricted by the cut, if any).
 double lambda_max_upper_rotated(const QuadForms& F);
+/// An upper bound of lambda_max over the set (no cut) by enumerating the
+/// vertices of its up to max_symbols most influential symbols among the first
+/// d (the input symbols), each vertex bounded in its own eigenbasis with every
+/// other symbol and the remainders as a perturbation; +inf where it fails. With a
+/// finite stop_above, it stops at the first vertex above it (the result is then
+/// above it too). 2^max_symbols eigen-decompositions of an n x n matrix.
+double lambda_max_upper_vertices(const QuadForms& F, Eigen::Index d, int max_symbols,
+                                 double stop_above = std::numeric_limits<double>::infinity(), int kept_symbols = 32);
 
 }  // namespace asnde
