@@ -157,14 +157,13 @@ TEST(MaxBound, TheUpperBoundAloneIsTheBoxBoundsUpperBound) {
       // The same bound to rounding: without the derivatives along u the later
       // passes' fresh symbols are numbered lower, so magnitudes are summed in
       // another order. On the full forms, exactly for n = 2; for n > 2
-      // bounds() makes the vertex bound only where the eigenbasis bound does
-      // not certify and it could (r_upper alone always makes it), so there
-      // r_upper alone is at most bounds()' one.
+      // bounds() also makes the vertex bound where it could certify (r_upper
+      // alone never does), so there bounds()' is at most r_upper alone's.
       const double alone = F.r_upper_only().r_upper;
       if (model.n == 2) {
         EXPECT_EQ(alone, all.r_upper) << name << " scale " << s;
       } else {
-        EXPECT_LE(alone, all.r_upper) << name << " scale " << s;
+        EXPECT_LE(all.r_upper, alone) << name << " scale " << s;
       }
       EXPECT_NEAR(r.r_upper, alone, 1e-12 * std::fabs(alone)) << name << " scale " << s;
       EXPECT_EQ(r.r_lower, -std::numeric_limits<double>::infinity());

@@ -283,10 +283,17 @@ double long_lambda_max_upper(const std::function<const Mat<LongAffine>&()>& S_of
   // vertices, Gershgorin's bound at each, only where both fail).
   const double rotated = lambda_max_upper_rotated(Q);
   if (rotated < kInf) {
+    // Only while the vertices could come out below the eigenbasis bound, too.
     const double stop = std::min(stop_above, vertex_stop_above);
     if (!(stop > -kInf) || (rotated <= stop && stop < kInf)) return rotated;
-    return std::min(rotated,
-                    lambda_max_upper_vertices(Q, short_symbols, kEigenVertexSymbols, stop, static_cast<int>(Q.K)));
+    // The other symbols kept as symbols, as many as the work cap allows (each
+    // vertex's pairs cost K P (n + 1) n / 2 multiply-adds; the others folded).
+    const double entries = 0.5 * static_cast<double>(Q.n * (Q.n + 1));
+    const double vertices = std::ldexp(1.0, std::min(kEigenVertexSymbols, short_symbols));
+    const double per_symbol = entries * entries * vertices;
+    const int kept = static_cast<int>(std::min(static_cast<double>(Q.K), std::floor(kEigenVertexWork / per_symbol)));
+    return std::min(rotated, lambda_max_upper_vertices(Q, short_symbols, kEigenVertexSymbols,
+                                                       std::min(stop, rotated), kept));
   }
   double lo_unused = 0, upper = kInf;
   affine_lambda_max_bounds(folded(S_of(), short_symbols), lo_unused, upper);

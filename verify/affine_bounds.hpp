@@ -65,6 +65,11 @@ constexpr int kMaxVertexSymbols = 10;
 /// (lambda_max_upper_vertices, verify/eigen_bounds.hpp), where the centre's
 /// eigenbasis does not decide.
 constexpr int kEigenVertexSymbols = 6;
+/// Its work cap, in multiply-adds per call: the other symbols are kept as
+/// symbols (their signs cancel along each vertex's eigenvectors) as far as it
+/// allows and folded into the entries' remainders beyond. All of a 4-state
+/// model's (2456 symbols: 7.9e6); about 250 of a 10-state one's.
+constexpr double kEigenVertexWork = 5e7;
 
 /// The residual's forms over the box [lo, hi] of z = (x, u, udot).
 ResidualParts<Affine> affine_residual(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,

@@ -91,8 +91,9 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
   std::vector<double> ulo, uhi;
   if (vertices) {
     // The verdicts need r_upper's sign alone: the n > 2 vertex bound is made only
-    // where it could certify, except for r_upper alone (the proven max).
-    V.emplace(p, n, m, decide_only ? 0.0 : kInf, need == RNeed::kUpper ? kInf : 0.0);
+    // where it could certify. Not for r_upper alone (the proven max): on the
+    // trained cart-pole it left the boxes to a 1e-2 bracket the same and cost 11%.
+    V.emplace(p, n, m, decide_only ? 0.0 : kInf, need == RNeed::kUpper ? -kInf : 0.0);
     for (int j = 0; j < m; ++j) ulo.push_back(lo[n + m + j]), uhi.push_back(hi[n + m + j]);
     if (decide_only) {
       b.r_lower = V->lower(ulo, uhi);
@@ -103,7 +104,7 @@ void r_bounds(const Model& model, const ResidualParts<LongAffine>& p, bool verti
       V->bounds(ulo, uhi, b.r_lower, b.r_upper);
     }
   } else if (need == RNeed::kUpper) {
-    if (p.S.rows() > 0) b.r_upper = long_lambda_max_upper(p.S, QuadForms(p.S), d, kInf, kInf);
+    if (p.S.rows() > 0) b.r_upper = long_lambda_max_upper(p.S, QuadForms(p.S), d);
   } else {
     long_lambda_max_bounds(p.S, d, b.r_lower, b.r_upper, 0.0);
   }
