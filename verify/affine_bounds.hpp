@@ -68,7 +68,8 @@ constexpr int kEigenVertexSymbols = 6;
 /// Its work cap, in multiply-adds per call: the other symbols are kept as
 /// symbols (their signs cancel along each vertex's eigenvectors) as far as it
 /// allows and folded into the entries' remainders beyond. All of a 4-state
-/// model's (2456 symbols: 7.9e6); about 250 of a 10-state one's.
+/// model's (2456 symbols, 64 vertices, 10 entries: 1.6e7); about 250 of a
+/// 10-state one's.
 constexpr double kEigenVertexWork = 5e7;
 
 /// The residual's forms over the box [lo, hi] of z = (x, u, udot).
