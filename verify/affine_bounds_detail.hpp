@@ -59,7 +59,7 @@ class UdotVertexBounder {
   UdotVertexBounder(const ResidualParts<LongAffine>& p, int n, int m,
                     double stop_above = std::numeric_limits<double>::infinity(),
                     double vertex_stop_above = -std::numeric_limits<double>::infinity())
-      : p_(p), n_(n), m_(m), stop_above_(stop_above), vertex_stop_above_(std::min(stop_above, vertex_stop_above)) {}
+      : p_(p), n_(n), m_(m), stop_above_(stop_above), vertex_stop_above_(vertex_stop_above) {}
 
   // r_lower and r_upper over the (x, u) box times the udot box [ulo, uhi].
   void bounds(const std::vector<double>& ulo, const std::vector<double>& uhi, double& lower, double& upper) {

@@ -517,10 +517,6 @@ double lambda_max_upper_rotated(const QuadForms& F) {
   return eigenbasis_upper(Q, F.rotated_bounds(Q));
 }
 
-}  // namespace asnde
-
-namespace asnde {
-
 // Why the vertices: in the centre's eigenbasis an entry coupling the top
 // eigenvector to a far eigenvalue (a strongly contracting direction, lambda
 // -6 against a top of -0.1) ranges over +-|b| on the box, and the bound above

@@ -101,9 +101,11 @@ double lambda_max_upper_rotated(const QuadForms& F);
 /// An upper bound of lambda_max over the set (no cut) by enumerating the
 /// vertices of its up to max_symbols most influential symbols among the first
 /// d (the input symbols), each vertex bounded in its own eigenbasis with every
-/// other symbol and the remainders as a perturbation; +inf where it fails. With a
-/// finite stop_above, it stops at the first vertex above it (the result is then
-/// above it too). 2^max_symbols eigen-decompositions of an n x n matrix.
+/// other symbol and the remainders as a perturbation (the kept_symbols
+/// heaviest as symbols, the rest folded into remainders); +inf where it fails.
+/// With a finite stop_above it gives up early: +inf when some vertex's own top
+/// eigenvalue is above it (no bound can come out below), otherwise the first
+/// bound above it. 2^max_symbols eigen-decompositions of an n x n matrix.
 double lambda_max_upper_vertices(const QuadForms& F, Eigen::Index d, int max_symbols,
                                  double stop_above = std::numeric_limits<double>::infinity(), int kept_symbols = 32);
 
