@@ -845,3 +845,65 @@ TEST(MpfrKernels, DerivativeRangesContainTheExactDerivativesTightly) {
 
 }  // namespace
 }  // namespace asnde
+
+namespace asnde {
+namespace {
+
+// linear_cross_bound against the exact vertex maximum of |Lx| B + A |Ly|
+// (MPFR, zero tolerance). At the sign pattern sigma_k = sign(B x_k + s A y_k)
+// the maximum equals the larger of the two sums exactly, so a computed sum that
+// rounds below it (about half the draws) fails without the rounding widening.
+// It is never above the factors-apart bound B |x|_1 + A |y|_1 by more than
+// rounding, and half of it for opposite sign patterns.
+TEST(MpfrKernels, LinearCrossBoundHoldsTheExactVertexMaximum) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  int below_apart = 0;
+  for (int t = 0; t < 20000; ++t) {
+    const int n = 1 + t % 8;
+    std::vector<double> x(n), y(n);
+    for (int k = 0; k < n; ++k) {
+      x[k] = u(rng) * std::pow(10.0, -3 * w(rng));
+      y[k] = (t % 5 == 0 ? 0.0 : u(rng)) * std::pow(10.0, -3 * w(rng));
+    }
+    const double A = std::pow(10.0, 4 * w(rng) - 2), B = std::pow(10.0, 4 * w(rng) - 2);
+    const double sx = affine_detail::abs_sum(x.data(), n) * (1 + 4 * n * affine_detail::kU);
+    const double sy = affine_detail::abs_sum(y.data(), n) * (1 + 4 * n * affine_detail::kU);
+    const double bound = affine_detail::linear_cross_bound(x.data(), y.data(), n, A, B, sx, sy);
+    ASSERT_TRUE(std::isfinite(bound));
+    // The exact maximum over the vertices: |sigma . x| B + |sigma . y| A.
+    Big best(0.0);
+    for (int mask = 0; mask < (1 << n); ++mask) {
+      Big lx(0.0), ly(0.0), t1, t2;
+      for (int k = 0; k < n; ++k) {
+        const double s = (mask >> k) & 1 ? 1.0 : -1.0;
+        mpfr_set_d(t1.get(), x[k] * s, MPFR_RNDN);  // exact: a sign
+        mpfr_add(lx.get(), lx.get(), t1.get(), MPFR_RNDN);
+        mpfr_set_d(t1.get(), y[k] * s, MPFR_RNDN);
+        mpfr_add(ly.get(), ly.get(), t1.get(), MPFR_RNDN);
+      }
+      mpfr_abs(lx.get(), lx.get(), MPFR_RNDN);
+      mpfr_abs(ly.get(), ly.get(), MPFR_RNDN);
+      mpfr_mul_d(t1.get(), lx.get(), B, MPFR_RNDN);
+      mpfr_mul_d(t2.get(), ly.get(), A, MPFR_RNDN);
+      mpfr_add(t1.get(), t1.get(), t2.get(), MPFR_RNDN);
+      if (mpfr_cmp(t1.get(), best.get()) > 0) best = t1;
+    }
+    ASSERT_TRUE(best.le(bound)) << "n " << n << ": exact " << best.approx() << " above " << bound;
+    const double apart = B * sx + A * sy;
+    EXPECT_LE(bound, apart * (1 + 1e-12)) << n;
+    if (bound < 0.999 * apart) ++below_apart;
+  }
+  EXPECT_GT(below_apart, 8000);  // n > 1 and y != 0 with random sign patterns: mostly tighter
+  // Opposite patterns: x = (1, 1), y = (1, -1), A = B = 1: 2 (apart: 4).
+  const double x2[2] = {1, 1}, y2[2] = {1, -1};
+  const double b2 = affine_detail::linear_cross_bound(x2, y2, 2, 1.0, 1.0, 2.0, 2.0);
+  EXPECT_GE(b2, 2.0);
+  EXPECT_LT(b2, 2.0 + 1e-14);
+  // Not finite: inf.
+  EXPECT_TRUE(std::isinf(affine_detail::linear_cross_bound(x2, y2, 2, std::numeric_limits<double>::infinity(), 1.0,
+                                                           2.0, 2.0)));
+}
+
+}  // namespace
+}  // namespace asnde

@@ -270,6 +270,30 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
   const double g = rounding::gamma(k);
   return bilinear_from_sums(plus, minus, a, b, sx, sy, ex, ey, g);
 }
+/// A bound of |Lx Ry + Rx Ly| for Lx = sum_k x_k eps_k and Ly = sum_k y_k eps_k
+/// over the same symbols eps_k in [-1, 1] (k < n), and any Rx, Ry with
+/// |Rx| <= A, |Ry| <= B (the parts of two factors past their input symbols, in
+/// a product whose Lx Ly is kept): |Lx| B + A |Ly| is convex in eps, so largest
+/// at a vertex sigma, where it is max over t, s = +-1 of
+/// sigma . (t B x + s A y) <= sum_k |B x_k + (s / t) A y_k|. The larger of the
+/// two sums is at most B |x|_1 + A |y|_1 (the bound taken with each factor at
+/// its own worst vertex), and smaller where the factors' sign patterns differ.
+/// sx >= |x|_1 and sy >= |y|_1. Rounding: each computed term is within
+/// 3u (|B x_k| + |A y_k|) of the exact one and the sum within gamma_n of the
+/// computed terms' (polar_abs_sums); both widen the result. inf where not finite.
+inline double linear_cross_bound(const double* x, const double* y, Eigen::Index n, double A, double B, double sx,
+                                 double sy) {
+  if (!(std::isfinite(A) && std::isfinite(B) && std::isfinite(sx) && std::isfinite(sy)))
+    return std::numeric_limits<double>::infinity();
+  if (n <= 0) return 0.0;
+  double plus = 0, minus = 0;
+  polar_abs_sums(x, y, n, B, A, plus, minus);
+  const Interval grow(1.0, 1.0 + rounding::gamma(static_cast<double>(n + 2)) + 2 * kU);
+  const Interval slack = Interval(4 * kU) * (Interval(B) * Interval(sx) + Interval(A) * Interval(sy));
+  const double r = (Interval(std::max(plus, minus)) * grow + slack).hi();
+  return std::isfinite(r) ? r : std::numeric_limits<double>::infinity();
+}
+
 /// Second-order terms as monomial symbols of the first d input symbols:
 /// eta_kl = eps_k eps_l (k < l) and eta_kk = 2 eps_k^2 - 1, all in [-1, 1], so
 /// that a form may carry them as any other symbol. monomial_index numbers them

@@ -187,7 +187,10 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
       return LongAffine::abs_sum(f.a.data() + nu, ml.base - nu) + f.linear_radius_from(qend);
     };
     const double Rxc = cubic ? rest_of(x) : Rx, Ryc = cubic ? rest_of(y) : Ry;
-    const double cross = (Lx * g) * (Ryc + y.e) * g + (Rxc + x.e) * (Ly * g) * g;
+    const double cross = std::min(
+        (Lx * g) * (Ryc + y.e) * g + (Rxc + x.e) * (Ly * g) * g,
+        affine_detail::linear_cross_bound(x.a.data(), y.a.data(), static_cast<Eigen::Index>(nu),
+                                          next_up((Rxc + x.e) * g), next_up((Ryc + y.e) * g), Lx * g, Ly * g));
     const double rad2 = br.rad + cross * (1 + 4 * kU);
     if (rad2 < rad) {
       double mono[affine_detail::kMaxMonomials] = {};

@@ -335,7 +335,11 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
   const double hs = rows.mc > 0 ? rows.after_monomials(s.a, s.D) : rs;
   const double hy = rows.mc > 0 ? rows.after_monomials(yS, s.D) : ryS;
   const double g = 1 + gamma(static_cast<double>(n + Do + 4));
-  const double cross = ls * g * (hy + syO + ye) * g + (hs + s.e) * g * ly * g;
+  // L_s times the tangent's rest and the slope's rest times L_y, each factor at
+  // its own worst vertex, or both at a common one (linear_cross_bound).
+  const double rest_y = next_up((hy + syO + ye) * g), rest_s = next_up((hs + s.e) * g);
+  const double cross = std::min(ls * g * (hy + syO + ye) * g + (hs + s.e) * g * ly * g,
+                                affine_detail::linear_cross_bound(s.a + 1, yS + 1, d, rest_s, rest_y, ls * g, ly * g));
   const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + cross;
   // The rounding term only adds: a form that cannot beat `beat` is not written.
   if (!(rem * (1 + 8 * kU) < beat)) return std::numeric_limits<double>::infinity();
