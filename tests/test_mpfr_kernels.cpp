@@ -8,7 +8,8 @@
 // evaluated at the point, the fresh symbols free), and so does each of one
 // neuron's Taylor forms called directly with every symbol evaluated
 // (verify/neuron_forms.hpp); the activations' derivative ranges hold the
-// exact derivatives and are tight. The kernels
+// exact derivatives and are tight; the products' cross terms at a common
+// vertex (linear_cross_bound) hold the exact vertex maximum. The kernels
 // trust the library's exp, log1p and tanh to kLibmUlps (verify/rounding.hpp);
 // with that widening set to zero the interval kernels' test fails (exp at a
 // point). The activation forms keep holding then: their linearization is
