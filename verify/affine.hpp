@@ -270,6 +270,7 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
   const double g = rounding::gamma(k);
   return bilinear_from_sums(plus, minus, a, b, sx, sy, ex, ey, g);
 }
+
 /// A bound of |Lx Ry + Rx Ly| for Lx = sum_k x_k eps_k and Ly = sum_k y_k eps_k
 /// over the same symbols eps_k in [-1, 1] (k < n), and any Rx, Ry with
 /// |Rx| <= A, |Ry| <= B (the parts of two factors past their input symbols, in
