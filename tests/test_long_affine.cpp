@@ -615,6 +615,66 @@ TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
 }
 
 
+// SubBoxLimiter on random sub-boxes of random boxes, every network-metric kind,
+// r about 0 at the box's centre: no bound the restricted forms give falls below
+// its upper_floor or rises above its lower_ceiling (so a sub-box it says cannot
+// be decided is not), and it says so of some sub-boxes the restrictions leave
+// undecided while letting through all that they decide.
+TEST(ParentForms, SubBoxLimitsHoldForTheRestrictedBounds) {
+  int skipped = 0, decided = 0, checked = 0;
+  const auto specs = testing::all_specs();
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    Model model = testing::random_model(specs[si], 6300 + static_cast<int>(si));
+    const Box dom = model.domain.joint();
+    const Eigen::Index dim = dom.size();
+    std::mt19937_64 rng(700 + si);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (double frac : {0.005, 0.03, 0.1}) {
+      Eigen::VectorXd c(dim);
+      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
+      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
+      {
+        const ResidualEvaluator eval(model);
+        const PointSummary ps = eval.summarize(eval.detail(c.data()));
+        model.lambda -= 0.5 * ps.r / ps.metric_eig_max;
+      }
+      const LongBoxForms forms(model, lo, hi);
+      const SubBoxLimiter limiter = forms.limiter();
+      for (int rep = 0; rep < 16; ++rep) {
+        Eigen::VectorXd slo = lo, shi = hi;
+        for (Eigen::Index k = 0; k < dim; ++k) {
+          double a = lo[k] + w(rng) * (hi[k] - lo[k]), b = lo[k] + w(rng) * (hi[k] - lo[k]);
+          if (a > b) std::swap(a, b);
+          if (rep % 4 == 0) a = 0.5 * (lo[k] + hi[k]), b = hi[k];  // a half, on the box's faces
+          if (rep == 5 && k == 0) b = a;                            // flat along x_0
+          if (rep == 7) a = lo[k], b = hi[k];                       // the whole box
+          slo[k] = a, shi[k] = b;
+        }
+        const SubBoxLimiter::Limits L = limiter.limits(slo, shi);
+        const BoxBounds sb = forms.sub_box_bounds(slo, shi, BoxBounds{});
+        const std::string where = "spec " + std::to_string(si) + " frac " + std::to_string(frac) + " rep " +
+                                  std::to_string(rep);
+        ASSERT_TRUE(std::isfinite(L.upper_floor) && std::isfinite(L.lower_ceiling)) << where;
+        EXPECT_GT(L.margin, 0) << where;
+        EXPECT_GE(sb.r_upper, L.upper_floor - L.margin) << where;
+        if (std::isfinite(sb.r_lower)) {
+          EXPECT_LE(sb.r_lower, L.lower_ceiling + L.margin) << where;
+        }
+        ++checked;
+        const bool dec = sb.r_upper <= 0 || sb.r_lower > 0;
+        decided += dec;
+        if (!L.may_decide) {
+          ++skipped;
+          EXPECT_FALSE(dec) << where;
+        }
+      }
+    }
+  }
+  EXPECT_GE(decided, 10);
+  EXPECT_GE(skipped, 10);
+  EXPECT_LT(skipped, checked);
+}
+
 // The share of the unit cube below a plane: exact cases, and never above a
 // dense grid count (nor far below it).
 TEST(Cuts, HalfspaceFractionIsTheCubesShareBelowThePlane) {

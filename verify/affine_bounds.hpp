@@ -183,6 +183,47 @@ double udot_overlap(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const 
 /// lambda_max(S) with theta in [1 - delta, 1 + delta]; signs are kept.
 void frame_to_coordinates(BoxBounds& b, double delta);
 
+/// How far any bound made from a box's forms restricted to a sub-box can go
+/// (LongBoxForms::limiter): r_upper no lower than upper_floor, r_lower no higher
+/// than lower_ceiling, both in S's coordinates. Every such bound holds for every
+/// value the forms' symbols may take; the limits are the values at a few choices
+/// of them: the sub-box's centre (the input symbols and their monomials fixed
+/// there), udot at each vertex of the sub-box, and for upper_floor the other
+/// symbols and the remainder of one diagonal entry of S set against a verdict
+/// (e_i^T S e_i), for lower_ceiling all of them 0 (lambda_max of the centre
+/// matrix). Plain floating point: a heuristic that spares the restrictions that
+/// cannot decide a sub-box, never a bound itself.
+class SubBoxLimiter {
+ public:
+  struct Limits {
+    double upper_floor = -std::numeric_limits<double>::infinity();
+    double lower_ceiling = std::numeric_limits<double>::infinity();
+    /// The margin for the limits' own rounding, far above it.
+    double margin = 0;
+    /// False where no restriction can decide the sub-box: upper_floor above the
+    /// margin and lower_ceiling below minus the margin.
+    bool may_decide = true;
+  };
+  Limits limits(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) const;
+
+ private:
+  friend class LongBoxForms;
+  int n_ = 0, m_ = 0, d_ = 0;
+  bool vertices_ = false, usable_ = false;
+  double udot_sign_ = 1, frame_delta_ = 0;
+  bool frame_ = false;
+  Eigen::VectorXd lo_, hi_;
+  LongMonomials monomials_;
+  /// Per entry (i <= j, row-major) and form (S, then each dM/du_j): the centre and
+  /// the coefficients of the symbols fixed by the point ([0, d), then the
+  /// monomial block), `width` numbers each.
+  std::size_t width_ = 0;
+  std::vector<double> fixed_;
+  /// Per diagonal entry: the other symbols of S at their signs plus its remainder,
+  /// and per udot_j, dM/du_j's other symbols at those signs and its remainder.
+  std::vector<double> rest_, rest_du_, e_du_;
+};
+
 /// One evaluation of the residual's long forms over a box (verify/box_forms.cpp,
 /// cuts in verify/cuts.cpp). For n > 2 (BounderOptions::eigen_frame) the forms
 /// are made in the frame of S's eigenvectors at the box's centre, and every r
@@ -215,6 +256,8 @@ class LongBoxForms {
   BoxBounds sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const BoxBounds& inherited,
                            Eigen::VectorXd* linear = nullptr, double* nonlinear = nullptr,
                            UdotPieceRequest pieces = {}) const;
+  /// What the forms restricted to sub-boxes can decide (SubBoxLimiter).
+  SubBoxLimiter limiter() const;
   /// The box's cut (n >= 2; for n = 1 empty): h from the Rayleigh quotient at the
   /// centre's top eigenvector, the thresholds by six steps of false position
   /// from a quarter of h . eps's range, steered by the box's bounds r_upper and

@@ -439,6 +439,151 @@ BoxBounds LongBoxForms::sub_box_bounds(const Eigen::VectorXd& lo, const Eigen::V
   return b;
 }
 
+namespace {
+// The values at the point eps (the first d input symbols) of the symbols that
+// are functions of it: the input symbols, then from monomials.base the
+// monomials of the first nu and their cubic symbols (affine_detail's bases),
+// in the order SubBoxLimiter keeps their coefficients.
+std::vector<double> fixed_symbol_values(const std::vector<double>& eps, const LongMonomials& monomials) {
+  std::vector<double> v(eps);
+  if (monomials.nu == 0) return v;
+  const Eigen::Index q = static_cast<Eigen::Index>(monomials.nu);
+  v.resize(eps.size() + static_cast<std::size_t>(monomials.symbols()), 0.0);
+  const std::size_t at = eps.size();
+  auto E = [&](Eigen::Index k) { return eps[static_cast<std::size_t>(k)]; };
+  auto T2 = [](double e) { return 2 * e * e - 1; };
+  for (Eigen::Index k = 0; k < q; ++k)
+    for (Eigen::Index l = k; l < q; ++l)
+      v[at + static_cast<std::size_t>(affine_detail::monomial_index(k, l, q))] = k == l ? T2(E(k)) : E(k) * E(l);
+  if (!monomials.cubic) return v;
+  const std::size_t cb = at + static_cast<std::size_t>(affine_detail::monomial_count(q));
+  for (Eigen::Index k = 0; k < q; ++k)
+    for (Eigen::Index l = k; l < q; ++l)
+      for (Eigen::Index j = l; j < q; ++j) {
+        const double ek = E(k), el = E(l), ej = E(j);
+        v[cb + static_cast<std::size_t>(affine_detail::cubic_index(k, l, j, q))] =
+            k < l && l < j ? ek * el * ej : k == l && l < j ? T2(ek) * ej : k < l ? ek * T2(el) : (4 * ek * ek - 3) * ek;
+      }
+  return v;
+}
+}  // namespace
+
+SubBoxLimiter LongBoxForms::limiter() const {
+  SubBoxLimiter L;
+  const int n = model_.n, m = model_.m, d = n + 2 * m;
+  L.n_ = n, L.m_ = m, L.d_ = d;
+  L.vertices_ = vertices_ && m > 0;
+  L.udot_sign_ = p_.udot_sign;
+  L.frame_ = frame_.size() > 0;
+  L.frame_delta_ = frame_delta_;
+  L.lo_ = lo_, L.hi_ = hi_;
+  L.monomials_ = monomials_;
+  if (p_.S.rows() != n || n == 0 || (monomials_.nu > 0 && monomials_.base < static_cast<std::size_t>(d))) return L;
+  const std::size_t base = monomials_.base, mono = monomials_.nu > 0 ? static_cast<std::size_t>(monomials_.symbols()) : 0;
+  L.width_ = 1 + static_cast<std::size_t>(d) + mono;
+  const std::size_t forms = L.vertices_ ? 1 + static_cast<std::size_t>(m) : 1;
+  auto is_fixed = [&](std::size_t k) { return k < static_cast<std::size_t>(d) || (k >= base && k < base + mono); };
+  auto put_fixed = [&](const LongAffine& f) {
+    L.fixed_.push_back(f.c);
+    for (std::size_t k = 0; k < static_cast<std::size_t>(d); ++k) L.fixed_.push_back(f.coef(k));
+    for (std::size_t k = 0; k < mono; ++k) L.fixed_.push_back(f.coef(base + k));
+  };
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j) {
+      put_fixed(p_.S(i, j));
+      for (std::size_t q = 1; q < forms; ++q) put_fixed(p_.dM_du[q - 1](i, j));
+      if (i != j) continue;
+      const LongAffine& s = p_.S(i, i);
+      double rest = s.e;
+      for (std::size_t k = 0; k < s.a.size(); ++k)
+        if (!is_fixed(k)) rest += std::fabs(s.a[k]);
+      L.rest_.push_back(rest);
+      for (std::size_t q = 1; q < forms; ++q) {
+        const LongAffine& D = p_.dM_du[q - 1](i, i);
+        double along = 0;  // D's other symbols at the signs of S's
+        for (std::size_t k = 0; k < D.a.size(); ++k)
+          if (!is_fixed(k) && k < s.a.size()) along += (s.a[k] < 0 ? -D.a[k] : s.a[k] > 0 ? D.a[k] : std::fabs(D.a[k]));
+          else if (!is_fixed(k)) along += std::fabs(D.a[k]);
+        L.rest_du_.push_back(along);
+        L.e_du_.push_back(D.e);
+      }
+    }
+  L.usable_ = true;
+  return L;
+}
+
+SubBoxLimiter::Limits SubBoxLimiter::limits(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) const {
+  Limits out;
+  if (!usable_) return out;
+  const int n = n_, m = m_, d = d_;
+  // The sub-box's centre in the box's symbols (x_k = c_k + r_k eps_k, as
+  // long_affine_residual made them; a point coordinate has no symbol).
+  std::vector<double> eps(static_cast<std::size_t>(d), 0.0);
+  for (int k = 0; k < d; ++k) {
+    if (lo_[k] == hi_[k]) continue;
+    const Affine s = Affine::symbol(lo_[k], hi_[k], k);
+    if (s.a[k] > 0) eps[static_cast<std::size_t>(k)] = (0.5 * lo[k] + 0.5 * hi[k] - s.c) / s.a[k];
+  }
+  const std::vector<double> value = fixed_symbol_values(eps, monomials_);
+  const std::size_t forms = vertices_ ? 1 + static_cast<std::size_t>(m) : 1;
+  // Each entry's and form's value at the point: centre + fixed symbols.
+  std::vector<double> at;
+  double magnitude = 0;
+  for (std::size_t f = 0; f * width_ < fixed_.size(); ++f) {
+    const double* c = fixed_.data() + f * width_;
+    double v = c[0], mag = std::fabs(c[0]);
+    for (std::size_t k = 0; k + 1 < width_; ++k) {
+      v += c[k + 1] * value[k];
+      mag += std::fabs(c[k + 1] * value[k]);
+    }
+    at.push_back(v);
+    magnitude = std::max(magnitude, mag);
+  }
+  // Per udot vertex v of the sub-box (one point where udot is not at the
+  // vertices), S_v = S + sign sum_j v_j dM/du_j.
+  const std::size_t count = vertices_ ? std::size_t{1} << m : 1;
+  double floor = -std::numeric_limits<double>::infinity(), ceiling = std::numeric_limits<double>::infinity();
+  std::vector<double> scale(static_cast<std::size_t>(m), 0.0);
+  Eigen::MatrixXd C(n, n);
+  for (std::size_t v = 0; v < count; ++v) {
+    if (vertices_)
+      for (int j = 0; j < m; ++j)
+        scale[static_cast<std::size_t>(j)] = udot_sign_ * ((v >> j) & 1 ? hi[n + m + j] : lo[n + m + j]);
+    std::size_t entry = 0, diag = 0;
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i; j < n; ++j, ++entry) {
+        double c = at[entry * forms];
+        for (std::size_t q = 1; q < forms; ++q) c += scale[q - 1] * at[entry * forms + q];
+        C(i, j) = C(j, i) = c;
+        if (i != j) continue;
+        double rest = rest_[diag];
+        for (std::size_t q = 1; q < forms; ++q) {
+          const std::size_t k = diag * (forms - 1) + (q - 1);
+          rest += scale[q - 1] * rest_du_[k] + std::fabs(scale[q - 1]) * e_du_[k];
+        }
+        floor = std::max(floor, c + rest);
+        magnitude = std::max(magnitude, std::fabs(c) + std::fabs(rest));
+        ++diag;
+      }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C, Eigen::EigenvaluesOnly);
+    if (es.info() != Eigen::Success) return out;
+    ceiling = std::min(ceiling, es.eigenvalues()[n - 1]);
+    magnitude = std::max(magnitude, C.cwiseAbs().sum());
+  }
+  if (!std::isfinite(floor) || !std::isfinite(ceiling) || !std::isfinite(magnitude)) return out;
+  BoxBounds t;
+  t.r_upper = floor;
+  t.r_lower = ceiling;
+  if (frame_) frame_to_coordinates(t, frame_delta_);
+  out.upper_floor = t.r_upper;
+  out.lower_ceiling = t.r_lower;
+  // The limits' own rounding (sums of up to K + n terms, an n x n eigenvalue)
+  // lies far below this margin; the frame keeps signs.
+  out.margin = 1e-9 * (1 + magnitude);
+  out.may_decide = !(floor > out.margin) || ceiling > -out.margin;
+  return out;
+}
+
 BoxBounds long_affine_box_bounds(const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                                  EvalOptions options, Eigen::VectorXd* split_score, UdotPieceRequest pieces) {
   return LongBoxForms(model, lo, hi, options).bounds(split_score, pieces);

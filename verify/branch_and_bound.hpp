@@ -125,9 +125,11 @@ struct VerifyConfig {
   /// Parent forms: the boxes an undecided box is split into are first bounded
   /// from its own forms restricted to them (LongBoxForms::sub_box_bounds, no
   /// network evaluation); those decided so become leaves that record the box
-  /// whose forms decided them, the rest are queued with these bounds. Only with
-  /// the carried affine bounder. Default: true (measured against
-  /// --no-parent-forms in the README).
+  /// whose forms decided them, the rest are queued with these bounds. A box
+  /// whose forms' limits (SubBoxLimiter) show they cannot decide it is not
+  /// bounded so and is queued with its parent's bounds, except in the worst
+  /// order. Only with the carried affine bounder. Default: true (measured
+  /// against --no-parent-forms in the README).
   bool parent_forms = true;
   /// Cuts: an undecided box's forms are also bounded on the two sides of a
   /// plane through its (x, u) symbols, normal to the direction in which r grows
