@@ -554,19 +554,18 @@ TEST(LongAffineScalar, RestrictedFormsHoldTheirValuesOnTheSubCube) {
   }
 }
 
-// LongBoxForms::sub_box_bounds on random sub-boxes of random boxes, every
-// network-metric kind, lambda shifted so that r is about 0 at the box's centre:
-// the bounds hold at points sampled in the sub-box (its corners among them), on
-// the whole box they are the box's own r bounds or tighter-or-equal where the
-// refinement stopped early only above 0, and some sub-boxes get decided both ways.
-TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
-  int certified = 0, violated = 0;
+// Random boxes for the parent-forms tests: per network-metric kind (model seed
+// model_seed + kind) and per relative half-width, a box at a random place with
+// lambda shifted so that r is about 0 at its centre; visit(model, lo, hi, rng,
+// where) for each.
+template <class Visit>
+void for_random_boxes(int model_seed, std::uint64_t rng_seed, Visit visit) {
   const auto specs = testing::all_specs();
   for (std::size_t si = 0; si < specs.size(); ++si) {
-    Model model = testing::random_model(specs[si], 6100 + static_cast<int>(si));
+    Model model = testing::random_model(specs[si], model_seed + static_cast<int>(si));
     const Box dom = model.domain.joint();
     const Eigen::Index dim = dom.size();
-    std::mt19937_64 rng(900 + si);
+    std::mt19937_64 rng(rng_seed + si);
     std::uniform_real_distribution<double> w(0, 1);
     for (double frac : {0.005, 0.03, 0.1}) {
       Eigen::VectorXd c(dim);
@@ -577,39 +576,63 @@ TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
         const PointSummary ps = eval.summarize(eval.detail(c.data()));
         model.lambda -= 0.5 * ps.r / ps.metric_eig_max;
       }
-      const ResidualEvaluator eval(model);
-      const LongBoxForms forms(model, lo, hi);
-      const BoxBounds box = forms.bounds();
-      const BoxBounds whole = forms.sub_box_bounds(lo, hi, box);
-      EXPECT_EQ(whole.r_lower, box.r_lower);
-      if (box.r_upper <= 0) {
-        EXPECT_EQ(whole.r_upper, box.r_upper);
-      }
-      for (int rep = 0; rep < 12; ++rep) {
-        Eigen::VectorXd slo = lo, shi = hi;
-        for (Eigen::Index k = 0; k < dim; ++k) {
-          double a = lo[k] + w(rng) * (hi[k] - lo[k]), b = lo[k] + w(rng) * (hi[k] - lo[k]);
-          if (a > b) std::swap(a, b);
-          if (rep % 4 == 0) a = 0.5 * (lo[k] + hi[k]), b = hi[k];  // a half, on the box's faces
-          if (rep == 5 && k == 0) b = a;                            // flat along x_0
-          slo[k] = a, shi[k] = b;
-        }
-        const BoxBounds sb = forms.sub_box_bounds(slo, shi, box);
-        certified += sb.r_upper <= 0;
-        violated += sb.r_lower > 0;
-        for (int s = 0; s < 20; ++s) {
-          Eigen::VectorXd z(dim);
-          for (Eigen::Index i = 0; i < dim; ++i) {
-            const double t = s < 4 ? ((s >> (i % 2)) & 1) : w(rng);
-            z[i] = slo[i] + t * (shi[i] - slo[i]);
-          }
-          const PointDetail d = eval.detail(z.data());
-          testing::expect_bounds_hold_at(d, eval.summarize(d), sb,
-                                         "spec " + std::to_string(si) + " frac " + std::to_string(frac));
-        }
-      }
+      visit(static_cast<const Model&>(model), lo, hi, rng, "spec " + std::to_string(si) + " frac " + std::to_string(frac));
     }
   }
+}
+
+// Sub-box number rep of [lo, hi]: random, but every fourth a half on the box's
+// faces, the sixth flat along x_0 and the eighth the whole box.
+void random_sub_box(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int rep, std::mt19937_64& rng,
+                    Eigen::VectorXd& slo, Eigen::VectorXd& shi) {
+  std::uniform_real_distribution<double> w(0, 1);
+  slo = lo, shi = hi;
+  for (Eigen::Index k = 0; k < lo.size(); ++k) {
+    double a = lo[k] + w(rng) * (hi[k] - lo[k]), b = lo[k] + w(rng) * (hi[k] - lo[k]);
+    if (a > b) std::swap(a, b);
+    if (rep % 4 == 0) a = 0.5 * (lo[k] + hi[k]), b = hi[k];
+    if (rep == 5 && k == 0) b = a;
+    if (rep == 7) a = lo[k], b = hi[k];
+    slo[k] = a, shi[k] = b;
+  }
+}
+
+// LongBoxForms::sub_box_bounds on random sub-boxes of random boxes, every
+// network-metric kind, lambda shifted so that r is about 0 at the box's centre:
+// the bounds hold at points sampled in the sub-box (its corners among them), on
+// the whole box they are the box's own r bounds or tighter-or-equal where the
+// refinement stopped early only above 0, and some sub-boxes get decided both ways.
+TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
+  int certified = 0, violated = 0;
+  for_random_boxes(6100, 900, [&](const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                  std::mt19937_64& rng, const std::string& where) {
+    std::uniform_real_distribution<double> w(0, 1);
+    const Eigen::Index dim = lo.size();
+    const ResidualEvaluator eval(model);
+    const LongBoxForms forms(model, lo, hi);
+    const BoxBounds box = forms.bounds();
+    const BoxBounds whole = forms.sub_box_bounds(lo, hi, box);
+    EXPECT_EQ(whole.r_lower, box.r_lower);
+    if (box.r_upper <= 0) {
+      EXPECT_EQ(whole.r_upper, box.r_upper);
+    }
+    for (int rep = 0; rep < 12; ++rep) {
+      Eigen::VectorXd slo, shi;
+      random_sub_box(lo, hi, rep, rng, slo, shi);
+      const BoxBounds sb = forms.sub_box_bounds(slo, shi, box);
+      certified += sb.r_upper <= 0;
+      violated += sb.r_lower > 0;
+      for (int s = 0; s < 20; ++s) {
+        Eigen::VectorXd z(dim);
+        for (Eigen::Index i = 0; i < dim; ++i) {
+          const double t = s < 4 ? ((s >> (i % 2)) & 1) : w(rng);
+          z[i] = slo[i] + t * (shi[i] - slo[i]);
+        }
+        const PointDetail d = eval.detail(z.data());
+        testing::expect_bounds_hold_at(d, eval.summarize(d), sb, where);
+      }
+    }
+  });
   EXPECT_GE(certified, 10);
   EXPECT_GE(violated, 10);
 }
@@ -622,54 +645,31 @@ TEST(ParentForms, SubBoxBoundsHoldAtSampledPoints) {
 // undecided while letting through all that they decide.
 TEST(ParentForms, SubBoxLimitsHoldForTheRestrictedBounds) {
   int skipped = 0, decided = 0, checked = 0;
-  const auto specs = testing::all_specs();
-  for (std::size_t si = 0; si < specs.size(); ++si) {
-    Model model = testing::random_model(specs[si], 6300 + static_cast<int>(si));
-    const Box dom = model.domain.joint();
-    const Eigen::Index dim = dom.size();
-    std::mt19937_64 rng(700 + si);
-    std::uniform_real_distribution<double> w(0, 1);
-    for (double frac : {0.005, 0.03, 0.1}) {
-      Eigen::VectorXd c(dim);
-      for (Eigen::Index i = 0; i < dim; ++i) c[i] = dom.lo[i] + w(rng) * (dom.hi[i] - dom.lo[i]);
-      const Eigen::VectorXd lo = (c - frac * dom.width()).cwiseMax(dom.lo), hi = (c + frac * dom.width()).cwiseMin(dom.hi);
-      {
-        const ResidualEvaluator eval(model);
-        const PointSummary ps = eval.summarize(eval.detail(c.data()));
-        model.lambda -= 0.5 * ps.r / ps.metric_eig_max;
+  for_random_boxes(6300, 700, [&](const Model& model, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                                  std::mt19937_64& rng, const std::string& box_where) {
+    const LongBoxForms forms(model, lo, hi);
+    const SubBoxLimiter limiter = forms.limiter();
+    for (int rep = 0; rep < 16; ++rep) {
+      Eigen::VectorXd slo, shi;
+      random_sub_box(lo, hi, rep, rng, slo, shi);
+      const SubBoxLimiter::Limits L = limiter.limits(slo, shi);
+      const BoxBounds sb = forms.sub_box_bounds(slo, shi, BoxBounds{});
+      const std::string where = box_where + " rep " + std::to_string(rep);
+      ASSERT_TRUE(std::isfinite(L.upper_floor) && std::isfinite(L.lower_ceiling)) << where;
+      EXPECT_GT(L.margin, 0) << where;
+      EXPECT_GE(sb.r_upper, L.upper_floor - L.margin) << where;
+      if (std::isfinite(sb.r_lower)) {
+        EXPECT_LE(sb.r_lower, L.lower_ceiling + L.margin) << where;
       }
-      const LongBoxForms forms(model, lo, hi);
-      const SubBoxLimiter limiter = forms.limiter();
-      for (int rep = 0; rep < 16; ++rep) {
-        Eigen::VectorXd slo = lo, shi = hi;
-        for (Eigen::Index k = 0; k < dim; ++k) {
-          double a = lo[k] + w(rng) * (hi[k] - lo[k]), b = lo[k] + w(rng) * (hi[k] - lo[k]);
-          if (a > b) std::swap(a, b);
-          if (rep % 4 == 0) a = 0.5 * (lo[k] + hi[k]), b = hi[k];  // a half, on the box's faces
-          if (rep == 5 && k == 0) b = a;                            // flat along x_0
-          if (rep == 7) a = lo[k], b = hi[k];                       // the whole box
-          slo[k] = a, shi[k] = b;
-        }
-        const SubBoxLimiter::Limits L = limiter.limits(slo, shi);
-        const BoxBounds sb = forms.sub_box_bounds(slo, shi, BoxBounds{});
-        const std::string where = "spec " + std::to_string(si) + " frac " + std::to_string(frac) + " rep " +
-                                  std::to_string(rep);
-        ASSERT_TRUE(std::isfinite(L.upper_floor) && std::isfinite(L.lower_ceiling)) << where;
-        EXPECT_GT(L.margin, 0) << where;
-        EXPECT_GE(sb.r_upper, L.upper_floor - L.margin) << where;
-        if (std::isfinite(sb.r_lower)) {
-          EXPECT_LE(sb.r_lower, L.lower_ceiling + L.margin) << where;
-        }
-        ++checked;
-        const bool dec = sb.r_upper <= 0 || sb.r_lower > 0;
-        decided += dec;
-        if (!L.may_decide) {
-          ++skipped;
-          EXPECT_FALSE(dec) << where;
-        }
+      ++checked;
+      const bool dec = sb.r_upper <= 0 || sb.r_lower > 0;
+      decided += dec;
+      if (!L.may_decide) {
+        ++skipped;
+        EXPECT_FALSE(dec) << where;
       }
     }
-  }
+  });
   EXPECT_GE(decided, 10);
   EXPECT_GE(skipped, 10);
   EXPECT_LT(skipped, checked);
