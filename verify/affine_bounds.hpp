@@ -212,7 +212,8 @@ class SubBoxLimiter {
   bool vertices_ = false, usable_ = false;
   double udot_sign_ = 1, frame_delta_ = 0;
   bool frame_ = false;
-  Eigen::VectorXd lo_, hi_;
+  /// The box's input symbols: x_k = centre_k + radius_k eps_k (radius 0: none).
+  std::vector<double> centre_, radius_;
   LongMonomials monomials_;
   /// Per entry (i <= j, row-major) and form (S, then each dM/du_j): the centre and
   /// the coefficients of the symbols fixed by the point ([0, d), then the

@@ -476,7 +476,12 @@ SubBoxLimiter LongBoxForms::limiter() const {
   L.udot_sign_ = p_.udot_sign;
   L.frame_ = frame_.size() > 0;
   L.frame_delta_ = frame_delta_;
-  L.lo_ = lo_, L.hi_ = hi_;
+  for (int k = 0; k < d; ++k) {
+    // As long_affine_residual made them (a point coordinate has no symbol).
+    const Affine s = Affine::symbol(lo_[k], hi_[k], k);
+    L.centre_.push_back(s.c);
+    L.radius_.push_back(lo_[k] == hi_[k] ? 0.0 : s.a[k]);
+  }
   L.monomials_ = monomials_;
   if (p_.S.rows() != n || n == 0 || (monomials_.nu > 0 && monomials_.base < static_cast<std::size_t>(d))) return L;
   const std::size_t base = monomials_.base, mono = monomials_.nu > 0 ? static_cast<std::size_t>(monomials_.symbols()) : 0;
@@ -500,10 +505,9 @@ SubBoxLimiter LongBoxForms::limiter() const {
       L.rest_.push_back(rest);
       for (std::size_t q = 1; q < forms; ++q) {
         const LongAffine& D = p_.dM_du[q - 1](i, i);
-        double along = 0;  // D's other symbols at the signs of S's
+        double along = 0;  // D's other symbols at the signs of S's (+1 where S has none)
         for (std::size_t k = 0; k < D.a.size(); ++k)
-          if (!is_fixed(k) && k < s.a.size()) along += (s.a[k] < 0 ? -D.a[k] : s.a[k] > 0 ? D.a[k] : std::fabs(D.a[k]));
-          else if (!is_fixed(k)) along += std::fabs(D.a[k]);
+          if (!is_fixed(k)) along += s.coef(k) < 0 ? -D.a[k] : D.a[k];
         L.rest_du_.push_back(along);
         L.e_du_.push_back(D.e);
       }
@@ -516,14 +520,10 @@ SubBoxLimiter::Limits SubBoxLimiter::limits(const Eigen::VectorXd& lo, const Eig
   Limits out;
   if (!usable_) return out;
   const int n = n_, m = m_, d = d_;
-  // The sub-box's centre in the box's symbols (x_k = c_k + r_k eps_k, as
-  // long_affine_residual made them; a point coordinate has no symbol).
+  // The sub-box's centre in the box's symbols.
   std::vector<double> eps(static_cast<std::size_t>(d), 0.0);
-  for (int k = 0; k < d; ++k) {
-    if (lo_[k] == hi_[k]) continue;
-    const Affine s = Affine::symbol(lo_[k], hi_[k], k);
-    if (s.a[k] > 0) eps[static_cast<std::size_t>(k)] = (0.5 * lo[k] + 0.5 * hi[k] - s.c) / s.a[k];
-  }
+  for (std::size_t k = 0; k < eps.size(); ++k)
+    if (radius_[k] > 0) eps[k] = (0.5 * lo[static_cast<Eigen::Index>(k)] + 0.5 * hi[static_cast<Eigen::Index>(k)] - centre_[k]) / radius_[k];
   const std::vector<double> value = fixed_symbol_values(eps, monomials_);
   const std::size_t forms = vertices_ ? 1 + static_cast<std::size_t>(m) : 1;
   // Each entry's and form's value at the point: centre + fixed symbols.

@@ -175,12 +175,13 @@ BoxOutcome BoxStepper::step(const BoxTask& b) const {
     // to 4 or 8 levels) left more undecided at 40000 boxes (9.49%, 9.41%
     // against 8.69%), the budget going to more and smaller queued boxes.
     std::vector<BoxOutcome::Kid> kept;
-    const SubBoxLimiter limiter = forms->limiter();
+    // A kid these forms cannot decide (SubBoxLimiter) is queued with the bounds
+    // it was given, unless the queue is ordered by the kids' upper bounds
+    // (worst), which the restriction tightens.
+    std::optional<SubBoxLimiter> limiter;
+    if (config_->order != QueueOrder::kWorst) limiter = forms->limiter();
     for (BoxOutcome::Kid& kid : o.kids) {
-      // A kid these forms cannot decide (SubBoxLimiter) is queued with the
-      // bounds it was given, unless the queue is ordered by the kids' upper
-      // bounds (worst), which the restriction tightens.
-      if (config_->order != QueueOrder::kWorst && !limiter.limits(kid.lo, kid.hi).may_decide) {
+      if (limiter && !limiter->limits(kid.lo, kid.hi).may_decide) {
         kept.push_back(std::move(kid));
         continue;
       }
