@@ -718,6 +718,90 @@ TEST(MpfrKernels, NeuronTaylorFormsHoldTheExactValueAtEveryPoint) {
   }
 }
 
+// The first-order form's linearization floor (neuron_forms::linearization_floor)
+// is below the remainder activation_long returns over the same range, and
+// close to it where the range is narrow and the argument has no remainder
+// (there the activation is nearly quadratic, for which the floor is exact); and value_forms_into, which makes
+// the first-order form only where the floor does not show it loses, gives the
+// form and remainder of making it first and then the second- and third-order
+// forms where they beat it, bit for bit, with both branches taken.
+TEST(MpfrKernels, LinearizationFloorIsBelowTheRemainderAndSkipsOnlyLosingForms) {
+  using namespace neuron_forms;
+  using namespace affine_detail;
+  struct Fn {
+    const char* name;
+    double (*first)(const Long&, double*, double);
+    double (*floor)(const Interval&);
+    Expansion (*expand)(const Long&, const Rows&);
+    double (*second)(const Long&, const Rows&, const Expansion&, double*, double);
+    void (*third)(const Long&, const Rows&, const Expansion&, double*, double*, double&);
+    double (*value)(const Long&, const Rows&, const Expansion&, double*, double*);
+  };
+  const Fn fns[] = {
+      {"tanh", activation_long<TanhFns>, linearization_floor<TanhFns>, expansion<TanhFns>, activation_second<TanhFns>,
+       third_order_into<TanhFns>, value_forms_into<TanhFns>},
+      {"sigmoid", activation_long<SigmoidFns>, linearization_floor<SigmoidFns>, expansion<SigmoidFns>,
+       activation_second<SigmoidFns>, third_order_into<SigmoidFns>, value_forms_into<SigmoidFns>},
+      {"softplus", activation_long<SoftplusFns>, linearization_floor<SoftplusFns>, expansion<SoftplusFns>,
+       activation_second<SoftplusFns>, third_order_into<SoftplusFns>, value_forms_into<SoftplusFns>},
+      {"tanh'", activation_long<TanhSlopeFns>, linearization_floor<TanhSlopeFns>, expansion<TanhSlopeFns>,
+       activation_second<TanhSlopeFns>, third_order_into<TanhSlopeFns>, value_forms_into<TanhSlopeFns>},
+      {"sigmoid'", activation_long<SigmoidSlopeFns>, linearization_floor<SigmoidSlopeFns>,
+       expansion<SigmoidSlopeFns>, activation_second<SigmoidSlopeFns>, third_order_into<SigmoidSlopeFns>,
+       value_forms_into<SigmoidSlopeFns>},
+  };
+  std::mt19937_64 rng(97);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const Fn& fn : fns) {
+    int close = 0, narrow = 0, skipped = 0, first_kept = 0;
+    for (int t = 0; t < 4000; ++t) {
+      const Eigen::Index d = 1 + t % 3;
+      const Rows rows{d, monomial_count(d), t % 2 ? cubic_count(d) : 0};
+      const Eigen::Index D = 1 + d + rows.md + rows.mc + 3;
+      const double s = std::pow(10.0, 0.7 - 4.0 * w(rng));
+      std::vector<double> x(static_cast<std::size_t>(D));
+      x[0] = 4 * u(rng);
+      for (Eigen::Index j = 1; j < D; ++j) x[static_cast<std::size_t>(j)] = s * u(rng) * (j <= d ? 1.0 : 0.3 * w(rng));
+      // A remainder on a quarter of them (in a network pass the pre-activations
+      // carry their errors as fresh symbols, and a remainder of rounding only).
+      const bool with_e = t % 4 == 3;
+      const Long pre{x.data(), D, with_e ? s * 0.1 * w(rng) : 0.0};
+      std::vector<double> ref(static_cast<std::size_t>(D)), scratch(ref.size()), got(ref.size()), scratch2(ref.size());
+      // The range activation_long linearizes over, and its remainder there.
+      const double R = up(pre.radius() + pre.e);
+      const Interval X = Interval::outward(x[0] - R, x[0] + R);
+      const double rem1 = fn.first(pre, ref.data(), inf);
+      const double floor = fn.floor(X);
+      ASSERT_LE(floor, rem1) << fn.name << " over [" << X.lo() << ", " << X.hi() << "]";
+      if (s < 1e-2 && !with_e) {
+        ++narrow;
+        close += floor >= 0.9 * rem1;
+      }
+      // Made first, then the Taylor forms where they beat it.
+      const Expansion ex = fn.expand(pre, rows);
+      double rem = rem1;
+      const double e2 = fn.second(pre, rows, ex, scratch.data(), rem);
+      if (e2 < rem) {
+        ref = scratch;
+        rem = e2;
+      }
+      first_kept += rem == rem1;
+      skipped += floor > e2;
+      fn.third(pre, rows, ex, ref.data(), scratch.data(), rem);
+      const double rem_got = fn.value(pre, rows, ex, got.data(), scratch2.data());
+      ASSERT_EQ(rem_got, rem) << fn.name << " t = " << t;
+      for (Eigen::Index j = 0; j < D; ++j)
+        ASSERT_EQ(got[static_cast<std::size_t>(j)], ref[static_cast<std::size_t>(j)]) << fn.name << " t = " << t;
+    }
+    // The floor is within 10% of the remainder on most narrow ranges, and both
+    // of value_forms_into's branches are taken.
+    EXPECT_GT(close, narrow * 3 / 4) << fn.name << ": " << close << " of " << narrow;
+    EXPECT_GT(skipped, 400) << fn.name;
+    EXPECT_GT(first_kept, 100) << fn.name;
+  }
+}
+
 // The activations' higher derivatives as polynomials in T = tanh or u =
 // sigmoid - 1/2 (affine_detail::kTanh3 .. kSigmoid5) are the chain rule's:
 // d/dx p(T) = p'(T) (1 - T^2) and d/dx p(u) = p'(u) (1/4 - u^2), from tanh' =

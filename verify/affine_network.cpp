@@ -314,14 +314,16 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         case Activation::kTanh:
         case Activation::kSigmoid: {
           const bool sg = layer.activation == Activation::kSigmoid;
-          double rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
-                          : activation_long<affine_detail::TanhFns>(pre, out);
           // tanh or sigmoid at the centre and over the range, for all four Taylor forms.
           Expansion ex;
+          double rem;
           if (so) {
             ex = sg ? expansion<affine_detail::SigmoidFns>(pre, rows) : expansion<affine_detail::TanhFns>(pre, rows);
-            if (sg) second_order_into<affine_detail::SigmoidFns>(pre, rows, ex, out, w.alt2.data(), rem);
-            else second_order_into<affine_detail::TanhFns>(pre, rows, ex, out, w.alt2.data(), rem);
+            rem = sg ? value_forms_into<affine_detail::SigmoidFns>(pre, rows, ex, out, w.alt2.data())
+                     : value_forms_into<affine_detail::TanhFns>(pre, rows, ex, out, w.alt2.data());
+          } else {
+            rem = sg ? activation_long<affine_detail::SigmoidFns>(pre, out)
+                     : activation_long<affine_detail::TanhFns>(pre, out);
           }
           if (fresh_values) out[Ds + i] = rem; else out_e = rem;
           slope_e = slope_from_value(Long{out, Dsn, out_e}, sg, slope);
@@ -364,8 +366,9 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
             // smaller remainder where the centre is moderate (for tanh about 0.3 to
             // 1), where 1 - t^2 from the value form pays the value's radius squared.
             w.alt.resize(static_cast<std::size_t>(Smax));
-            const double alt_e = sg ? activation_long<affine_detail::SigmoidSlopeFns>(pre, w.alt.data())
-                                    : activation_long<affine_detail::TanhSlopeFns>(pre, w.alt.data());
+            // (Not made where the linearization floor shows it cannot beat slope_e.)
+            const double alt_e = sg ? activation_long<affine_detail::SigmoidSlopeFns>(pre, w.alt.data(), slope_e)
+                                    : activation_long<affine_detail::TanhSlopeFns>(pre, w.alt.data(), slope_e);
             if (alt_e < slope_e) {
               std::copy(w.alt.data(), w.alt.data() + Dsn, slope);
               slope_e = alt_e;
@@ -375,13 +378,13 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         }
         case Activation::kSoftplus:
           if (layer.activation_param == 1.0) {
-            double rem = activation_long<affine_detail::SoftplusFns>(pre, out);
             // sigmoid at the centre and over the range, for the value's and the slope's forms.
             const Expansion ex = so ? expansion<affine_detail::SoftplusFns>(pre, rows) : Expansion{};
-            if (so) second_order_into<affine_detail::SoftplusFns>(pre, rows, ex, out, w.alt2.data(), rem);
+            const double rem = so ? value_forms_into<affine_detail::SoftplusFns>(pre, rows, ex, out, w.alt2.data())
+                                  : activation_long<affine_detail::SoftplusFns>(pre, out);
             if (fresh_values) out[Ds + i] = rem; else out_e = rem;
-            slope_e = activation_long<affine_detail::SigmoidFns>(pre, slope);
-            if (so) second_order_into<affine_detail::SigmoidFns>(pre, rows, ex, slope, w.alt2.data(), slope_e);
+            slope_e = so ? value_forms_into<affine_detail::SigmoidFns>(pre, rows, ex, slope, w.alt2.data())
+                         : activation_long<affine_detail::SigmoidFns>(pre, slope);
             break;
           }
           [[fallthrough]];  // softplus with beta != 1: the generic bounds

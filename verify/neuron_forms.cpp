@@ -33,12 +33,36 @@ double linearized_long(const Long& x, const affine_detail::Linearization& L, dou
   return up(std::fabs(L.alpha) * x.e + delta + rnd);
 }
 
+// For p < q < r and any alpha, beta, h = g - alpha t - beta has
+//   N = (r - q) h(p) - (r - p) h(q) + (q - p) h(r) = the same with g
+// (the weights sum to 0, and so do their moments p, q, r). With h within W / 2
+// of the middle of its range over X, |N| <= (W / 2)((r - q) + (r - p) + (q - p))
+// = W (r - p), so W >= |N| / (r - p), and any linearization's delta >= W / 2
+// (its [lower, upper] encloses h's range). N is enclosed in interval
+// arithmetic from the enclosures of g at the three doubles; the floor is its
+// least magnitude over 2 (r - p), rounded down.
+template <class Fns>
+double linearization_floor(const Interval& X) {
+  const double p = X.lo(), r = X.hi();
+  if (!std::isfinite(p) || !std::isfinite(r) || !(p < r)) return 0.0;
+  const double q = 0.5 * p + 0.5 * r;
+  if (!(p < q && q < r)) return 0.0;
+  auto g = [](double t) { return Fns::from_base(Interval(t), Fns::base(Interval(t))).g; };
+  const Interval P(p), Q(q), R(r);
+  const Interval N = (R - Q) * g(p) - (R - P) * g(q) + (Q - P) * g(r);
+  const double least = N.lo() > 0 ? N.lo() : (N.hi() < 0 ? -N.hi() : 0.0);
+  if (!(least > 0) || !std::isfinite(least)) return 0.0;
+  return (Interval(least) / (Interval(2.0) * (R - P))).lo();
+}
+
 // The activation Fns over the range of x, linearized (affine_detail::linearize):
 // out = alpha x + zeta and the remainder alpha e_x + delta (+ rounding) returned.
 template <class Fns>
-double activation_long(const Long& x, double* out) {
+double activation_long(const Long& x, double* out, double beat) {
   const double R = up(x.radius() + x.e);
   const Interval X = Interval::outward(x.a[0] - R, x.a[0] + R);
+  if (beat < std::numeric_limits<double>::infinity() && linearization_floor<Fns>(X) >= beat)
+    return std::numeric_limits<double>::infinity();
   if (!std::isfinite(X.lo()) || !std::isfinite(X.hi())) {
     const Interval fallback = Fns::range();
     std::fill(out, out + x.D, 0.0);
@@ -360,22 +384,16 @@ double split_product_second(const Long& s, const double* yS, const double* yO, E
   return up(rem * (1 + 8 * kU) + 2 * kU * acc);
 }
 
-// The second-order form of the activation Fns into scratch, and in a
-// third-order pass the third-order one; each replaces the form in out
-// (remainder rem) where its remainder is smaller, the third-order one's counted
-// with half the magnitude of the cube it keeps: the second-order form bounds
-// the cube economized, in a quarter of it, and the kept cube's symbols cancel in
-// part across neurons (half: on the trained PMSM and cart-pole models' boxes
-// of 1/16 of the domain per axis, tighter than 0 or 1; only tightness depends
-// on it).
+// In a third-order pass, the third-order form of the activation Fns into
+// scratch; it replaces the form in out (remainder rem) where its remainder,
+// counted with half the magnitude of the cube it keeps, is smaller: the
+// second-order form bounds the cube economized, in a quarter of it, and the
+// kept cube's symbols cancel in part across neurons (half: on the trained PMSM
+// and cart-pole models' boxes of 1/16 of the domain per axis, tighter than 0 or
+// 1; only tightness depends on it).
 template <class Fns>
-void second_order_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch,
-                       double& rem) {
-  const double e2 = activation_second<Fns>(pre, rows, ex, scratch, rem);
-  if (e2 < rem) {
-    std::copy(scratch, scratch + pre.D, out);
-    rem = e2;
-  }
+void third_order_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch,
+                      double& rem) {
   if (rows.mc == 0) return;
   double kept = 0;
   const double e3 = activation_third<Fns>(pre, rows, ex, scratch, &kept, rem);
@@ -385,15 +403,41 @@ void second_order_into(const Long& pre, const Rows& rows, const Expansion& ex, d
   }
 }
 
-template double activation_long<affine_detail::TanhFns>(const Long&, double*);
-template double activation_long<affine_detail::SigmoidFns>(const Long&, double*);
-template double activation_long<affine_detail::SoftplusFns>(const Long&, double*);
-template double activation_long<affine_detail::TanhSlopeFns>(const Long&, double*);
-template double activation_long<affine_detail::SigmoidSlopeFns>(const Long&, double*);
+// The value's forms of a second-order pass: the first-order linearization
+// (activation_long), the second-order Taylor form where its remainder is below
+// the first's, then the third-order one (third_order_into). The second-order
+// form is made first, into out, and the first-order one only where its
+// linearization floor is not above the second's remainder (where it is, so is
+// the first-order remainder, which would lose). The first-order form is kept
+// where its remainder is not above the second's: the choice, and so the form
+// and remainder, are those of making the first-order form first.
+template <class Fns>
+double value_forms_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch) {
+  double rem = activation_second<Fns>(pre, rows, ex, out);
+  const double first = activation_long<Fns>(pre, scratch, std::nextafter(rem, std::numeric_limits<double>::infinity()));
+  if (!(rem < first)) {
+    std::copy(scratch, scratch + pre.D, out);
+    rem = first;
+  }
+  third_order_into<Fns>(pre, rows, ex, out, scratch, rem);
+  return rem;
+}
+
+template double activation_long<affine_detail::TanhFns>(const Long&, double*, double);
+template double activation_long<affine_detail::SigmoidFns>(const Long&, double*, double);
+template double activation_long<affine_detail::SoftplusFns>(const Long&, double*, double);
+template double activation_long<affine_detail::TanhSlopeFns>(const Long&, double*, double);
+template double activation_long<affine_detail::SigmoidSlopeFns>(const Long&, double*, double);
+template double linearization_floor<affine_detail::TanhFns>(const Interval&);
+template double linearization_floor<affine_detail::SigmoidFns>(const Interval&);
+template double linearization_floor<affine_detail::SoftplusFns>(const Interval&);
+template double linearization_floor<affine_detail::TanhSlopeFns>(const Interval&);
+template double linearization_floor<affine_detail::SigmoidSlopeFns>(const Interval&);
 #define ASNDE_TAYLOR_FORMS(F)                                                                                  \
   template double activation_second<F>(const Long&, const Rows&, const Expansion&, double*, double);          \
   template double activation_third<F>(const Long&, const Rows&, const Expansion&, double*, double*, double); \
-  template void second_order_into<F>(const Long&, const Rows&, const Expansion&, double*, double*, double&);
+  template void third_order_into<F>(const Long&, const Rows&, const Expansion&, double*, double*, double&);  \
+  template double value_forms_into<F>(const Long&, const Rows&, const Expansion&, double*, double*);
 ASNDE_TAYLOR_FORMS(affine_detail::TanhFns)
 ASNDE_TAYLOR_FORMS(affine_detail::SigmoidFns)
 ASNDE_TAYLOR_FORMS(affine_detail::SoftplusFns)

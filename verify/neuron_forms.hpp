@@ -90,9 +90,17 @@ double affine_map(const Long& x, double alpha, double zeta, double* out);
 // out = alpha x + zeta for the linearization L of g over the range of x; returns
 // the remainder alpha e_x + delta (+ rounding).
 double linearized_long(const Long& x, const affine_detail::Linearization& L, double* out);
-// The activation Fns over the range of x, linearized (affine_detail::linearize).
+// The activation Fns over the range of x, linearized (affine_detail::linearize);
+// inf where no linearization over that range could beat `beat` (then nothing
+// is written; linearization_floor).
 template <class Fns>
-double activation_long(const Long& x, double* out);
+double activation_long(const Long& x, double* out, double beat = std::numeric_limits<double>::infinity());
+// A lower bound of the remainder of every linearization alpha t + beta of the
+// function Fns::from_base(.).g over X (of delta, the half-width of the range of
+// g - alpha t, whatever alpha): from the second divided difference at X's ends
+// and a point q inside (0 where X is not finite).
+template <class Fns>
+double linearization_floor(const Interval& X);
 // A 1.1 activation's value (slope = false) or slope, linearized over x's range.
 double generic_activation_long(const Long& x, Activation a, double p, bool slope, double* out);
 // out = 1 - x^2 (tanh') or x - x^2 (sigmoid') from the value x.
@@ -118,10 +126,15 @@ double slope_from_value_second(const Long& t, const Rows& rows, bool sigmoid_for
 // split_product with the input parts' products kept; inf where not below `beat`.
 double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
                             const Rows& rows, double* outS, double* outO, double beat);
-// The second- and third-order forms into out where they beat the form there
-// (remainder rem).
+// The third-order form into out where it beats the form there (remainder rem).
 template <class Fns>
-void second_order_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch,
-                       double& rem);
+void third_order_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch,
+                      double& rem);
+// The value's form of a second-order pass: the best of the first-order form
+// (activation_long) and the second- and third-order Taylor forms, the
+// first-order one not made where it cannot win (linearization_floor); its
+// remainder returned.
+template <class Fns>
+double value_forms_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch);
 
 }  // namespace asnde::neuron_forms
