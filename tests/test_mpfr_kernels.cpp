@@ -802,6 +802,92 @@ TEST(MpfrKernels, LinearizationFloorIsBelowTheRemainderAndSkipsOnlyLosingForms) 
   }
 }
 
+// A slope times a tangent entry (neuron_forms::slope_times_tangent), the
+// slope and the tangent with input symbols, monomials, cubic symbols, shared
+// fresh symbols and the tangent's own rows: at points of the symbols' cube
+// (their extremes first) the form written, plus or minus the remainder
+// returned, holds the exact product of the two forms' values there (MPFR, zero
+// tolerance); where the remainder returned is the first-order product's, the
+// form is the first-order one bit for bit (the second-order form is made in
+// place and undone where its rounding term loses), and otherwise below it.
+// The input parts range from several times the rest's size down to 1e-12 of
+// it, where the two remainders are close.
+TEST(MpfrKernels, SlopeTimesTangentHoldsTheExactProduct) {
+  using namespace neuron_forms;
+  using namespace affine_detail;
+  std::mt19937_64 rng(101);
+  std::uniform_real_distribution<double> u(-1, 1), w(0, 1);
+  const double input_scale[] = {1.0, 1e-3, 1e-12};
+  int first = 0, second = 0, checked = 0;
+  for (int t = 0; t < 1200; ++t) {
+    const Eigen::Index d = 1 + t % 3;
+    const Rows rows{d, monomial_count(d), t % 2 ? cubic_count(d) : 0};
+    const Eigen::Index base = 1 + d + rows.md + rows.mc, F = 2, D = base + F, Do = t % 4 == 0 ? 0 : 2;
+    const double li = input_scale[t / 2 % 3], sc = std::pow(10.0, -3.0 * w(rng));
+    std::vector<double> sa(static_cast<std::size_t>(D)), yS(sa.size()), yO(static_cast<std::size_t>(std::max<Eigen::Index>(Do, 1)));
+    sa[0] = u(rng);
+    yS[0] = 3 * u(rng);
+    for (Eigen::Index j = 1; j < D; ++j) {
+      const double k = j <= d ? li : j < base ? 0.3 : 0.1;
+      sa[static_cast<std::size_t>(j)] = sc * k * u(rng);
+      yS[static_cast<std::size_t>(j)] = sc * k * u(rng);
+    }
+    for (Eigen::Index j = 0; j < Do; ++j) yO[static_cast<std::size_t>(j)] = sc * u(rng);
+    const Long s{sa.data(), D, t % 3 == 0 ? sc * 0.1 * w(rng) : 0.0};
+    const double ye = t % 5 == 0 ? sc * 0.1 * w(rng) : 0.0;
+    std::vector<double> o1S(sa.size()), o1O(yO.size()), oS(sa.size()), oO(yO.size());
+    const double r1 = slope_times_tangent(s, yS.data(), yO.data(), Do, ye, nullptr, o1S.data(), o1O.data());
+    const double r = slope_times_tangent(s, yS.data(), yO.data(), Do, ye, &rows, oS.data(), oO.data());
+    if (r == r1) {
+      ++first;
+      for (std::size_t j = 0; j < oS.size(); ++j) ASSERT_EQ(oS[j], o1S[j]) << "t = " << t << ", row " << j;
+    } else {
+      ++second;
+      ASSERT_LT(r, r1) << "t = " << t;
+    }
+    // The forms' values at a point: input symbols, their monomials and cubic
+    // symbols (long_form_at), the shared fresh symbols eta and the own rows' nu.
+    auto at = [&](const double* a, const double* own, Eigen::Index no, double rem, const std::vector<double>& eps,
+                  const double* eta, const double* nu, Big& allowed) {
+      LongAffine f(a[0]);
+      f.a.assign(a + 1, a + base);
+      f.e = rem;
+      Big v = long_form_at(f, eps, static_cast<std::size_t>(d), allowed, rows.mc > 0), term;
+      for (Eigen::Index i = 0; i < F; ++i) {
+        mpfr_set_d(term.get(), a[base + i], MPFR_RNDN);
+        mpfr_mul_d(term.get(), term.get(), eta[i], MPFR_RNDN);
+        mpfr_add(v.get(), v.get(), term.get(), MPFR_RNDN);
+      }
+      for (Eigen::Index i = 0; i < no; ++i) {
+        mpfr_set_d(term.get(), own[i], MPFR_RNDN);
+        mpfr_mul_d(term.get(), term.get(), nu[i], MPFR_RNDN);
+        mpfr_add(v.get(), v.get(), term.get(), MPFR_RNDN);
+      }
+      return v;
+    };
+    for (int p = 0; p < 16; ++p) {
+      std::vector<double> eps(static_cast<std::size_t>(d));
+      for (Eigen::Index k = 0; k < d; ++k) eps[static_cast<std::size_t>(k)] = p < 8 ? ((p >> k) % 3) - 1.0 : u(rng);
+      const double eta[2] = {p % 2 ? 1.0 : -1.0, p < 8 ? (p % 4 < 2 ? 1.0 : -1.0) : u(rng)};
+      const double nu[2] = {p % 3 ? 1.0 : -1.0, u(rng)};
+      Big unused, sv = at(sa.data(), nullptr, 0, 0.0, eps, eta, nu, unused),
+                  yv = at(yS.data(), yO.data(), Do, 0.0, eps, eta, nu, unused), exact, diff, allowed;
+      mpfr_add_d(sv.get(), sv.get(), (p % 3 - 1) * s.e, MPFR_RNDN);
+      mpfr_add_d(yv.get(), yv.get(), ((p + 1) % 3 - 1) * ye, MPFR_RNDN);
+      mpfr_mul(exact.get(), sv.get(), yv.get(), MPFR_RNDN);
+      const Big got = at(oS.data(), oO.data(), Do, r, eps, eta, nu, allowed);
+      mpfr_sub(diff.get(), exact.get(), got.get(), MPFR_RNDN);
+      mpfr_abs(diff.get(), diff.get(), MPFR_RNDN);
+      ++checked;
+      ASSERT_LE(mpfr_cmp(diff.get(), allowed.get()), 0)
+          << "t = " << t << ", point " << p << ": off by " << diff.approx() << " > " << allowed.approx();
+    }
+  }
+  EXPECT_GT(first, 100);
+  EXPECT_GT(second, 100);
+  EXPECT_EQ(checked, 1200 * 16);
+}
+
 // The activations' higher derivatives as polynomials in T = tanh or u =
 // sigmoid - 1/2 (affine_detail::kTanh3 .. kSigmoid5) are the chain rule's:
 // d/dx p(T) = p'(T) (1 - T^2) and d/dx p(u) = p'(u) (1/4 - u^2), from tanh' =

@@ -113,7 +113,7 @@ void multiply_split(const Eigen::MatrixXd& W, const Eigen::MatrixXd& Wabs, const
 struct Workspace {
   Forms V, Vn, P;
   std::vector<Split> T, Tn, dP;
-  std::vector<double> slope, score, alt, alt2, tmpS;
+  std::vector<double> slope, score, alt, alt2;
   std::vector<Eigen::Index> order;
   std::vector<char> keep;
 };
@@ -262,10 +262,7 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
       f->O.reserve(std::max<Eigen::Index>(Omax, 1), kmax);
     }
   w.slope.resize(static_cast<std::size_t>(Smax));
-  if (so) {
-    w.alt2.resize(static_cast<std::size_t>(Smax));
-    w.tmpS.resize(static_cast<std::size_t>(Smax));
-  }
+  if (so) w.alt2.resize(static_cast<std::size_t>(Smax));
 
   // z_0 = (v - mean) / std and its tangents dv / std.
   auto put = [&](const Affine& a, Forms& f, Eigen::Index col) {
@@ -403,15 +400,8 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
         Split& dst = w.Tn[q];
         double* oS = dst.S.C.col(i).data();
         double* oO = dst.O.C.col(i).data();
-        double rem = split_product(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
-        if (so) {
-          const double e2 = split_product_second(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], rows,
-                                                 w.tmpS.data(), oO, rem);
-          if (e2 < rem) {
-            std::copy(w.tmpS.data(), w.tmpS.data() + Dsn, oS);
-            rem = e2;
-          }
-        }
+        const double rem = slope_times_tangent(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i],
+                                               so ? &rows : nullptr, oS, oO);
         if (fresh_tangents) {
           oO[Do + i] = rem;
           dst.S.e[i] = 0;

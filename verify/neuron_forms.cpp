@@ -118,38 +118,6 @@ double slope_from_value(const Long& t, bool sigmoid_form, double* out) {
   return up(rem + (sigmoid_form ? t.e : 0.0) + kU * acc);
 }
 
-// out = s * y for a slope s (shared rows only) and a tangent form y (shared rows
-// yS, own rows yO): shared part s_c yS + y_c s, own part s_c yO; returns the
-// remainder.
-double split_product(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye, double* outS,
-                     double* outO) {
-  const double sc = s.a[0], yc = yS[0];
-  const Eigen::Index n = s.D - 1;
-  outS[0] = sc * yc;
-  const double ss = abs_sum(s.a + 1, n);
-  const double syS = abs_sum(yS + 1, n);
-  VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
-  double acc = std::fabs(outS[0]) + product_magnitude(sc, syS) + product_magnitude(yc, ss) +
-               abs_sum(outS + 1, n);
-  double syO = 0;
-  if (Do > 0) {
-    syO = abs_sum(yO, Do);
-    VMap(outO, Do) = sc * CMap(yO, Do);
-    acc += product_magnitude(sc, syO);
-  }
-  // The bilinear part (ls + es)(ly + ey) by polarization: the slope and the
-  // tangent follow the same inputs, so their sign patterns are far from
-  // independent and the range is much narrower than (|ls| + es)(|ly| + ey).
-  // The slope has no own-row coefficients: those rows are the tangent's tail.
-  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
-      s.a + 1, yS + 1, n, 0, syO, ss, syS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
-  outS[0] += bl.mid;
-  acc += std::fabs(outS[0]) + std::fabs(bl.mid);
-  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad;
-  return up(rem + kU * acc);
-}
-
-
 // out += a L_x Q_y as linear and cubic terms where the pass keeps cubic symbols;
 // returns the magnitudes for the rounding term (0 where it does not).
 double add_linear_times_monomials(const Rows& r, const double* x, const double* y, double a, double* out) {
@@ -340,48 +308,76 @@ double slope_from_value_second(const Long& t, const Rows& rows, bool sigmoid_for
   return up(rem + (sigmoid_form ? t.e : 0.0) + 2 * kU * acc);
 }
 
-// split_product with L_s L_y as monomials (and L_s Q_y + Q_s L_y as cubic
-// symbols in a third-order pass): the bilinear rest is
+// out = s * y for a slope s (shared rows only) and a tangent form y (shared rows
+// yS, own rows yO). First order: shared part s_c yS + y_c s, own part s_c yO,
+// and the bilinear part (ls + es)(ly + ey) by polarization: the slope and the
+// tangent follow the same inputs, so their sign patterns are far from
+// independent and the range is much narrower than (|ls| + es)(|ly| + ey). The
+// slope has no own-row coefficients: those rows are the tangent's tail.
+// Second order (rows given): L_s L_y as monomials (and L_s Q_y + Q_s L_y as
+// cubic symbols in a third-order pass), and the bilinear rest
 // L_s (H'_y + E_y) + (H'_s + E_s) L_y + (H_s + E_s)(H_y + E_y), the last product
-// by polarization (H' = H where L Q is not kept). Returns the remainder; where
-// it would not be below `beat` (the first-order product's), writes nothing and
-// returns inf.
-double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                            const Rows& rows, double* outS, double* outO, double beat) {
-  const Eigen::Index d = rows.d;
+// by polarization (H' = H where L Q is not kept); kept where its remainder is
+// below the first-order one's. Both forms share the linear part, which is
+// written once.
+double slope_times_tangent(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
+                           const Rows* rows, double* outS, double* outO) {
   const double sc = s.a[0], yc = yS[0];
   const Eigen::Index n = s.D - 1;
+  const double ss = abs_sum(s.a + 1, n);
+  const double syS = abs_sum(yS + 1, n);
+  VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
+  const double lin = abs_sum(outS + 1, n);
+  const double c0 = sc * yc;
+  double acc = std::fabs(c0) + product_magnitude(sc, syS) + product_magnitude(yc, ss) + lin;
+  double syO = 0;
+  if (Do > 0) {
+    syO = abs_sum(yO, Do);
+    VMap(outO, Do) = sc * CMap(yO, Do);
+    acc += product_magnitude(sc, syO);
+  }
+  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+      s.a + 1, yS + 1, n, 0, syO, ss, syS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
+  const double c1 = c0 + bl.mid;
+  outS[0] = c1;
+  acc += std::fabs(c1) + std::fabs(bl.mid);
+  const double rem1 = up(std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + kU * acc);
+  if (rows == nullptr) return rem1;
+
+  const Eigen::Index d = rows->d;
   const double ls = abs_sum(s.a + 1, d), rs = abs_sum(s.a + 1 + d, n - d);
   const double ly = abs_sum(yS + 1, d), ryS = abs_sum(yS + 1 + d, n - d);
-  const double syO = Do > 0 ? abs_sum(yO, Do) : 0.0;
-  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+  const affine_detail::Bilinear br = affine_detail::bilinear_part(
       s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
-  const double hs = rows.mc > 0 ? rows.after_monomials(s.a, s.D) : rs;
-  const double hy = rows.mc > 0 ? rows.after_monomials(yS, s.D) : ryS;
+  const double hs = rows->mc > 0 ? rows->after_monomials(s.a, s.D) : rs;
+  const double hy = rows->mc > 0 ? rows->after_monomials(yS, s.D) : ryS;
   const double g = 1 + gamma(static_cast<double>(n + Do + 4));
   // L_s times the tangent's rest and the slope's rest times L_y, each factor at
   // its own worst vertex, or both at a common one (linear_cross_bound).
   const double rest_y = next_up((hy + syO + ye) * g), rest_s = next_up((hs + s.e) * g);
   const double cross = std::min(ls * g * (hy + syO + ye) * g + (hs + s.e) * g * ly * g,
                                 affine_detail::linear_cross_bound(s.a + 1, yS + 1, d, rest_s, rest_y, ls * g, ly * g));
-  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + bl.rad + cross;
-  // The rounding term only adds: a form that cannot beat `beat` is not written.
-  if (!(rem * (1 + 8 * kU) < beat)) return std::numeric_limits<double>::infinity();
-  double centre = sc * yc;
-  VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
-  double acc = std::fabs(centre) + product_magnitude(sc, ly + ryS) + product_magnitude(yc, ls + rs);
-  if (Do > 0) {
-    VMap(outO, Do) = sc * CMap(yO, Do);
-    acc += product_magnitude(sc, syO);
+  const double rem = std::fabs(sc) * ye + std::fabs(yc) * s.e + br.rad + cross;
+  // The rounding term only adds: a form that cannot beat the first-order one is not made.
+  if (!(rem * (1 + 8 * kU) < rem1)) return rem1;
+  double centre = c0;
+  double acc2 = std::fabs(centre) + product_magnitude(sc, ly + ryS) + product_magnitude(yc, ls + rs);
+  if (Do > 0) acc2 += product_magnitude(sc, syO);
+  acc2 += lin;
+  acc2 += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre);
+  acc2 += add_linear_times_monomials(*rows, s.a, yS, 1.0, outS);
+  acc2 += add_linear_times_monomials(*rows, yS, s.a, 1.0, outS);
+  centre += br.mid;
+  acc2 += 2 * std::fabs(centre) + std::fabs(br.mid) + abs_sum(outS + 1, n);
+  const double rem2 = up(rem * (1 + 8 * kU) + 2 * kU * acc2);
+  if (rem2 < rem1) {
+    outS[0] = centre;
+    return rem2;
   }
-  acc += abs_sum(outS + 1, n);
-  acc += affine_detail::add_monomials(s.a + 1, yS + 1, d, 1.0, outS + 1 + d, centre);
-  acc += add_linear_times_monomials(rows, s.a, yS, 1.0, outS);
-  acc += add_linear_times_monomials(rows, yS, s.a, 1.0, outS);
-  centre += bl.mid;
-  outS[0] = centre;
-  acc += 2 * std::fabs(centre) + std::fabs(bl.mid) + abs_sum(outS + 1, n);
-  return up(rem * (1 + 8 * kU) + 2 * kU * acc);
+  // The rounding term decided for the first-order form: its linear part again.
+  VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
+  outS[0] = c1;
+  return rem1;
 }
 
 // In a third-order pass, the third-order form of the activation Fns into

@@ -105,9 +105,12 @@ double linearization_floor(const Interval& X);
 double generic_activation_long(const Long& x, Activation a, double p, bool slope, double* out);
 // out = 1 - x^2 (tanh') or x - x^2 (sigmoid') from the value x.
 double slope_from_value(const Long& t, bool sigmoid_form, double* out);
-// The slope s times a tangent entry y (split in shared rows yS and own rows yO).
-double split_product(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye, double* outS,
-                     double* outO);
+// The slope s times a tangent entry y (split in shared rows yS and own rows yO):
+// the first-order product and, in a second-order pass (rows given), the one
+// with the input parts' products kept where its remainder is smaller; the
+// remainder of the form written returned.
+double slope_times_tangent(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
+                           const Rows* rows, double* outS, double* outO);
 // out += a L_x Q_y as linear and cubic terms where the pass keeps cubic symbols.
 double add_linear_times_monomials(const Rows& r, const double* x, const double* y, double a, double* out);
 // The second-order Taylor form of the activation Fns; inf where it would not
@@ -123,9 +126,6 @@ double activation_third(const Long& x, const Rows& rows, const Expansion& ex, do
                         double beat = std::numeric_limits<double>::infinity());
 // 1 - t^2 or t - t^2 from the value t with its input parts' products kept.
 double slope_from_value_second(const Long& t, const Rows& rows, bool sigmoid_form, double* out);
-// split_product with the input parts' products kept; inf where not below `beat`.
-double split_product_second(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                            const Rows& rows, double* outS, double* outO, double beat);
 // The third-order form into out where it beats the form there (remainder rem).
 template <class Fns>
 void third_order_into(const Long& pre, const Rows& rows, const Expansion& ex, double* out, double* scratch,
