@@ -802,7 +802,7 @@ TEST(MpfrKernels, LinearizationFloorIsBelowTheRemainderAndSkipsOnlyLosingForms) 
   }
 }
 
-// A slope times a tangent entry (neuron_forms::slope_times_tangent), the
+// A slope times a tangent entry (neuron_forms::SlopeProduct), the
 // slope and the tangent with input symbols, monomials, cubic symbols, shared
 // fresh symbols and the tangent's own rows: at points of the symbols' cube
 // (their extremes first) the form written, plus or minus the remainder
@@ -836,8 +836,8 @@ TEST(MpfrKernels, SlopeTimesTangentHoldsTheExactProduct) {
     const Long s{sa.data(), D, t % 3 == 0 ? sc * 0.1 * w(rng) : 0.0};
     const double ye = t % 5 == 0 ? sc * 0.1 * w(rng) : 0.0;
     std::vector<double> o1S(sa.size()), o1O(yO.size()), oS(sa.size()), oO(yO.size());
-    const double r1 = slope_times_tangent(s, yS.data(), yO.data(), Do, ye, nullptr, o1S.data(), o1O.data());
-    const double r = slope_times_tangent(s, yS.data(), yO.data(), Do, ye, &rows, oS.data(), oO.data());
+    const double r1 = SlopeProduct(s, nullptr).times(yS.data(), yO.data(), Do, ye, o1S.data(), o1O.data());
+    const double r = SlopeProduct(s, &rows).times(yS.data(), yO.data(), Do, ye, oS.data(), oO.data());
     if (r == r1) {
       ++first;
       for (std::size_t j = 0; j < oS.size(); ++j) ASSERT_EQ(oS[j], o1S[j]) << "t = " << t << ", row " << j;

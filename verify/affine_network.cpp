@@ -394,14 +394,13 @@ PassShape forward_pass(const Network& net, const Vec<Affine>& v, const Mat<Affin
           break;
         }
       }
-      const Long s{slope, Dsn, slope_e};
+      const SlopeProduct s(Long{slope, Dsn, slope_e}, so ? &rows : nullptr);
       for (std::size_t q = 0; q < P; ++q) {
         Split& src = w.dP[q];
         Split& dst = w.Tn[q];
         double* oS = dst.S.C.col(i).data();
         double* oO = dst.O.C.col(i).data();
-        const double rem = slope_times_tangent(s, src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i],
-                                               so ? &rows : nullptr, oS, oO);
+        const double rem = s.times(src.S.C.col(i).data(), src.O.C.col(i).data(), Don, src.S.e[i], oS, oO);
         if (fresh_tangents) {
           oO[Do + i] = rem;
           dst.S.e[i] = 0;

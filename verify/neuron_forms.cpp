@@ -319,12 +319,22 @@ double slope_from_value_second(const Long& t, const Rows& rows, bool sigmoid_for
 // L_s (H'_y + E_y) + (H'_s + E_s) L_y + (H_s + E_s)(H_y + E_y), the last product
 // by polarization (H' = H where L Q is not kept); kept where its remainder is
 // below the first-order one's. Both forms share the linear part, which is
-// written once.
-double slope_times_tangent(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                           const Rows* rows, double* outS, double* outO) {
+// written once; the slope's magnitudes are summed once for all its tangents.
+SlopeProduct::SlopeProduct(const Long& slope, const Rows* r) : s(slope), rows(r) {
+  const Eigen::Index n = s.D - 1;
+  all = abs_sum(s.a + 1, n);
+  if (rows == nullptr) return;
+  const Eigen::Index d = rows->d;
+  inputs = abs_sum(s.a + 1, d);
+  rest = abs_sum(s.a + 1 + d, n - d);
+  after_monomials = rows->mc > 0 ? rows->after_monomials(s.a, s.D) : rest;
+}
+
+double SlopeProduct::times(const double* yS, const double* yO, Eigen::Index Do, double ye, double* outS,
+                           double* outO) const {
   const double sc = s.a[0], yc = yS[0];
   const Eigen::Index n = s.D - 1;
-  const double ss = abs_sum(s.a + 1, n);
+  const double ss = all;
   const double syS = abs_sum(yS + 1, n);
   VMap(outS + 1, n) = sc * CMap(yS + 1, n) + yc * CMap(s.a + 1, n);
   const double lin = abs_sum(outS + 1, n);
@@ -345,11 +355,11 @@ double slope_times_tangent(const Long& s, const double* yS, const double* yO, Ei
   if (rows == nullptr) return rem1;
 
   const Eigen::Index d = rows->d;
-  const double ls = abs_sum(s.a + 1, d), rs = abs_sum(s.a + 1 + d, n - d);
+  const double ls = inputs, rs = rest;
   const double ly = abs_sum(yS + 1, d), ryS = abs_sum(yS + 1 + d, n - d);
   const affine_detail::Bilinear br = affine_detail::bilinear_part(
       s.a + 1 + d, yS + 1 + d, n - d, 0, syO, rs, ryS + syO, s.e, ye, static_cast<std::size_t>(n + Do + 2));
-  const double hs = rows->mc > 0 ? rows->after_monomials(s.a, s.D) : rs;
+  const double hs = after_monomials;
   const double hy = rows->mc > 0 ? rows->after_monomials(yS, s.D) : ryS;
   const double g = 1 + gamma(static_cast<double>(n + Do + 4));
   // L_s times the tangent's rest and the slope's rest times L_y, each factor at

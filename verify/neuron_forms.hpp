@@ -105,12 +105,19 @@ double linearization_floor(const Interval& X);
 double generic_activation_long(const Long& x, Activation a, double p, bool slope, double* out);
 // out = 1 - x^2 (tanh') or x - x^2 (sigmoid') from the value x.
 double slope_from_value(const Long& t, bool sigmoid_form, double* out);
-// The slope s times a tangent entry y (split in shared rows yS and own rows yO):
+// The slope s times a tangent entry y (split in shared rows yS and own rows yO),
+// SlopeProduct(s, rows).times(y):
 // the first-order product and, in a second-order pass (rows given), the one
 // with the input parts' products kept where its remainder is smaller; the
 // remainder of the form written returned.
-double slope_times_tangent(const Long& s, const double* yS, const double* yO, Eigen::Index Do, double ye,
-                           const Rows* rows, double* outS, double* outO);
+struct SlopeProduct {
+  Long s;
+  const Rows* rows;  // null: first order only
+  // sum |s_j| over all rows, over the input symbols, the rest, and the rows after the monomials
+  double all = 0, inputs = 0, rest = 0, after_monomials = 0;
+  SlopeProduct(const Long& slope, const Rows* rows);
+  double times(const double* yS, const double* yO, Eigen::Index Do, double ye, double* outS, double* outO) const;
+};
 // out += a L_x Q_y as linear and cubic terms where the pass keeps cubic symbols.
 double add_linear_times_monomials(const Rows& r, const double* x, const double* y, double a, double* out);
 // The second-order Taylor form of the activation Fns; inf where it would not
