@@ -53,6 +53,9 @@ QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>
     std::size_t len = s.a.size();
     std::copy(s.a.begin(), s.a.end(), x);
     double c = s.c, e = s.e;
+    // sum_k |x_k| over the entry's final coefficients: the last udot term's, or
+    // made below where there is none.
+    double xsum = -1;
     for (std::size_t q = 0; q < D.size(); ++q) {
       const LongAffine& d = D[q](i, j);
       const double sc = scale[q];
@@ -66,15 +69,17 @@ QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>
       c += 1.0 * tc;
       if (len < term.size()) std::fill(x + len, x + term.size(), 0.0), len = term.size();
       for (std::size_t k = 0; k < term.size(); ++k) x[k] += 1.0 * term[k];
-      e = up(sum_e + kU * (std::fabs(c) + LongAffine::abs_sum(x, len)));
+      xsum = LongAffine::abs_sum(x, len);
+      e = up(sum_e + kU * (std::fabs(c) + xsum));
     }
+    if (xsum < 0) xsum = LongAffine::abs_sum(x, len);
     coef.col(p).tail(K - static_cast<Eigen::Index>(len)).setZero();
     double fin = c + e;
     for (std::size_t k = 0; k < len; ++k) fin += x[k];
     finite = finite && std::isfinite(fin);
     centre[p] = c;
     rem[p] = e;
-    absum[p] = up(LongAffine::abs_sum(x, len) * (1 + gamma_k(static_cast<double>(K + 1))));
+    absum[p] = up(xsum * (1 + gamma_k(static_cast<double>(K + 1))));
     spread += absum[p] + e;
     const double entry = up(std::fabs(c) + absum[p] + e);
     norm += i == j ? entry : 2 * entry;
