@@ -315,6 +315,27 @@ Big long_form_at(const LongAffine& f, const std::vector<double>& eps, std::size_
   return r;
 }
 
+// A neuron form's column at a point: its centre a[0] and rows 1 .. base - 1
+// over the input symbols, their monomials and (cubic) cubic symbols, as
+// long_form_at evaluates them with the remainder rem.
+Big column_at(const double* a, Eigen::Index base, Eigen::Index d, bool cubic, double rem,
+              const std::vector<double>& eps, Big& allowed) {
+  LongAffine f(a[0]);
+  f.a.assign(a + 1, a + base);
+  f.e = rem;
+  return long_form_at(f, eps, static_cast<std::size_t>(d), allowed, cubic);
+}
+// v += sum_{i < count} c_i x_i (the rows whose symbols have the values x: fresh
+// symbols, a tangent's own rows).
+void add_products(Big& v, const double* c, const double* x, Eigen::Index count) {
+  Big term;
+  for (Eigen::Index i = 0; i < count; ++i) {
+    mpfr_set_d(term.get(), c[i], MPFR_RNDN);
+    mpfr_mul_d(term.get(), term.get(), x[i], MPFR_RNDN);
+    mpfr_add(v.get(), v.get(), term.get(), MPFR_RNDN);
+  }
+}
+
 // One neuron of each smooth activation in a second-order pass (monomials kept,
 // the rest in fresh symbols): its value's form and its tangents' (the slope
 // times the weights) contain the exact value and derivative at sampled points
@@ -675,15 +696,8 @@ TEST(MpfrKernels, NeuronTaylorFormsHoldTheExactValueAtEveryPoint) {
       // symbols (long_form_at evaluates them), the fresh rows added apart.
       auto value_at = [&](const double* a, double rem, const std::vector<double>& eps, const double* eta,
                           Big& allowed) {
-        LongAffine f(a[0]);
-        f.a.assign(a + 1, a + base);
-        f.e = rem;
-        Big r = long_form_at(f, eps, static_cast<std::size_t>(d), allowed, true), term;
-        for (Eigen::Index i = 0; i < F; ++i) {
-          mpfr_set_d(term.get(), a[base + i], MPFR_RNDN);
-          mpfr_mul_d(term.get(), term.get(), eta[i], MPFR_RNDN);
-          mpfr_add(r.get(), r.get(), term.get(), MPFR_RNDN);
-        }
+        Big r = column_at(a, base, d, true, rem, eps, allowed);
+        add_products(r, a + base, eta, F);
         return r;
       };
       for (int p = 0; p < 24; ++p) {
@@ -849,20 +863,9 @@ TEST(MpfrKernels, SlopeTimesTangentHoldsTheExactProduct) {
     // symbols (long_form_at), the shared fresh symbols eta and the own rows' nu.
     auto at = [&](const double* a, const double* own, Eigen::Index no, double rem, const std::vector<double>& eps,
                   const double* eta, const double* nu, Big& allowed) {
-      LongAffine f(a[0]);
-      f.a.assign(a + 1, a + base);
-      f.e = rem;
-      Big v = long_form_at(f, eps, static_cast<std::size_t>(d), allowed, rows.mc > 0), term;
-      for (Eigen::Index i = 0; i < F; ++i) {
-        mpfr_set_d(term.get(), a[base + i], MPFR_RNDN);
-        mpfr_mul_d(term.get(), term.get(), eta[i], MPFR_RNDN);
-        mpfr_add(v.get(), v.get(), term.get(), MPFR_RNDN);
-      }
-      for (Eigen::Index i = 0; i < no; ++i) {
-        mpfr_set_d(term.get(), own[i], MPFR_RNDN);
-        mpfr_mul_d(term.get(), term.get(), nu[i], MPFR_RNDN);
-        mpfr_add(v.get(), v.get(), term.get(), MPFR_RNDN);
-      }
+      Big v = column_at(a, base, d, rows.mc > 0, rem, eps, allowed);
+      add_products(v, a + base, eta, F);
+      add_products(v, own, nu, no);
       return v;
     };
     for (int p = 0; p < 16; ++p) {

@@ -53,9 +53,9 @@ QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>
     std::size_t len = s.a.size();
     std::copy(s.a.begin(), s.a.end(), x);
     double c = s.c, e = s.e;
-    // sum_k |x_k| over the entry's final coefficients: the last udot term's, or
-    // made below where there is none.
-    double xsum = -1;
+    // sum_k |x_k| over the entry's final coefficients: the last udot term's
+    // remainder sums them, and absum takes that sum.
+    double xsum = 0;
     for (std::size_t q = 0; q < D.size(); ++q) {
       const LongAffine& d = D[q](i, j);
       const double sc = scale[q];
@@ -72,7 +72,7 @@ QuadForms::QuadForms(const Mat<LongAffine>& S, const std::vector<Mat<LongAffine>
       xsum = LongAffine::abs_sum(x, len);
       e = up(sum_e + kU * (std::fabs(c) + xsum));
     }
-    if (xsum < 0) xsum = LongAffine::abs_sum(x, len);
+    if (D.empty()) xsum = LongAffine::abs_sum(x, len);
     coef.col(p).tail(K - static_cast<Eigen::Index>(len)).setZero();
     double fin = c + e;
     for (std::size_t k = 0; k < len; ++k) fin += x[k];
