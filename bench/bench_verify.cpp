@@ -12,10 +12,14 @@
 //
 // usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S]
 //                     [--overestimate-boxes N] [--orders decide,volume,worst]
+//                     [--domain-box no]
+// (--overestimate-boxes 0 skips the overestimate table, --domain-box no the
+// domain box's run: the data's tube only)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -42,13 +46,18 @@ double median(std::vector<double> v) {
 // How much of the undecided volume no bound could decide: the leaves that hold
 // sampled points with r > 0 and with r <= 0 (64 random points, the centre and
 // the udot vertices at the centre's (x, u)). Those can only be decided by
-// smaller boxes, so the rest is what tighter bounds could still win.
+// smaller boxes, so the rest is what tighter bounds could still win; that rest
+// is shown by its leaves' largest sampled r (how much margin a bound has there).
 void undecided_that_straddles(const Model& model, const VerifyResult& res) {
   const ResidualEvaluator eval(model);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> w(0, 1);
   double undecided = 0, straddles = 0;
   std::vector<double> widths;
+  // The rest by sampled max r: (-0.005, 0], (-0.02, -0.005], (-0.05, -0.02], (-0.1, -0.05], below;
+  // and all positive (a violation a bound could prove).
+  const double edges[] = {-0.005, -0.02, -0.05, -0.1};
+  double by_margin[6] = {};
   const Box& dom = res.region.domain;
   const Eigen::Index nu = model.n + model.m;
   for (const LeafBox& l : res.leaves) {
@@ -56,10 +65,12 @@ void undecided_that_straddles(const Model& model, const VerifyResult& res) {
     const double rest = l.volume * (1 - l.cut_certified - l.cut_violated);  // less its cut's parts
     undecided += rest;
     bool pos = false, neg = false;
+    double rmax = -std::numeric_limits<double>::infinity();
     Eigen::VectorXd z = 0.5 * (l.lo + l.hi);
     auto look = [&] {
       const double r = eval.summarize(eval.detail(z.data())).r;
       (r > 0 ? pos : neg) = true;
+      rmax = std::max(rmax, r);
     };
     look();
     for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
@@ -71,6 +82,12 @@ void undecided_that_straddles(const Model& model, const VerifyResult& res) {
       look();
     }
     if (pos && neg) straddles += rest;
+    else if (pos) by_margin[5] += rest;
+    else {
+      int b = 0;
+      while (b < 4 && rmax <= edges[b]) ++b;
+      by_margin[b] += rest;
+    }
     double wmax = 0;
     for (Eigen::Index k = 0; k < nu; ++k) wmax = std::max(wmax, (l.hi[k] - l.lo[k]) / (dom.hi[k] - dom.lo[k]));
     widths.push_back(wmax);
@@ -79,6 +96,10 @@ void undecided_that_straddles(const Model& model, const VerifyResult& res) {
   std::printf("  undecided %.4f%% of the region in %zu boxes (median widest relative (x, u) side %.4g); "
               "%.4f%% in boxes with sampled r of both signs (no bound decides those)\n",
               100 * undecided, widths.size(), widths.empty() ? 0.0 : widths[widths.size() / 2], 100 * straddles);
+  std::printf("  the rest by the leaf's sampled max r: (-0.005, 0] %.4f%%, (-0.02, -0.005] %.4f%%, "
+              "(-0.05, -0.02] %.4f%%, (-0.1, -0.05] %.4f%%, <= -0.1 %.4f%%; all r > 0 %.4f%%\n",
+              100 * by_margin[0], 100 * by_margin[1], 100 * by_margin[2], 100 * by_margin[3], 100 * by_margin[4],
+              100 * by_margin[5]);
 }
 
 void decided_against_time(const Model& model, const Region& region, double seconds, const char* label,
@@ -116,35 +137,10 @@ void decided_against_time(const Model& model, const Region& region, double secon
   undecided_that_straddles(model, res);
 }
 
-}  // namespace
-
-int run_bench(int argc, char** argv) {
-  if (argc < 2 || argv[1][0] == '-') {
-    std::fprintf(stderr,
-                 "usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S] "
-                 "[--overestimate-boxes N] [--orders decide,volume,worst]\n");
-    return 2;
-  }
-  std::string data;
-  double seconds = 120;
-  int cells = 16, dilate = 1, over_boxes = 200;
-  std::vector<QueueOrder> orders = {QueueOrder::kVolume};
-  for (int a = 2; a + 1 < argc; a += 2) {
-    if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
-    if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);
-    if (!std::strcmp(argv[a], "--cells")) cells = std::atoi(argv[a + 1]);
-    if (!std::strcmp(argv[a], "--dilate")) dilate = std::atoi(argv[a + 1]);
-    if (!std::strcmp(argv[a], "--overestimate-boxes")) over_boxes = std::atoi(argv[a + 1]);
-    if (!std::strcmp(argv[a], "--orders")) {
-      orders.clear();
-      for (const char* o : {"decide", "volume", "worst"})
-        if (std::strstr(argv[a + 1], o)) orders.push_back(*parse_queue_order(o));
-    }
-  }
-  const Model model = load_checkpoint(argv[1]);
+// The median overestimate of lambda_max(S) per bounder on random boxes of three
+// relative half-widths, and the bounder's boxes per second on one thread.
+void overestimates(const Model& model, const Box& dom, int over_boxes) {
   const ResidualEvaluator eval(model);
-  const Box dom = model.domain.joint();
-  std::printf("asnde-audit %s verifier benchmark: %s\n", ASNDE_VERSION, model.name.c_str());
   std::printf("\nmedian overestimate of lambda_max(S) (upper bound - sampled max) by relative box half-width,\n"
               "%d random boxes each; boxes/s on one thread\n", over_boxes);
   std::printf("  %-20s %12s %12s %12s %12s\n", "bounder", "3e-2", "3e-3", "3e-4", "boxes/s");
@@ -189,7 +185,41 @@ int run_bench(int argc, char** argv) {
     }
     std::printf(" %12.0f\n", total_time > 0 ? total_boxes / total_time : 0.0);
   }
-  for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
+}
+
+}  // namespace
+
+int run_bench(int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') {
+    std::fprintf(stderr,
+                 "usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S] "
+                 "[--overestimate-boxes N] [--orders decide,volume,worst] [--domain-box no]\n");
+    return 2;
+  }
+  std::string data;
+  double seconds = 120;
+  int cells = 16, dilate = 1, over_boxes = 200;
+  bool box = true;
+  std::vector<QueueOrder> orders = {QueueOrder::kVolume};
+  for (int a = 2; a + 1 < argc; a += 2) {
+    if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
+    if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--cells")) cells = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--dilate")) dilate = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--overestimate-boxes")) over_boxes = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--domain-box")) box = std::strcmp(argv[a + 1], "no") != 0;
+    if (!std::strcmp(argv[a], "--orders")) {
+      orders.clear();
+      for (const char* o : {"decide", "volume", "worst"})
+        if (std::strstr(argv[a + 1], o)) orders.push_back(*parse_queue_order(o));
+    }
+  }
+  const Model model = load_checkpoint(argv[1]);
+  const Box dom = model.domain.joint();
+  std::printf("asnde-audit %s verifier benchmark: %s\n", ASNDE_VERSION, model.name.c_str());
+  if (over_boxes > 0) overestimates(model, dom, over_boxes);
+  if (box)
+    for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
   if (!data.empty()) {
     TubeStats st;
     Region tube = tube_region(model, read_points_csv(data, model.n, model.m), cells, dilate, &st);

@@ -152,6 +152,51 @@ TEST(LongAffineScalar, ProductsBoundTheirBilinearPartByPolarization) {
   });
 }
 
+// multiply_into skips the first-order bilinear bound where the second-order one
+// is below bilinear_radius_floor; that keeps its result bit for bit only if the
+// floor never exceeds the first-order radius. Random pairs of forms (lengths that
+// differ, so that one has a tail; coefficients over 12 decades, remainders from 0)
+// and the pairs that attain it, (1, 1) x (1, -1) scaled: the floor lies below
+// the radius, and on those pairs within 1e-9 of it (a larger factor fails).
+TEST(LongAffineScalar, FirstOrderBilinearRadiusIsAtLeastItsFloor) {
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> w(-1, 1), mag(-6, 6);
+  std::uniform_int_distribution<int> len(1, 300);
+  auto radius = [](const LongAffine& x, const LongAffine& y) {
+    const std::size_t common = std::min(x.a.size(), y.a.size());
+    return affine_detail::bilinear_part(x.a.data(), y.a.data(), static_cast<Eigen::Index>(common),
+                                        x.linear_radius_from(common), y.linear_radius_from(common),
+                                        x.linear_radius(), y.linear_radius(), x.e, y.e,
+                                        std::max(x.a.size(), y.a.size()) + 2)
+        .rad;
+  };
+  auto floor_of = [](const LongAffine& x, const LongAffine& y) {
+    return affine_detail::bilinear_radius_floor(x.linear_radius(), y.linear_radius(), x.e, y.e);
+  };
+  double closest = std::numeric_limits<double>::infinity();
+  for (int t = 0; t < 20000; ++t) {
+    LongAffine x, y;
+    for (LongAffine* f : {&x, &y}) {
+      f->a.resize(static_cast<std::size_t>(len(rng)));
+      const double scale = std::pow(10.0, mag(rng));
+      for (double& v : f->a) v = (t % 5 == 0 && rng() % 2 ? 0.0 : scale * w(rng));
+      f->e = t % 3 == 0 ? 0.0 : scale * std::fabs(w(rng)) * (t % 7 == 0 ? 100 : 0.01);
+    }
+    const double rad = radius(x, y), floor = floor_of(x, y);
+    ASSERT_GE(rad, floor) << "trial " << t;
+    closest = std::min(closest, rad / floor);
+  }
+  EXPECT_GT(closest, 1.0);
+  for (double s : {1.0, 3.0e-7, 7.5e5}) {
+    LongAffine x, y;
+    x.a = {s, s};
+    y.a = {1, -1};
+    const double rad = radius(x, y), floor = floor_of(x, y);
+    EXPECT_GE(rad, floor);
+    EXPECT_LE(rad, floor * (1 + 1e-9)) << "scale " << s;
+  }
+}
+
 // A chain of tanh neurons on one input: the tangent of its second layer is the
 // product of a slope and a tangent that both follow the input, whose bilinear
 // part is one-sided and shifts the centre. The tangent's form holds the exact

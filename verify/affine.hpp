@@ -271,6 +271,18 @@ inline Bilinear bilinear_part(const double* x, const double* y, Eigen::Index n, 
   return bilinear_from_sums(plus, minus, a, b, sx, sy, ex, ey, g);
 }
 
+/// A lower bound of bilinear_part's radius for the same sx, sy, ex, ey (any x,
+/// y, tails and terms), without its pass over the coefficients: a b / 4 for
+/// a = sy + ey, b = sx + ex. The radius is at least (T+^2 + T-^2) / (8 a b) >=
+/// (T+ + T-)^2 / (16 a b), and the polarization sums T+ + T- are at least
+/// a (sx + ex) + b (sy + ey) = 2 a b (|p + q| + |p - q| >= |p| + |q| termwise,
+/// every widening only adds). sx and sy may exceed the exact magnitude sums by
+/// their gamma factors, and this product rounds: 1 - 2^-30 covers both for
+/// forms of up to 10^6 coefficients. Attained by x = (1, 1), y = (1, -1).
+inline double bilinear_radius_floor(double sx, double sy, double ex, double ey) {
+  return (sx + ex) * (sy + ey) * (0.25 * (1 - 0x1p-30));
+}
+
 /// A bound of |Lx Ry + Rx Ly| for Lx = sum_k x_k eps_k and Ly = sum_k y_k eps_k
 /// over the same symbols eps_k in [-1, 1] (k < n), and any Rx, Ry with
 /// |Rx| <= A, |Ry| <= B (the parts of two factors past their input symbols, in

@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "models/form_products.hpp"
@@ -153,12 +154,16 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
   const double sx = x.linear_radius(), sy = y.linear_radius();
   for (std::size_t i = 0; i < x.a.size(); ++i) r.a[i] = y.c * x.a[i];
   for (std::size_t i = 0; i < y.a.size(); ++i) r.a[i] += x.c * y.a[i];
-  // The bilinear part (lx + ex)(ly + ey), by polarization (affine_detail::bilinear_part).
+  // The bilinear part (lx + ex)(ly + ey), by polarization (affine_detail::bilinear_part):
+  // first-order, the whole of it bounded; second-order below, part of it kept.
   const std::size_t common = std::min(x.a.size(), y.a.size());
-  const affine_detail::Bilinear bl = affine_detail::bilinear_part(
-      x.a.data(), y.a.data(), static_cast<Eigen::Index>(common), x.linear_radius_from(common),
-      y.linear_radius_from(common), sx, sy, x.e, y.e, len + 2);
-  double mid = bl.mid, rad = bl.rad;
+  auto first_order = [&] {
+    return affine_detail::bilinear_part(x.a.data(), y.a.data(), static_cast<Eigen::Index>(common),
+                                        x.linear_radius_from(common), y.linear_radius_from(common), sx, sy, x.e, y.e,
+                                        len + 2);
+  };
+  double mid = 0, rad = std::numeric_limits<double>::infinity();
+  bool chosen = false;  // mid and rad hold a bound of the bilinear part
   // Second order (long_monomials() set, both forms holding all its nu input
   // symbols): the product of the (x, u) parts Lx Ly as monomial symbols, and only
   // the rest of the bilinear part, Lx (Ry + ey) + (Rx + ex)(Ly + Ry + ey) (Rx: the
@@ -192,6 +197,16 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
         affine_detail::linear_cross_bound(x.a.data(), y.a.data(), static_cast<Eigen::Index>(nu),
                                           next_up((Rxc + x.e) * g), next_up((Ryc + y.e) * g), Lx * g, Ly * g));
     const double rad2 = br.rad + cross * (1 + 4 * kU);
+    // Where the second-order radius is below the first-order one's floor, the
+    // first-order bound would lose: it is not made (the same result, bit for
+    // bit, without its pass).
+    const double first_floor = affine_detail::bilinear_radius_floor(sx, sy, x.e, y.e);
+    if (!(rad2 < first_floor)) {
+      const affine_detail::Bilinear bl = first_order();
+      mid = bl.mid;
+      rad = bl.rad;
+      chosen = true;
+    }
     if (rad2 < rad) {
       double mono[affine_detail::kMaxMonomials] = {};
       double shift = 0;
@@ -216,7 +231,13 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
       mid = br.mid + shift;
       rad = rad2;
       acc += 2 * acc2 + std::fabs(br.mid) + std::fabs(shift);
+      chosen = true;
     }
+  }
+  if (!chosen) {
+    const affine_detail::Bilinear bl = first_order();
+    mid = bl.mid;
+    rad = bl.rad;
   }
   r.c += mid;
   acc += std::fabs(r.c) + std::fabs(mid);
