@@ -12,11 +12,13 @@
 //
 // usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S]
 //                     [--overestimate-boxes N] [--orders decide,volume,worst]
-//                     [--domain-box no]
+//                     [--domain-box no] [--exact-levels K] [--exact-samples N]
 // (--overestimate-boxes 0 skips the overestimate table, --domain-box no the
-// domain box's run: the data's tube only)
+// domain box's run: the data's tube only; --seconds 0 the timed runs;
+// --exact-levels K also shows what an exact bound would need, up to K levels)
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -137,6 +139,277 @@ void decided_against_time(const Model& model, const Region& region, double secon
   undecided_that_straddles(model, res);
 }
 
+// What an exact bound would need: the region's cells halved along every axis k
+// times (boxes 2^-k of a cell per side), and the share of those boxes that hold
+// sampled points with r > 0 and with r <= 0 (`samples` random boxes, each at its
+// centre, the udot vertices at its centre's (x, u) and 64 random points). No
+// bound decides such a box; an exact one decides every other. Refining the
+// straddling boxes only, level by level, reaches level k after bounding
+// sum_{j <= k} s_{j-1} C 2^(d j) boxes (C cells, d split axes, s_{-1} = 1): the
+// least an exact bound needs with this splitting (one that halves only some
+// axes may need fewer). Sampled: a box whose sign change no sample finds counts
+// as decidable, so the shares are low estimates.
+void exact_bound_needs(const Model& model, const Region& region, int levels, int samples) {
+  const ResidualEvaluator eval(model);
+  const Eigen::Index dim = region.domain.size(), nu = model.n + model.m;
+  int d = 0;
+  for (Eigen::Index k = 0; k < dim; ++k) d += region.cells.front().hi[k] > region.cells.front().lo[k];
+  std::vector<double> cum;  // cells by volume
+  double total = 0;
+  for (const Box& c : region.cells) {
+    double v = 1;
+    for (Eigen::Index k = 0; k < dim; ++k)
+      if (c.hi[k] > c.lo[k]) v *= c.hi[k] - c.lo[k];
+    cum.push_back(total += v);
+  }
+  const double C = static_cast<double>(region.cells.size());
+  std::printf("  what an exact bound needs (%d random boxes per level, %d split axes, %zu cells):\n", samples, d,
+              region.cells.size());
+  std::printf("  %6s %14s %12s %16s\n", "level", "side (cells)", "straddling", "boxes to here");
+  double prev = 1, boxes = 0;
+  for (int lev = 0; lev <= levels; ++lev) {
+    const double parts = std::ldexp(1.0, lev);
+    std::vector<char> both(static_cast<std::size_t>(samples), 0);
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int t = 0; t < samples; ++t) {
+      std::mt19937_64 rng(1000003ull * static_cast<unsigned long long>(lev) + static_cast<unsigned long long>(t));
+      std::uniform_real_distribution<double> w(0, 1);
+      const double pick = w(rng) * total;
+      const std::size_t ci = std::min<std::size_t>(
+          static_cast<std::size_t>(std::lower_bound(cum.begin(), cum.end(), pick) - cum.begin()), cum.size() - 1);
+      const Box& cell = region.cells[ci];
+      Eigen::VectorXd lo = cell.lo, hi = cell.hi;
+      for (Eigen::Index k = 0; k < dim; ++k) {
+        if (!(hi[k] > lo[k])) continue;
+        const double j = std::floor(w(rng) * parts), h = (cell.hi[k] - cell.lo[k]) / parts;
+        lo[k] = cell.lo[k] + j * h;
+        hi[k] = lo[k] + h;
+      }
+      bool pos = false, neg = false;
+      Eigen::VectorXd z = 0.5 * (lo + hi);
+      auto look = [&] { (eval.summarize(eval.detail(z.data())).r > 0 ? pos : neg) = true; };
+      look();
+      for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
+        for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? hi[nu + j] : lo[nu + j];
+        look();
+      }
+      for (int q = 0; q < 64 && !(pos && neg); ++q) {
+        for (Eigen::Index k = 0; k < dim; ++k) z[k] = lo[k] + w(rng) * (hi[k] - lo[k]);
+        look();
+      }
+      both[static_cast<std::size_t>(t)] = pos && neg;
+    }
+    double s = 0;
+    for (char b : both) s += b;
+    s /= samples;
+    boxes += prev * C * std::ldexp(1.0, d * lev);
+    std::printf("  %6d %14.4g %11.4f%% %16.4g\n", lev, 1 / parts, 100 * s, boxes);
+    std::fflush(stdout);
+    prev = s;
+    if (s == 0) break;
+  }
+}
+
+// The same question with the splitter an exact bound would want: a box of
+// `cell` whose sampled r has both signs is halved along the axis that leaves
+// the least undecided volume in its halves (judged by the box's own 32
+// samples, split between the halves; ties: the widest relative side), each
+// half topped up to 32 samples; the box with the most undecided volume first,
+// until the undecided volume is at most `target` of the cell or `budget` boxes
+// were bounded. A box without a sign change is decided whole. With `cuts`, a
+// straddling box is decided in part, as by an ideal affine bound's cut: r's
+// least-squares plane over the samples, widened by the samples' largest
+// distance from it, decides where it stays on one side of 0 (the share from
+// 256 points of the plane; no model evaluations). Returns the boxes bounded (1
+// for the cell itself, 2 per split) and the undecided share left.
+struct GreedyResult {
+  double boxes = 0, undecided = 0;
+  bool reached = false;
+};
+GreedyResult greedy_exact_splits(const Model& model, const ResidualEvaluator& eval, const Box& cell,
+                                 const Box& domain, double target, double budget, bool cuts, std::uint64_t seed) {
+  const Eigen::Index dim = cell.size(), nu = model.n + model.m;
+  constexpr std::size_t kPoints = 32;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> w(0, 1);
+  struct Sample {
+    Eigen::VectorXd z;
+    double r;
+  };
+  struct Node {
+    Eigen::VectorXd lo, hi;
+    double share, undecided;  // of the cell's volume; the undecided part of this box's own
+    std::vector<Sample> pts;
+  };
+  auto r_at = [&](const Eigen::VectorXd& z) { return eval.summarize(eval.detail(z.data())).r; };
+  std::vector<Eigen::Index> axes;
+  for (Eigen::Index k = 0; k < dim; ++k)
+    if (cell.hi[k] > cell.lo[k]) axes.push_back(k);
+  const Eigen::Index d = static_cast<Eigen::Index>(axes.size());
+  // The share of a box (lo, hi) that its samples leave undecided.
+  auto undecided_of = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, const std::vector<const Sample*>& pts) {
+    bool p = false, n = false;
+    for (const Sample* q : pts) (q->r > 0 ? p : n) = true;
+    if (!(p && n)) return 0.0;
+    if (!cuts || static_cast<Eigen::Index>(pts.size()) < d + 2) return 1.0;
+    Eigen::MatrixXd X(static_cast<Eigen::Index>(pts.size()), d + 1);
+    Eigen::VectorXd y(X.rows());
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      const Sample& q = *pts[static_cast<std::size_t>(i)];
+      X(i, 0) = 1;
+      for (Eigen::Index j = 0; j < d; ++j) {
+        const Eigen::Index k = axes[static_cast<std::size_t>(j)];
+        X(i, j + 1) = (2 * q.z[k] - lo[k] - hi[k]) / (hi[k] - lo[k]);
+      }
+      y[i] = q.r;
+    }
+    const Eigen::VectorXd c = X.colPivHouseholderQr().solve(y);
+    const double dev = (X * c - y).cwiseAbs().maxCoeff();
+    std::mt19937_64 g(static_cast<std::uint64_t>(pts.size()) * 977 + static_cast<std::uint64_t>(std::fabs(c[0]) * 1e6));
+    std::uniform_real_distribution<double> t(-1, 1);
+    int open = 0;
+    for (int s = 0; s < 256; ++s) {
+      double v = c[0];
+      for (Eigen::Index j = 0; j < d; ++j) v += c[j + 1] * t(g);
+      open += std::fabs(v) <= dev;
+    }
+    return open / 256.0;
+  };
+  auto all = [](const std::vector<Sample>& v) {
+    std::vector<const Sample*> p;
+    for (const Sample& q : v) p.push_back(&q);
+    return p;
+  };
+  // Tops a box up to kPoints samples (the centre and the udot vertices at its
+  // (x, u) first, for a box that has none).
+  auto fill = [&](Node& b) {
+    if (b.pts.empty()) {
+      Eigen::VectorXd z = 0.5 * (b.lo + b.hi);
+      b.pts.push_back({z, r_at(z)});
+      for (int v = 0; v < (1 << model.m); ++v) {
+        for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? b.hi[nu + j] : b.lo[nu + j];
+        b.pts.push_back({z, r_at(z)});
+      }
+    }
+    while (b.pts.size() < kPoints) {
+      Eigen::VectorXd z(dim);
+      for (Eigen::Index k = 0; k < dim; ++k) z[k] = b.lo[k] + w(rng) * (b.hi[k] - b.lo[k]);
+      b.pts.push_back({z, r_at(z)});
+    }
+    b.undecided = undecided_of(b.lo, b.hi, all(b.pts));
+  };
+  auto less = [](const Node& a, const Node& b) { return a.share * a.undecided < b.share * b.undecided; };
+  GreedyResult res;
+  std::vector<Node> heap;
+  Node root{cell.lo, cell.hi, 1.0, 0.0, {}};
+  res.boxes = 1;
+  fill(root);
+  res.undecided = root.undecided;
+  if (root.undecided > 0) heap.push_back(std::move(root));
+  while (!heap.empty() && res.undecided > target && res.boxes + 2 <= budget) {
+    std::pop_heap(heap.begin(), heap.end(), less);
+    Node b = std::move(heap.back());
+    heap.pop_back();
+    int best = -1;
+    double least = std::numeric_limits<double>::infinity(), widest = 0;
+    for (Eigen::Index k : axes) {
+      const double mid = 0.5 * (b.lo[k] + b.hi[k]);
+      double left = 0;
+      for (int side = 0; side < 2; ++side) {
+        Eigen::VectorXd lo = b.lo, hi = b.hi;
+        (side == 0 ? hi : lo)[k] = mid;
+        std::vector<const Sample*> in;
+        for (const Sample& q : b.pts)
+          if ((q.z[k] < mid) == (side == 0)) in.push_back(&q);
+        left += undecided_of(lo, hi, in);
+      }
+      const double rel = (b.hi[k] - b.lo[k]) / (domain.hi[k] - domain.lo[k]);
+      if (left < least || (left == least && rel > widest)) best = static_cast<int>(k), least = left, widest = rel;
+    }
+    const double mid = 0.5 * (b.lo[best] + b.hi[best]);
+    res.undecided -= b.share * b.undecided;
+    for (int side = 0; side < 2; ++side) {
+      Node h{b.lo, b.hi, 0.5 * b.share, 0.0, {}};
+      (side == 0 ? h.hi : h.lo)[best] = mid;
+      for (const Sample& q : b.pts)
+        if ((q.z[best] < mid) == (side == 0)) h.pts.push_back(q);
+      res.boxes += 1;
+      fill(h);
+      if (h.undecided > 0) {
+        res.undecided += h.share * h.undecided;
+        heap.push_back(std::move(h));
+        std::push_heap(heap.begin(), heap.end(), less);
+      }
+    }
+  }
+  res.reached = res.undecided <= target;
+  return res;
+}
+
+// Runs greedy_exact_splits on up to `cells` straddling cells of the region (in a
+// fixed order, spread over the region), with the per-cell target that would
+// leave `undecided` of the region straddling if the straddling cells are the
+// share s0 of its volume (one cell: the target itself).
+void exact_bound_greedy(const Model& model, const Region& region, double undecided, int cells, double budget) {
+  const ResidualEvaluator eval(model);
+  const Eigen::Index nu = model.n + model.m;
+  std::vector<std::size_t> order(region.cells.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
+  // The straddling cells among the first ones in that order (their share s0).
+  std::vector<std::size_t> straddling;
+  std::size_t looked = 0;
+  for (std::size_t i : order) {
+    if (static_cast<int>(straddling.size()) >= cells) break;
+    ++looked;
+    const Box& c = region.cells[i];
+    std::mt19937_64 rng(i);
+    std::uniform_real_distribution<double> w(0, 1);
+    bool pos = false, neg = false;
+    Eigen::VectorXd z = 0.5 * (c.lo + c.hi);
+    auto look = [&] { (eval.summarize(eval.detail(z.data())).r > 0 ? pos : neg) = true; };
+    look();
+    for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
+      for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? c.hi[nu + j] : c.lo[nu + j];
+      look();
+    }
+    for (int q = 0; q < 64 && !(pos && neg); ++q) {
+      for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = c.lo[k] + w(rng) * (c.hi[k] - c.lo[k]);
+      look();
+    }
+    if (pos && neg) straddling.push_back(i);
+  }
+  const double s0 = static_cast<double>(straddling.size()) / static_cast<double>(looked);
+  const double target = region.cells.size() == 1 ? undecided : std::min(1.0, undecided / std::max(s0, 1e-300));
+  std::printf("  with the best single-axis split (%zu of %zu cells looked at straddle; each brought to %.4g%% "
+              "undecided, at most %.4g boxes):\n",
+              straddling.size(), looked, 100 * target, budget);
+  for (bool cuts : {false, true}) {
+    std::vector<GreedyResult> out(straddling.size());
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long i = 0; i < static_cast<long>(straddling.size()); ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      out[k] = greedy_exact_splits(model, eval, region.cells[straddling[k]], region.domain, target, budget, cuts,
+                                   7 + static_cast<std::uint64_t>(i));
+    }
+    double sum = 0, mx = 0, left = 0;
+    int reached = 0;
+    for (const GreedyResult& g : out) {
+      sum += g.boxes;
+      mx = std::max(mx, g.boxes);
+      left += g.undecided;
+      reached += g.reached;
+    }
+    const double mean = out.empty() ? 0 : sum / static_cast<double>(out.size());
+    const double C = static_cast<double>(region.cells.size());
+    std::printf("  %s: boxes per straddling cell mean %.4g, max %.4g; %d of %zu reached the target (mean "
+                "undecided share left %.4g%%); the region: about %.4g boxes%s\n",
+                cuts ? "with ideal cuts" : "boxes only", mean, mx, reached, out.size(),
+                out.empty() ? 0.0 : 100 * left / static_cast<double>(out.size()), C + s0 * C * (mean - 1),
+                reached == static_cast<int>(out.size()) ? "" : " or more (some cells did not reach the target)");
+  }
+}
+
 // The median overestimate of lambda_max(S) per bounder on random boxes of three
 // relative half-widths, and the bounder's boxes per second on one thread.
 void overestimates(const Model& model, const Box& dom, int over_boxes) {
@@ -193,13 +466,16 @@ int run_bench(int argc, char** argv) {
   if (argc < 2 || argv[1][0] == '-') {
     std::fprintf(stderr,
                  "usage: bench_verify CKPT [--data CSV] [--cells K] [--dilate D] [--seconds S] "
-                 "[--overestimate-boxes N] [--orders decide,volume,worst] [--domain-box no]\n");
+                 "[--overestimate-boxes N] [--orders decide,volume,worst] [--domain-box no] [--exact-levels K] "
+                 "[--exact-samples N]\n");
     return 2;
   }
   std::string data;
   double seconds = 120;
   int cells = 16, dilate = 1, over_boxes = 200;
   bool box = true;
+  int exact_levels = -1, exact_samples = 4000, greedy_cells = 0;
+  double greedy_undecided = 0.01, greedy_budget = 2e5;
   std::vector<QueueOrder> orders = {QueueOrder::kVolume};
   for (int a = 2; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--data")) data = argv[a + 1];
@@ -208,6 +484,11 @@ int run_bench(int argc, char** argv) {
     if (!std::strcmp(argv[a], "--dilate")) dilate = std::atoi(argv[a + 1]);
     if (!std::strcmp(argv[a], "--overestimate-boxes")) over_boxes = std::atoi(argv[a + 1]);
     if (!std::strcmp(argv[a], "--domain-box")) box = std::strcmp(argv[a + 1], "no") != 0;
+    if (!std::strcmp(argv[a], "--exact-levels")) exact_levels = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--exact-samples")) exact_samples = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--greedy-cells")) greedy_cells = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--greedy-undecided")) greedy_undecided = std::atof(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--greedy-budget")) greedy_budget = std::atof(argv[a + 1]);
     if (!std::strcmp(argv[a], "--orders")) {
       orders.clear();
       for (const char* o : {"decide", "volume", "worst"})
@@ -218,15 +499,26 @@ int run_bench(int argc, char** argv) {
   const Box dom = model.domain.joint();
   std::printf("asnde-audit %s verifier benchmark: %s\n", ASNDE_VERSION, model.name.c_str());
   if (over_boxes > 0) overestimates(model, dom, over_boxes);
-  if (box)
-    for (QueueOrder o : orders) decided_against_time(model, box_region(model), seconds, "domain box", o);
+  auto study = [&](const Region& region, const char* label) {
+    if (exact_levels >= 0) {
+      std::printf("\n%s (%.4g%% of the domain)\n", label, 100 * region.volume_fraction_of_domain);
+      exact_bound_needs(model, region, exact_levels, exact_samples);
+    }
+    if (greedy_cells > 0) {
+      if (exact_levels < 0) std::printf("\n%s (%.4g%% of the domain)\n", label, 100 * region.volume_fraction_of_domain);
+      exact_bound_greedy(model, region, greedy_undecided, greedy_cells, greedy_budget);
+    }
+    if (seconds > 0)
+      for (QueueOrder o : orders) decided_against_time(model, region, seconds, label, o);
+  };
+  if (box) study(box_region(model), "domain box");
   if (!data.empty()) {
     TubeStats st;
     Region tube = tube_region(model, read_points_csv(data, model.n, model.m), cells, dilate, &st);
     tube.data_file = data;
     const std::string label =
         "data tube (" + std::to_string(cells) + " cells per axis, dilated by " + std::to_string(dilate) + ")";
-    for (QueueOrder o : orders) decided_against_time(model, tube, seconds, label.c_str(), o);
+    study(tube, label.c_str());
   }
   return 0;
 }
