@@ -45,6 +45,37 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
+// The signs of r sampled in the box [lo, hi]: at its centre, the udot vertices
+// at the centre's (x, u), then 64 random points, stopping once both signs are
+// seen (rmax: the largest sampled r, of all 66 + 2^m points where one sign is).
+struct SampledSigns {
+  bool pos = false, neg = false;
+  double rmax = -std::numeric_limits<double>::infinity();
+  bool both() const { return pos && neg; }
+};
+SampledSigns sample_signs(const Model& model, const ResidualEvaluator& eval, const Eigen::VectorXd& lo,
+                          const Eigen::VectorXd& hi, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> w(0, 1);
+  const Eigen::Index nu = model.n + model.m;
+  SampledSigns s;
+  Eigen::VectorXd z = 0.5 * (lo + hi);
+  auto look = [&] {
+    const double r = eval.summarize(eval.detail(z.data())).r;
+    (r > 0 ? s.pos : s.neg) = true;
+    s.rmax = std::max(s.rmax, r);
+  };
+  look();
+  for (int v = 0; v < (1 << model.m) && !s.both(); ++v) {
+    for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? hi[nu + j] : lo[nu + j];
+    look();
+  }
+  for (int q = 0; q < 64 && !s.both(); ++q) {
+    for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = lo[k] + w(rng) * (hi[k] - lo[k]);
+    look();
+  }
+  return s;
+}
+
 // How much of the undecided volume no bound could decide: the leaves that hold
 // sampled points with r > 0 and with r <= 0 (64 random points, the centre and
 // the udot vertices at the centre's (x, u)). Those can only be decided by
@@ -53,7 +84,6 @@ double median(std::vector<double> v) {
 void undecided_that_straddles(const Model& model, const VerifyResult& res) {
   const ResidualEvaluator eval(model);
   std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> w(0, 1);
   double undecided = 0, straddles = 0;
   std::vector<double> widths;
   // The rest by sampled max r: (-0.005, 0], (-0.02, -0.005], (-0.05, -0.02], (-0.1, -0.05], below;
@@ -66,28 +96,12 @@ void undecided_that_straddles(const Model& model, const VerifyResult& res) {
     if (l.verdict != Verdict::kUndecided) continue;
     const double rest = l.volume * (1 - l.cut_certified - l.cut_violated);  // less its cut's parts
     undecided += rest;
-    bool pos = false, neg = false;
-    double rmax = -std::numeric_limits<double>::infinity();
-    Eigen::VectorXd z = 0.5 * (l.lo + l.hi);
-    auto look = [&] {
-      const double r = eval.summarize(eval.detail(z.data())).r;
-      (r > 0 ? pos : neg) = true;
-      rmax = std::max(rmax, r);
-    };
-    look();
-    for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
-      for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? l.hi[nu + j] : l.lo[nu + j];
-      look();
-    }
-    for (int s = 0; s < 64 && !(pos && neg); ++s) {
-      for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = l.lo[k] + w(rng) * (l.hi[k] - l.lo[k]);
-      look();
-    }
-    if (pos && neg) straddles += rest;
-    else if (pos) by_margin[5] += rest;
+    const SampledSigns sg = sample_signs(model, eval, l.lo, l.hi, rng);
+    if (sg.both()) straddles += rest;
+    else if (sg.pos) by_margin[5] += rest;
     else {
       int b = 0;
-      while (b < 4 && rmax <= edges[b]) ++b;
+      while (b < 4 && sg.rmax <= edges[b]) ++b;
       by_margin[b] += rest;
     }
     double wmax = 0;
@@ -151,7 +165,7 @@ void decided_against_time(const Model& model, const Region& region, double secon
 // as decidable, so the shares are low estimates.
 void exact_bound_needs(const Model& model, const Region& region, int levels, int samples) {
   const ResidualEvaluator eval(model);
-  const Eigen::Index dim = region.domain.size(), nu = model.n + model.m;
+  const Eigen::Index dim = region.domain.size();
   int d = 0;
   for (Eigen::Index k = 0; k < dim; ++k) d += region.cells.front().hi[k] > region.cells.front().lo[k];
   std::vector<double> cum;  // cells by volume
@@ -185,19 +199,7 @@ void exact_bound_needs(const Model& model, const Region& region, int levels, int
         lo[k] = cell.lo[k] + j * h;
         hi[k] = lo[k] + h;
       }
-      bool pos = false, neg = false;
-      Eigen::VectorXd z = 0.5 * (lo + hi);
-      auto look = [&] { (eval.summarize(eval.detail(z.data())).r > 0 ? pos : neg) = true; };
-      look();
-      for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
-        for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? hi[nu + j] : lo[nu + j];
-        look();
-      }
-      for (int q = 0; q < 64 && !(pos && neg); ++q) {
-        for (Eigen::Index k = 0; k < dim; ++k) z[k] = lo[k] + w(rng) * (hi[k] - lo[k]);
-        look();
-      }
-      both[static_cast<std::size_t>(t)] = pos && neg;
+      both[static_cast<std::size_t>(t)] = sample_signs(model, eval, lo, hi, rng).both();
     }
     double s = 0;
     for (char b : both) s += b;
@@ -352,7 +354,6 @@ GreedyResult greedy_exact_splits(const Model& model, const ResidualEvaluator& ev
 // share s0 of its volume (one cell: the target itself).
 void exact_bound_greedy(const Model& model, const Region& region, double undecided, int cells, double budget) {
   const ResidualEvaluator eval(model);
-  const Eigen::Index nu = model.n + model.m;
   std::vector<std::size_t> order(region.cells.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
@@ -364,20 +365,7 @@ void exact_bound_greedy(const Model& model, const Region& region, double undecid
     ++looked;
     const Box& c = region.cells[i];
     std::mt19937_64 rng(i);
-    std::uniform_real_distribution<double> w(0, 1);
-    bool pos = false, neg = false;
-    Eigen::VectorXd z = 0.5 * (c.lo + c.hi);
-    auto look = [&] { (eval.summarize(eval.detail(z.data())).r > 0 ? pos : neg) = true; };
-    look();
-    for (int v = 0; v < (1 << model.m) && !(pos && neg); ++v) {
-      for (int j = 0; j < model.m; ++j) z[nu + j] = (v >> j) & 1 ? c.hi[nu + j] : c.lo[nu + j];
-      look();
-    }
-    for (int q = 0; q < 64 && !(pos && neg); ++q) {
-      for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = c.lo[k] + w(rng) * (c.hi[k] - c.lo[k]);
-      look();
-    }
-    if (pos && neg) straddling.push_back(i);
+    if (sample_signs(model, eval, c.lo, c.hi, rng).both()) straddling.push_back(i);
   }
   const double s0 = static_cast<double>(straddling.size()) / static_cast<double>(looked);
   const double target = region.cells.size() == 1 ? undecided : std::min(1.0, undecided / std::max(s0, 1e-300));
