@@ -160,8 +160,9 @@ void decided_against_time(const Model& model, const Region& region, double secon
 // bound decides such a box; an exact one decides every other. Refining the
 // straddling boxes only, level by level, reaches level k after bounding
 // sum_{j <= k} s_{j-1} C 2^(d j) boxes (C cells, d split axes, s_{-1} = 1): the
-// least an exact bound needs with this splitting (one that halves only some
-// axes may need fewer). Sampled: a box whose sign change no sample finds counts
+// least an exact bound needs with this splitting and no cuts (one that halves
+// only some axes, or decides part of a box by a cut, may need far fewer; see
+// exact_bound_greedy). Sampled: a box whose sign change no sample finds counts
 // as decidable, so the shares are low estimates.
 void exact_bound_needs(const Model& model, const Region& region, int levels, int samples) {
   const ResidualEvaluator eval(model);
@@ -222,7 +223,8 @@ void exact_bound_needs(const Model& model, const Region& region, int levels, int
 // straddling box is decided in part, as by an ideal affine bound's cut: r's
 // least-squares plane over the samples, widened by the samples' largest
 // distance from it, decides where it stays on one side of 0 (the share from
-// 256 points of the plane; no model evaluations). Returns the boxes bounded (1
+// 256 points of the plane, drawn by a generator seeded from the fit; no model
+// evaluations). Returns the boxes bounded (1
 // for the cell itself, 2 per split) and the undecided share left.
 struct GreedyResult {
   double boxes = 0, undecided = 0;
