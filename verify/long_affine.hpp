@@ -157,13 +157,14 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
   // The bilinear part (lx + ex)(ly + ey), by polarization (affine_detail::bilinear_part):
   // first-order, the whole of it bounded; second-order below, part of it kept.
   const std::size_t common = std::min(x.a.size(), y.a.size());
-  auto first_order = [&] {
-    return affine_detail::bilinear_part(x.a.data(), y.a.data(), static_cast<Eigen::Index>(common),
-                                        x.linear_radius_from(common), y.linear_radius_from(common), sx, sy, x.e, y.e,
-                                        len + 2);
-  };
   double mid = 0, rad = std::numeric_limits<double>::infinity();
-  bool chosen = false;  // mid and rad hold a bound of the bilinear part
+  auto take_first_order = [&] {
+    const affine_detail::Bilinear bl = affine_detail::bilinear_part(
+        x.a.data(), y.a.data(), static_cast<Eigen::Index>(common), x.linear_radius_from(common),
+        y.linear_radius_from(common), sx, sy, x.e, y.e, len + 2);
+    mid = bl.mid;
+    rad = bl.rad;
+  };
   // Second order (long_monomials() set, both forms holding all its nu input
   // symbols): the product of the (x, u) parts Lx Ly as monomial symbols, and only
   // the rest of the bilinear part, Lx (Ry + ey) + (Rx + ex)(Ly + Ry + ey) (Rx: the
@@ -199,14 +200,8 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
     const double rad2 = br.rad + cross * (1 + 4 * kU);
     // Where the second-order radius is below the first-order one's floor, the
     // first-order bound would lose: it is not made (the same result, bit for
-    // bit, without its pass).
-    const double first_floor = affine_detail::bilinear_radius_floor(sx, sy, x.e, y.e);
-    if (!(rad2 < first_floor)) {
-      const affine_detail::Bilinear bl = first_order();
-      mid = bl.mid;
-      rad = bl.rad;
-      chosen = true;
-    }
+    // bit, without its pass). Skipped, rad stays infinite and rad2 is taken.
+    if (!(rad2 < affine_detail::bilinear_radius_floor(sx, sy, x.e, y.e))) take_first_order();
     if (rad2 < rad) {
       double mono[affine_detail::kMaxMonomials] = {};
       double shift = 0;
@@ -231,13 +226,9 @@ inline void multiply_into(LongAffine& r, const LongAffine& x, const LongAffine& 
       mid = br.mid + shift;
       rad = rad2;
       acc += 2 * acc2 + std::fabs(br.mid) + std::fabs(shift);
-      chosen = true;
     }
-  }
-  if (!chosen) {
-    const affine_detail::Bilinear bl = first_order();
-    mid = bl.mid;
-    rad = bl.rad;
+  } else {
+    take_first_order();
   }
   r.c += mid;
   acc += std::fabs(r.c) + std::fabs(mid);
